@@ -1,0 +1,99 @@
+"""PEM on the paper case: wall time per phase, peak memory and the integrator's throughput
+against the machine's dense matrix-multiply rate, measured in the same process.
+
+    python benchmarks/bench_pem.py [--set key=value ...] [--json benchmarks/out/pem.json]
+
+Prints a table and writes JSON. Ratios are the point: absolute times on shared machines vary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_info
+
+from vbipem.config import load_case, parse_set_option
+from vbipem.coupling.system import build_system
+from vbipem.solvers.engine import time_grid
+from vbipem.solvers.pem import pem_blocks, run_pem
+
+
+def gemm_rate(n: int, m: int, repeats: int = 5) -> float:
+    """Sustained flop rate (flop/s) of a real (n × n) @ (n × m) product in this process."""
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((n, n))
+    b = rng.standard_normal((n, m))
+    a @ b
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t0)
+    return 2.0 * n * n * m / best
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--case", default="paper")
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--json", default="benchmarks/out/pem.json")
+    args = ap.parse_args(argv)
+    case = load_case(args.case)
+    over = dict(parse_set_option(s) for s in args.sets)
+    if over:
+        case = case.with_overrides(over)
+    t0 = time.perf_counter()
+    system = build_system(case)
+    t_build = time.perf_counter() - t0
+    wheel, ground = pem_blocks(case, system)
+    m_complex = sum(b.m for b in [*wheel, *ground])
+    n_steps = time_grid(system).size - 1
+    t1 = time.perf_counter()
+    ds = run_pem(case, system=system)
+    t_pem = time.perf_counter() - t1
+    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    n = system.n
+    rate = gemm_rate(n, 2 * m_complex)
+    # the step's dominant work: LU (2/3 n³) + solve (2·n²·2m) + M, C products (2·2·n²·2m)
+    flops_step = (2 / 3) * n**3 + 6 * n * n * (2 * m_complex)
+    achieved = flops_step * n_steps / t_pem
+    per_col_step = t_pem / (n_steps * m_complex)
+    gemm_col_step = 2.0 * n * n * 2 / rate  # one real n×n product on the 2 real columns
+    res = {
+        "case": case.name,
+        "n_structural_dofs": system.structure.n_free,
+        "n_modes": system.n_q,
+        "n_vehicle_dofs": system.n_v,
+        "n_operator": n,
+        "n_columns_complex": m_complex,
+        "n_steps": n_steps,
+        "build_s": t_build,
+        "pem_s": t_pem,
+        "peak_rss_mib": peak_mib,
+        "gemm_gflops": rate / 1e9,
+        "model_gflops_achieved": achieved / 1e9,
+        "roofline_fraction": achieved / rate,
+        "s_per_step_per_complex_column": per_col_step,
+        "ratio_to_one_gemm_per_column": per_col_step / gemm_col_step,
+        "blas": [
+            {k: i.get(k) for k in ("internal_api", "num_threads", "version")}
+            for i in threadpool_info()
+        ],
+        "max_bridge_lateral_acc_sd": float(ds["bridge_lateral_acceleration"].max()),
+    }
+    for k, v in res.items():
+        print(f"{k:34s} {v}")
+    out = Path(args.json)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,16 @@
+"""vbipem: random vibration of train–track–bridge systems by the pseudo-excitation method.
+
+>>> import vbipem
+>>> case = vbipem.load_case("paper").with_overrides({"bridge.n_spans": 2})
+>>> ds = vbipem.run_pem(case)        # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from vbipem.api import run_case, run_mcm, run_pem
+from vbipem.config import Case, load_case
+from vbipem.errors import CaseError
+
+__all__ = ["Case", "CaseError", "__version__", "load_case", "run_case", "run_mcm", "run_pem"]

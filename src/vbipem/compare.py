@@ -1,0 +1,98 @@
+"""Relative differences of the SD curves of two result files (``vbipem compare``)."""
+
+from __future__ import annotations
+
+import csv
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+log = logging.getLogger(__name__)
+
+SD_VARIABLES = (
+    "bridge_lateral_acceleration",
+    "bridge_vertical_acceleration",
+    "bridge_lateral_displacement",
+    "bridge_vertical_displacement",
+    "car_lateral_acceleration",
+    "car_vertical_acceleration",
+    "wheel_lateral_force",
+    "wheel_vertical_force",
+    "offload_factor",
+)
+
+
+@dataclass(frozen=True)
+class Difference:
+    """How far curve A is from the reference curve B for one output element.
+
+    ``max_rel``: max over time of |σ_A − σ_B| / max_t σ_B; ``peak_rel``: (σ_A − σ_B)/σ_B at
+    the time where σ_B peaks; ``peak_time_s``: that time.
+    """
+
+    variable: str
+    element: int
+    max_rel: float
+    peak_rel: float
+    peak_time_s: float
+    peak_b: float
+
+
+def differences(a: xr.Dataset, b: xr.Dataset) -> list[Difference]:
+    """Per variable, the element of largest ``max_rel`` (B is the reference)."""
+    out: list[Difference] = []
+    for v in SD_VARIABLES:
+        if v not in a or v not in b:
+            continue
+        da, db = a[v], b[v]
+        if da.size == 0 or db.size == 0:
+            continue
+        if not np.array_equal(da["time"].values, db["time"].values):
+            da = da.interp(time=db["time"].values)
+        dim = next(d for d in db.dims if d != "time")
+        arr_a = np.asarray(da.transpose("time", dim).values)
+        arr_b = np.asarray(db.transpose("time", dim).values)
+        scale = np.max(arr_b, axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.nanmax(np.abs(arr_a - arr_b), axis=0) / scale
+        rel = np.where(scale > 0, rel, 0.0)
+        j = int(np.argmax(rel))
+        k = int(np.argmax(arr_b[:, j]))
+        pb = float(arr_b[k, j])
+        out.append(
+            Difference(
+                variable=v,
+                element=int(db[dim].values[j]),
+                max_rel=float(rel[j]),
+                peak_rel=float((arr_a[k, j] - pb) / pb) if pb > 0 else 0.0,
+                peak_time_s=float(db["time"].values[k]),
+                peak_b=pb,
+            )
+        )
+    return out
+
+
+def report(diffs: list[Difference], name_a: str, name_b: str) -> str:
+    lines = [
+        f"A = {name_a}",
+        f"B = {name_b} (reference)",
+        f"{'variable':32s} {'elem':>4s} {'max|A-B|/maxB':>14s} {'(A-B)/B@peak':>13s} "
+        f"{'t_peak s':>9s}",
+    ]
+    lines += [
+        f"{d.variable:32s} {d.element:4d} {d.max_rel:14.4%} {d.peak_rel:13.4%} {d.peak_time_s:9.3f}"
+        for d in diffs
+    ]
+    return "\n".join(lines)
+
+
+def write_csv(diffs: list[Difference], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["variable", "element", "max_rel", "peak_rel", "peak_time_s", "peak_b"])
+        for d in diffs:
+            w.writerow([d.variable, d.element, d.max_rel, d.peak_rel, d.peak_time_s, d.peak_b])

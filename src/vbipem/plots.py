@@ -1,0 +1,112 @@
+"""Figures of SD curves and max-SD profiles (matplotlib, PNG and PDF, SI units on the axes)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from vbipem.compare import SD_VARIABLES
+
+log = logging.getLogger(__name__)
+
+LABELS = {
+    "bridge_lateral_acceleration": ("SD of lateral acceleration", "m s$^{-2}$"),
+    "bridge_vertical_acceleration": ("SD of vertical acceleration", "m s$^{-2}$"),
+    "bridge_lateral_displacement": ("SD of lateral displacement", "m"),
+    "bridge_vertical_displacement": ("SD of vertical displacement", "m"),
+    "car_lateral_acceleration": ("SD of car-body lateral acceleration", "m s$^{-2}$"),
+    "car_vertical_acceleration": ("SD of car-body vertical acceleration", "m s$^{-2}$"),
+    "wheel_lateral_force": ("SD of lateral wheel–rail force", "N"),
+    "wheel_vertical_force": ("SD of vertical wheel–rail force", "N"),
+    "offload_factor": ("SD of offload factor", "–"),
+}
+DIM_LABEL = {"span": "span number", "car": "car number", "wheelset": "wheelset number"}
+
+
+def _ylabel(v: str) -> str:
+    name, unit = LABELS[v]
+    return f"{name} ({unit})"
+
+
+def sd_curves(
+    datasets: Sequence[xr.Dataset],
+    labels: Sequence[str],
+    variable: str,
+    element: int,
+) -> Figure:
+    """SD time curves of one output element (e.g. span 6) for several results."""
+    fig = Figure(figsize=(6.4, 3.6), layout="constrained")
+    ax = fig.subplots()
+    for ds, lab in zip(datasets, labels, strict=True):
+        da = ds[variable]
+        dim = next(d for d in da.dims if d != "time")
+        ax.plot(ds["time"].values, da.sel({dim: element}).values, label=lab)
+    dim = next(d for d in datasets[0][variable].dims if d != "time")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(_ylabel(variable))
+    ax.set_title(f"{variable.replace('_', ' ')}, {DIM_LABEL[str(dim)].split()[0]} {element}")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figure:
+    """The paper's Fig. 4–6 layout: max over time of the SD of (a) lateral and (b) vertical
+    span-midpoint acceleration, (c, d) car-body accelerations, (e) lateral wheel–rail force,
+    (f) offload factor, one curve per result."""
+    panels = [
+        "bridge_lateral_acceleration",
+        "bridge_vertical_acceleration",
+        "car_lateral_acceleration",
+        "car_vertical_acceleration",
+        "wheel_lateral_force",
+        "offload_factor",
+    ]
+    fig = Figure(figsize=(10, 10), layout="constrained")
+    axes = fig.subplots(3, 2)
+    for ax, v, letter in zip(axes.ravel(), panels, "abcdef", strict=True):
+        for ds, lab in zip(datasets, labels, strict=True):
+            if v not in ds or ds[v].size == 0:
+                continue
+            da = ds[v].max("time")
+            dim = da.dims[0]
+            ax.plot(ds[dim].values, da.values, marker="o", ms=3, label=lab)
+            ax.set_xlabel(DIM_LABEL[str(dim)])
+        ax.set_ylabel("max " + _ylabel(v))
+        ax.set_title(f"({letter}) {v.replace('_', ' ')}")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    return fig
+
+
+def save(fig: Figure, stem: Path) -> list[Path]:
+    """Write ``stem.png`` and ``stem.pdf``."""
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    for ext in ("png", "pdf"):
+        p = stem.with_suffix(f".{ext}")
+        fig.savefig(p, dpi=150)
+        out.append(p)
+    return out
+
+
+def plot_result(ds: xr.Dataset, out: Path, label: str = "") -> list[Path]:
+    """All standard figures of one result: SD curves of the most-loaded element of every
+    output, and the max-SD profiles."""
+    written: list[Path] = []
+    for v in SD_VARIABLES:
+        if v not in ds or ds[v].size == 0 or not np.any(ds[v].values > 0):
+            continue
+        da = ds[v]
+        dim = next(d for d in da.dims if d != "time")
+        element = int(da.max("time").idxmax(dim).values)
+        written += save(
+            sd_curves([ds], [label or ds.attrs.get("method", "")], v, element), out / f"{v}"
+        )
+    written += save(max_profiles([ds], [label or ds.attrs.get("method", "")]), out / "max_sd")
+    return written

@@ -1,0 +1,198 @@
+"""Deterministic time histories through the same engine (issue: train model, item 4).
+
+Given track-irregularity profiles along the track and ground-motion histories at the
+supports, return the time histories of every output of the result schema. Columns of the
+blocks are independent runs (e.g. Monte-Carlo samples); a single run has one column.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from vbipem.config import Case
+from vbipem.coupling.system import CoupledSystem, build_system
+from vbipem.response.outputs import OUTPUTS
+from vbipem.solvers.engine import Engine, time_grid
+from vbipem.solvers.excitation_blocks import COMPONENT_DOF
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class TrackProfiles:
+    """Irregularity profiles on a uniform grid along the track, read by every wheelset.
+
+    ``profiles[component] = (r, r_x, r_xx)``, each (n_x, m): the irregularity (m), its first
+    (–) and second (1/m) derivative in x at ``x`` (uniform grid, m). The wheelset l at
+    x_l(t) sees r(x_l(t)), ṙ = V r_x, r̈ = V² r_xx (Eq. 30); linear interpolation between grid
+    points (choose the grid step well below the shortest wavelength).
+    """
+
+    x: Array
+    profiles: dict[str, tuple[Array, Array, Array]]
+    speed: float
+    x_w0: Array
+    gauge: float
+    name: str = "track"
+    complex: bool = False
+
+    @property
+    def m(self) -> int:
+        first = next(iter(self.profiles.values()))[0]
+        return int(first.shape[1])
+
+    def wheel_inputs(self, t: float) -> tuple[Array, Array, Array]:
+        nw = self.x_w0.size
+        xs = self.x_w0 + self.speed * t
+        h = self.x[1] - self.x[0]
+        s = (xs - self.x[0]) / h
+        if np.any(s < 0) or np.any(s > self.x.size - 1):
+            raise ValueError(
+                f"irregularity profile covers x in [{self.x[0]}, {self.x[-1]}] m; a wheelset "
+                f"is at {xs.min():.3f}..{xs.max():.3f} m"
+            )
+        i = np.minimum(s.astype(int), self.x.size - 2)
+        f = (s - i)[:, None]
+        r = np.zeros((3 * nw, self.m))
+        rd = np.zeros_like(r)
+        rdd = np.zeros_like(r)
+        for comp, (p, px, pxx) in self.profiles.items():
+            dof, scale = COMPONENT_DOF[comp]
+            sc = 1.0 / self.gauge if scale is None else scale
+
+            def at(a: Array) -> Array:
+                return (1 - f) * a[i] + f * a[i + 1]
+
+            r[dof::3] += sc * at(p)
+            rd[dof::3] += sc * self.speed * at(px)
+            rdd[dof::3] += sc * self.speed**2 * at(pxx)
+        return r, rd, rdd
+
+
+@dataclass
+class GroundHistories:
+    """Support motions in the seismic direction on the analysis time grid.
+
+    ``disp, vel, acc``: (n_b, n_t, m) (m, m/s, m/s²) at t_k = k dt.
+    """
+
+    dt: float
+    disp: Array
+    vel: Array
+    acc: Array
+    name: str = "seismic"
+    complex: bool = False
+
+    @property
+    def m(self) -> int:
+        return int(self.acc.shape[2])
+
+    def ground_inputs(self, t: float) -> tuple[Array, Array, Array]:
+        k = round(t / self.dt)
+        return self.disp[:, k], self.vel[:, k], self.acc[:, k]
+
+
+@dataclass
+class SelfWeight:
+    """The train's weight as moving loads: the static contact forces on the rails.
+
+    The vehicle starts in static equilibrium on an undeformed rigid track; the rails feel
+    −Wᵀ F_static (Eq. 26 with F_w), so the outputs are the total (static + dynamic) motion.
+    """
+
+    loads: Array  # (3 N_w,)
+    name: str = "self_weight"
+    complex: bool = False
+    m: int = 1
+    _col: Array = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._col = np.asarray(self.loads, dtype=float).reshape(-1, 1)
+
+    def wheel_loads(self, t: float) -> Array:
+        return self._col
+
+
+def simulate(
+    case: Case,
+    track: TrackProfiles | None = None,
+    ground: GroundHistories | None = None,
+    self_weight: bool = False,
+    system: CoupledSystem | None = None,
+    times: Array | None = None,
+) -> xr.Dataset:
+    """Time histories of every output for given excitations (one column per run).
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables of the result schema with an extra ``run`` dimension, plus the modal
+        coordinates ``q`` (time, mode, run) — total response of all given excitations.
+    """
+    sys_ = system if system is not None else build_system(case, with_seismic=ground is not None)
+    tt = time_grid(sys_) if times is None else times
+    blocks: list[Any] = []
+    m = 1
+    for b in (track, ground):
+        if b is not None:
+            blocks.append(b)
+            m = b.m
+    if self_weight:
+        loads = np.asarray(sys_.train.F_static_w, dtype=float).reshape(-1)
+        sw = SelfWeight(loads)
+        if m > 1:
+            sw.m = m
+            sw._col = np.repeat(sw._col, m, axis=1)
+        blocks.append(sw)
+    merged = _Merged(blocks, m)
+    eng = Engine(sys_, [merged])
+    n_out = eng.layout.size
+    Y = np.zeros((tt.size, n_out, m))
+    Q = np.zeros((tt.size, sys_.n_q, m))
+
+    def reduce(k: int, y: Any) -> None:
+        Y[k] = y
+
+    def keep_q(k: int, x: Any, v: Any, a: Any) -> None:
+        Q[k] = x[sys_.n_v :]
+
+    eng.run(tt, reduce, state=keep_q)
+    data: dict[str, Any] = {}
+    for name, (dim, units, long) in OUTPUTS.items():
+        data[name] = (
+            ("time", dim, "run"),
+            Y[:, eng.layout.slices[name], :],
+            {"units": units, "long_name": long},
+        )
+    data["q"] = (("time", "mode", "run"), Q, {"units": "kg1/2 m", "long_name": "modal coordinate"})
+    return xr.Dataset(data, coords={"time": ("time", tt, {"units": "s"})})
+
+
+class _Merged:
+    """Several excitations acting together on the same columns (their sum)."""
+
+    def __init__(self, blocks: list[Any], m: int) -> None:
+        self.blocks = blocks
+        self.m = m
+        self.name = "+".join(b.name for b in blocks)
+        self.complex = False
+        if any(hasattr(b, "wheel_inputs") for b in blocks):
+            self.wheel_inputs = self._wheel
+        if any(hasattr(b, "ground_inputs") for b in blocks):
+            self.ground_inputs = self._ground
+        if any(hasattr(b, "wheel_loads") for b in blocks):
+            self.wheel_loads = self._loads
+
+    def _wheel(self, t: float) -> tuple[Array, Array, Array]:
+        return next(b for b in self.blocks if hasattr(b, "wheel_inputs")).wheel_inputs(t)
+
+    def _ground(self, t: float) -> tuple[Array, Array, Array]:
+        return next(b for b in self.blocks if hasattr(b, "ground_inputs")).ground_inputs(t)
+
+    def _loads(self, t: float) -> Array:
+        return next(b for b in self.blocks if hasattr(b, "wheel_loads")).wheel_loads(t)

@@ -1,0 +1,242 @@
+"""The shared engine: excitation blocks through the coupled system, outputs accumulated.
+
+PEM and MCM differ only by their blocks (pseudo-excitations vs samples) and by how the
+per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else — the operator of
+Eq. 32, the integrator, the output definitions — is this module.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vbipem.coupling.system import CoupledSystem
+from vbipem.excitation import modulation
+from vbipem.response.outputs import output_layout
+from vbipem.solvers.newmark import integrate
+
+log = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+
+
+class Block(Protocol):
+    """A set of integrator columns of one kind of excitation.
+
+    A block implements any of ``wheel_inputs(t)`` (effective irregularity r, ṙ, r̈ at the
+    wheelsets, each (3 N_w × m)), ``ground_inputs(t)`` (support motion u_g, u̇_g, ü_g in the
+    seismic direction, each (n_b × m)) and ``wheel_loads(t)`` (constant-in-frame contact
+    forces on the wheelsets, e.g. the static loads of the self-weight, (3 N_w × m)).
+    """
+
+    name: str
+
+    @property
+    def m(self) -> int: ...
+
+
+def time_grid(system: CoupledSystem) -> Array:
+    """t_k = k dt from 0 to the end of the analysis (INTERFACE.md ``analysis.t_end_s``)."""
+    case = system.case
+    dt = case.analysis.dt_s
+    if case.analysis.t_end_s is not None:
+        t_end = case.analysis.t_end_s
+    elif system.n_wheelsets:
+        x_last = float(system.train.x_w0.min())
+        t_end = (case.bridge.length_m - x_last) / system.speed + case.analysis.end_margin_s
+    else:
+        s = case.seismic
+        lag_last = (
+            0.0
+            if math.isinf(s.v_app_m_s)
+            else (system.structure.x_supports[-1] - system.structure.x_supports[0]) / s.v_app_m_s
+        )
+        t_end = s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + case.analysis.end_margin_s
+    n_steps = max(1, math.ceil(t_end / dt - 1e-9))
+    return np.asarray(np.arange(n_steps + 1) * dt, dtype=np.float64)
+
+
+class Engine:
+    """Drives blocks of columns through the coupled system and evaluates all outputs."""
+
+    def __init__(self, system: CoupledSystem, blocks: Sequence[Any]) -> None:
+        self.sys = system
+        self.blocks = list(blocks)
+        self.m = sum(b.m for b in self.blocks)
+        self.has_ground = any(hasattr(b, "ground_inputs") for b in self.blocks)
+        self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
+        self.complex = any(getattr(b, "complex", True) for b in self.blocks)
+        case = system.case
+        st = system.structure
+        phi = system.modes.phi
+        self.formulation = case.analysis.seismic_formulation
+        self.damping_term = case.analysis.seismic_damping_term
+        d = system.seismic_direction
+        nb = system.n_supports
+        self.ground_cols = np.arange(nb) * 3 + d
+        # output rows of the bridge, in modal and ground coordinates
+        rows_y = st.midspan_rows("y")
+        rows_z = st.midspan_rows("z")
+        self.Oy = np.asarray(rows_y @ phi)
+        self.Oz = np.asarray(rows_z @ phi)
+        if self.has_ground:
+            if self.formulation == "decomposition":
+                assert system.R is not None
+                Rg = system.R[:, self.ground_cols]
+                self.Rg = Rg
+                self.Oy_g = np.asarray(rows_y @ Rg)
+                self.Oz_g = np.asarray(rows_z @ Rg)
+                # inertial load −Φᵀ(M R + M_fg) ü_g (Eq. 40) and the damping twin (Eq. 39)
+                self.Lm = -np.asarray(phi.T @ (st.M @ Rg + st.M_fg[:, self.ground_cols]))
+                self.Lc = -np.asarray(phi.T @ (st.C @ Rg + st.C_fg[:, self.ground_cols]))
+            else:
+                self.Lk = -np.asarray(phi.T @ st.K_fg[:, self.ground_cols])
+                self.Lc = -np.asarray(phi.T @ st.C_fg[:, self.ground_cols])
+                self.Lm = -np.asarray(phi.T @ st.M_fg[:, self.ground_cols])
+        tr = system.train
+        self.body_y = np.asarray(tr.body_lateral_v_index, dtype=int)
+        self.body_z = np.asarray(tr.body_vertical_v_index, dtype=int)
+        self.layout = output_layout(
+            case.bridge.n_spans, len(tr.body_vertical_v_index), system.n_wheelsets
+        )
+        self._cache_k = -1
+        self._cache: dict[str, Any] = {}
+
+    # ---- per-step evaluation ---------------------------------------------------------------
+    def _inputs(self, k: int, t: float) -> dict[str, Any]:
+        if k == self._cache_k:
+            return self._cache
+        sys_ = self.sys
+        M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t)
+        nw3 = 3 * sys_.n_wheelsets
+        nb = sys_.n_supports
+        dtype = complex if self.complex else float
+        r = np.zeros((nw3, self.m), dtype)
+        rd = np.zeros_like(r)
+        rdd = np.zeros_like(r)
+        ug = np.zeros((nb, self.m), dtype)
+        ugd = np.zeros_like(ug)
+        ugdd = np.zeros_like(ug)
+        loads = np.zeros_like(r) if self.has_loads else None
+        col = 0
+        for b in self.blocks:
+            sl = slice(col, col + b.m)
+            if hasattr(b, "wheel_inputs"):
+                r[:, sl], rd[:, sl], rdd[:, sl] = b.wheel_inputs(t)
+            if hasattr(b, "ground_inputs"):
+                ug[:, sl], ugd[:, sl], ugdd[:, sl] = b.ground_inputs(t)
+            if loads is not None and hasattr(b, "wheel_loads"):
+                loads[:, sl] = b.wheel_loads(t)
+            col += b.m
+        fq = None
+        if self.has_ground:
+            if self.formulation == "decomposition":
+                Wg, Wgd, Wgdd = sys_.contact_rows(t, self.Rg)
+                r = r + Wg @ ug
+                rd = rd + Wgd @ ug + Wg @ ugd
+                rdd = rdd + Wgdd @ ug + 2.0 * (Wgd @ ugd) + Wg @ ugdd
+                fq = self.Lm @ ugdd
+                if self.damping_term:
+                    fq = fq + self.Lc @ ugd
+            else:
+                fq = self.Lk @ ug + self.Lc @ ugd + self.Lm @ ugdd
+        if loads is not None:
+            # moving loads: the rails feel −Wᵀ F (virtual work, Eq. 26)
+            fl = -(W.T @ loads)
+            fq = fl if fq is None else fq + fl
+        F = sys_.forcing_from(W, r, rd, rdd, fq)
+        self._cache_k = k
+        self._cache = dict(
+            M=M,
+            C=C,
+            K=K,
+            W=W,
+            Wd=Wd,
+            Wdd=Wdd,
+            F=F,
+            r=r,
+            rd=rd,
+            rdd=rdd,
+            ug=ug,
+            ugd=ugd,
+            ugdd=ugdd,
+            loads=loads,
+        )
+        return self._cache
+
+    def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any:
+        """All outputs (layout.size × m) at step k from the state blocks."""
+        c = self._inputs(k, t)
+        sys_ = self.sys
+        nv = sys_.n_v
+        q, qdd = x[nv:], a[nv:]
+        Y = np.zeros((self.layout.size, x.shape[1]), dtype=x.dtype)
+        L = self.layout.slices
+        dy, dz = self.Oy @ q, self.Oz @ q
+        ay, az = self.Oy @ qdd, self.Oz @ qdd
+        if self.has_ground and self.formulation == "decomposition":
+            dy = dy + self.Oy_g @ c["ug"]
+            dz = dz + self.Oz_g @ c["ug"]
+            ay = ay + self.Oy_g @ c["ugdd"]
+            az = az + self.Oz_g @ c["ugdd"]
+        Y[L["bridge_lateral_displacement"]] = dy
+        Y[L["bridge_vertical_displacement"]] = dz
+        Y[L["bridge_lateral_acceleration"]] = ay
+        Y[L["bridge_vertical_acceleration"]] = az
+        if sys_.n_wheelsets:
+            Y[L["car_lateral_acceleration"]] = a[self.body_y]
+            Y[L["car_vertical_acceleration"]] = a[self.body_z]
+            Fc = sys_.contact_force(c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"])
+            if c["loads"] is not None:
+                Fc = Fc + c["loads"]
+            fy, fz, mx = Fc[0::3], Fc[1::3], Fc[2::3]
+            Y[L["wheel_lateral_force"]] = fy
+            Y[L["wheel_vertical_force"]] = fz
+            Y[L["wheel_left_load"]] = 0.5 * fz + mx / sys_.gauge
+            Y[L["wheel_right_load"]] = 0.5 * fz - mx / sys_.gauge
+        return Y
+
+    # ---- run ------------------------------------------------------------------------------
+    def run(
+        self,
+        times: Array,
+        reduce: Callable[[int, Any], None],
+        progress: Callable[[int], None] | None = None,
+        state: Callable[[int, Any, Any, Any], None] | None = None,
+    ) -> None:
+        """Integrate over ``times`` (uniform, from 0) and call ``reduce(k, Y)`` every step.
+
+        ``state(k, x, v, a)``, if given, also receives the raw state blocks.
+        """
+        dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
+        n_steps = times.size - 1
+        engine = self
+
+        class _Step:
+            def matrices(self, k: int) -> tuple[Array, Array, Array]:
+                c = engine._inputs(k, k * dt)
+                return c["M"], c["C"], c["K"]
+
+            def forcing(self, k: int) -> Any:
+                return engine._inputs(k, k * dt)["F"]
+
+        def observe(k: int, x: Any, v: Any, a: Any) -> None:
+            reduce(k, self.outputs(k, k * dt, x, v, a))
+            if state is not None:
+                state(k, x, v, a)
+
+        constant = self.sys.n_wheelsets == 0
+        integrate(_Step(), n_steps, dt, observe, constant_operator=constant, progress=progress)
+
+
+def modulation_of(system: CoupledSystem, t: Array) -> Array:
+    """g(t − t0 − τ_j) at every support (n_t, n_b) — for plots and checks."""
+    s = system.case.seismic
+    x = system.structure.x_supports
+    lags = np.zeros_like(x) if math.isinf(s.v_app_m_s) else (x - x[0]) / s.v_app_m_s
+    return modulation(t[:, None] - s.start_s - lags[None, :], s.tb_s, s.tc_s, s.c)

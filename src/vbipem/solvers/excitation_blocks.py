@@ -1,0 +1,170 @@
+"""Right-hand-side blocks shared by PEM and MCM.
+
+A *block* is a set of columns of the integrator that belong to one random source. For PEM a
+column is one (frequency, pseudo-excitation vector) pair with its quadrature weight folded into
+the amplitude, so that the variance of any output is Σ_columns |ỹ|² (Eqs. 47, 52–54). For MCM a
+column is one sample. Each block returns, at time t, what the coupled system needs:
+
+- ``r, rd, rdd`` (3 N_w × m): the wheelset-level irregularity and its time derivatives
+  (track sources: Eqs. 49–51 with every wheelset's lag);
+- ``ug, ugd, ugdd`` (n_b × m): the support motions in the seismic direction (Eqs. 42–44).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vbipem.config import Case
+from vbipem.excitation import (
+    make_coherency_model,
+    modulation,
+    time_psd,
+)
+from vbipem.excitation.seismic import CloughPenzien
+from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
+
+Array = NDArray[np.float64]
+CArray = NDArray[np.complex128]
+
+#: wheelset DOF (y, z, φ) that each irregularity component drives, and its scale
+COMPONENT_DOF = {"alignment": (0, 1.0), "vertical": (1, 1.0), "cross_level": (2, None)}
+
+
+def frequency_grid(low: float, high: float, n: int, kind: str = "log") -> tuple[Array, Array]:
+    """Quadrature nodes and weights on [low, high] rad/s.
+
+    ``"log"``: midpoints of n equal intervals of ln ω (constant relative resolution Δω/ω,
+    matched to lightly damped resonances at any frequency); ``"uniform"``: midpoints of n
+    equal intervals of ω. Weights are the interval widths, so Σ w f(ω) ≈ ∫ f dω.
+    """
+    if kind == "uniform":
+        edges = np.linspace(low, high, n + 1)
+        return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
+    if kind == "log":
+        edges = np.geomspace(low, high, n + 1)
+        return np.sqrt(edges[1:] * edges[:-1]), np.diff(edges)
+    raise ValueError(f"unknown frequency grid {kind!r}; expected 'log' or 'uniform'")
+
+
+def seismic_spectrum(case: Case) -> CloughPenzien:
+    s = case.seismic
+    return CloughPenzien.from_intensity(
+        s.intensity,
+        gamma=s.peak_factor,
+        omega_g=s.omega_g_rad_s,
+        zeta_g=s.zeta_g,
+        omega_f=s.omega_f_rad_s,
+        zeta_f=s.zeta_f,
+    )
+
+
+def track_spectrum(case: Case) -> TrackSpectrum:
+    irr = case.track.irregularity
+    cls: Any = TRACK_SPECTRA[irr.spectrum]
+    spec: TrackSpectrum = cls(grade=irr.grade, k=irr.k)
+    return spec
+
+
+def track_band_rad_s(case: Case) -> tuple[float, float]:
+    """Time-domain band of the irregularity, ω = V Ω over the wavelength range, rad/s."""
+    lo, hi = band_from_wavelengths(*case.track.irregularity.wavelength_m)
+    v = case.train.speed_m_s
+    return lo * v, hi * v
+
+
+@dataclass
+class TrackPseudoBlock:
+    """PEM columns of one irregularity component (alignment, vertical or cross-level).
+
+    r̃_l(t) = √(S_t(ω) Δω) e^{iω(t − τ_l)} on the DOF the component drives (Eqs. 50–51),
+    τ_l = (x_1,0 − x_l,0)/V; ṙ = iω r̃, r̈ = −ω² r̃. S_t is the one-sided time-domain PSD
+    S(ω/V)/V (Eq. 19).
+    """
+
+    name: str
+    omega: Array
+    amp: Array  # √(S_t Δω), m (or rad for cross-level after /G)
+    dof: int
+    x_w0: Array
+    speed: float
+
+    @property
+    def m(self) -> int:
+        return int(self.omega.size)
+
+    def wheel_inputs(self, t: float) -> tuple[Any, Any, Any]:
+        nw = self.x_w0.size
+        tau = (self.x_w0[0] - self.x_w0) / self.speed if nw else self.x_w0
+        ph = np.exp(1j * self.omega[None, :] * (t - tau[:, None])) * self.amp[None, :]
+        r = np.zeros((3 * nw, self.m), dtype=complex)
+        r[self.dof :: 3] = ph
+        return r, 1j * self.omega * r, -(self.omega**2) * r
+
+
+def make_track_blocks(case: Case, x_w0: Array, n: int, kind: str = "log") -> list[TrackPseudoBlock]:
+    irr = case.track.irregularity
+    spec = track_spectrum(case)
+    v = case.train.speed_m_s
+    lo, hi = track_band_rad_s(case)
+    omega, w = frequency_grid(lo, hi, n, kind)
+    blocks = []
+    for comp in irr.components:
+        dof, scale = COMPONENT_DOF[comp]
+        s_t = time_psd(spec, comp, omega, v)
+        amp = np.sqrt(s_t * w)
+        if scale is None:  # cross-level is an elevation difference: roll = r_c / G
+            amp = amp / case.track.gauge_m
+        blocks.append(TrackPseudoBlock(f"track_{comp}", omega, amp, dof, np.asarray(x_w0), v))
+    return blocks
+
+
+@dataclass
+class SeismicPseudoBlock:
+    """PEM columns of the seismic source: ü̃_g,j = g(t − t0 − τ_j) P_j(ω) e^{iωt} (Eq. 42).
+
+    P (n_ω, n_b, n_vec) from the coherency model with the one-sided weighted PSD 2 S(ω) Δω, so
+    that Σ_columns |ỹ|² is the variance. Pseudo velocity and displacement divide by iω and
+    −ω² (Eqs. 43–44, slowly varying modulation).
+    """
+
+    name: str
+    omega: Array  # per column
+    p: CArray  # (n_b, m): P_j for every column
+    lags: Array  # (n_b,)
+    start: float
+    tb: float
+    tc: float
+    c: float
+
+    @property
+    def m(self) -> int:
+        return int(self.omega.size)
+
+    def ground_inputs(self, t: float) -> tuple[Any, Any, Any]:
+        g = modulation(t - self.start - self.lags, self.tb, self.tc, self.c)  # (n_b,)
+        acc = (g[:, None] * self.p) * np.exp(1j * self.omega * t)[None, :]
+        vel = acc / (1j * self.omega)
+        disp = -acc / self.omega**2
+        return disp, vel, acc
+
+
+def make_seismic_block(
+    case: Case, x_supports: Array, n: int, kind: str = "log"
+) -> SeismicPseudoBlock:
+    s = case.seismic
+    cp = seismic_spectrum(case)
+    omega, w = frequency_grid(s.band_rad_s[0], s.band_rad_s[1], n, kind)
+    one_sided = 2.0 * cp.psd(omega) * w  # two-sided S over ±ω folded onto ω > 0
+    model = make_coherency_model(s.coherency, v_app=s.v_app_m_s)
+    pv = model.pseudo_vectors(omega, x_supports, one_sided)  # (n_ω, n_b, n_vec)
+    n_om, n_b, n_vec = pv.shape
+    p = np.transpose(pv, (1, 0, 2)).reshape(n_b, n_om * n_vec)
+    om = np.repeat(omega, n_vec)
+    lags = model.lags(x_supports)
+    return SeismicPseudoBlock(
+        "seismic", om, np.ascontiguousarray(p), lags, s.start_s, s.tb_s, s.tc_s, s.c
+    )

@@ -1,0 +1,152 @@
+"""One time integrator for many right-hand sides at once.
+
+Newmark's method (average acceleration by default: γ = 1/2, β = 1/4, unconditionally stable,
+second order) for the linear time-varying system
+
+    M(t) ẍ + C(t) ẋ + K(t) x = F(t),      x, F of shape (n, m)
+
+where the m columns are independent right-hand sides (PEM frequencies × sources, or MCM
+samples) that share the operator. Each step factorises the effective matrix once and solves
+for the whole block (BLAS-3). Complex blocks are handled as real blocks of twice the width
+(the operator is real), so no complex matrix products are formed.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
+
+log = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+Block = NDArray[np.float64] | NDArray[np.complex128]
+
+
+class StepSystem(Protocol):
+    """What the integrator needs from a system at time step k (t_k = k·dt)."""
+
+    def matrices(self, k: int) -> tuple[Array, Array, Array]:
+        """Dense M, C, K at step k, each (n, n), real."""
+        ...
+
+    def forcing(self, k: int) -> Block:
+        """Right-hand sides F at step k, (n, m), real or complex."""
+        ...
+
+
+@dataclass(frozen=True)
+class NewmarkParams:
+    """Newmark parameters; the defaults are the average-acceleration rule."""
+
+    gamma: float = 0.5
+    beta: float = 0.25
+
+
+def _real(z: Block) -> Array:
+    """View a C-contiguous complex (n, m) block as a real (n, 2m) block (no copy)."""
+    if np.iscomplexobj(z):
+        return np.ascontiguousarray(z).view(np.float64)
+    return np.asarray(z, dtype=np.float64)
+
+
+def _back(z: Any, like_complex: bool) -> Block:
+    return z.view(np.complex128) if like_complex else z
+
+
+def integrate(
+    system: StepSystem,
+    n_steps: int,
+    dt: float,
+    observe: Callable[[int, Block, Block, Block], None],
+    params: NewmarkParams | None = None,
+    constant_operator: bool = False,
+    progress: Callable[[int], None] | None = None,
+) -> None:
+    """Advance all columns from rest (x = ẋ = 0 at t = 0) over ``n_steps`` steps.
+
+    Parameters
+    ----------
+    system
+        Provides ``matrices(k)`` and ``forcing(k)`` (see :class:`StepSystem`).
+    n_steps
+        Number of steps; states are reported at k = 0 … n_steps.
+    dt
+        Time step, s.
+    observe
+        Called as ``observe(k, x, v, a)`` after every step (and at k = 0) with the
+        displacement, velocity and acceleration blocks (n, m). The blocks are overwritten by
+        the next step: copy what must be kept.
+    params
+        Newmark γ, β (default average acceleration).
+    constant_operator
+        If true, ``matrices`` is called once and the effective matrix factorised once.
+    progress
+        Optional callback receiving the number of steps done.
+    """
+    f0 = system.forcing(0)
+    n, m = f0.shape
+    # BLAS threads only pay for large blocks; on small ones they spin (and collapse under load)
+    threads = 1 if n * n * m < BLAS_THREADS_MIN_WORK else None
+    with threadpool_limits(limits=threads, user_api="blas"):
+        _integrate(system, n_steps, dt, observe, params, constant_operator, progress)
+
+
+#: n² m above which multi-threaded BLAS is used in the step (measured on the 2-core machine)
+BLAS_THREADS_MIN_WORK = 2.0e7
+
+
+def _integrate(
+    system: StepSystem,
+    n_steps: int,
+    dt: float,
+    observe: Callable[[int, Block, Block, Block], None],
+    params: NewmarkParams | None,
+    constant_operator: bool,
+    progress: Callable[[int], None] | None,
+) -> None:
+    p = params or NewmarkParams()
+    g, b = p.gamma, p.beta
+    a0 = 1.0 / (b * dt * dt)
+    a1 = g / (b * dt)
+    a2 = 1.0 / (b * dt)
+    a3 = 1.0 / (2.0 * b) - 1.0
+    a4 = g / b - 1.0
+    a5 = dt * (g / (2.0 * b) - 1.0)
+    a6 = dt * (1.0 - g)
+    a7 = dt * g
+
+    mat, cmat, kmat = system.matrices(0)
+    f0 = system.forcing(0)
+    cplx = bool(np.iscomplexobj(f0))
+    n, m = f0.shape
+    x = np.zeros((n, 2 * m if cplx else m))
+    v = np.zeros_like(x)
+    acc = np.linalg.solve(mat, _real(f0)) if np.any(f0) else np.zeros_like(x)
+    observe(0, _back(x, cplx), _back(v, cplx), _back(acc, cplx))
+
+    lu = None
+    if constant_operator:
+        lu = sla.lu_factor(kmat + a0 * mat + a1 * cmat, check_finite=False)
+    for k in range(1, n_steps + 1):
+        if not constant_operator:
+            mat, cmat, kmat = system.matrices(k)
+            lu = sla.lu_factor(kmat + a0 * mat + a1 * cmat, check_finite=False)
+        assert lu is not None
+        rhs = _real(system.forcing(k)).copy()
+        rhs += mat @ (a0 * x + a2 * v + a3 * acc)
+        rhs += cmat @ (a1 * x + a4 * v + a5 * acc)
+        x_new = np.ascontiguousarray(sla.lu_solve(lu, rhs, check_finite=False))
+        acc_new = a0 * (x_new - x) - a2 * v - a3 * acc
+        v += a6 * acc + a7 * acc_new
+        x = x_new
+        acc = acc_new
+        observe(k, _back(x, cplx), _back(v, cplx), _back(acc, cplx))
+        if progress is not None:
+            progress(k)

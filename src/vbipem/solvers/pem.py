@@ -1,0 +1,107 @@
+"""Pseudo-excitation method (paper §3, Eqs. 33–61).
+
+All frequencies of all sources advance together as the columns of one block through the
+integrator; after every step the variance of each output is accumulated per source as
+Σ_columns |ỹ|² (the quadrature weights are folded into the pseudo-excitation amplitudes), with
+the spectral moments λ0, λ1, λ2 (weights 1, ω, ω²). Nothing is stored per (ω, t, DOF).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time as _time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from vbipem.config import Case
+from vbipem.coupling.system import CoupledSystem, build_system
+from vbipem.solvers.engine import Engine, time_grid
+from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
+from vbipem.solvers.results import build_dataset
+
+log = logging.getLogger(__name__)
+
+
+def pem_blocks(case: Case, system: CoupledSystem) -> tuple[list[Any], list[Any]]:
+    """The track (wheel) and seismic (ground) pseudo-excitation blocks of a case."""
+    nf = case.analysis.n_frequencies
+    wheel: list[Any] = []
+    ground: list[Any] = []
+    if "track" in case.analysis.sources and system.n_wheelsets:
+        wheel = list(make_track_blocks(case, system.train.x_w0, nf))
+    if "seismic" in case.analysis.sources and case.seismic.intensity != "0":
+        ground = [make_seismic_block(case, system.structure.x_supports, nf)]
+    return wheel, ground
+
+
+def run_pem(
+    case: Case,
+    system: CoupledSystem | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> xr.Dataset:
+    """Time-dependent standard deviations of every output by PEM.
+
+    Parameters
+    ----------
+    case
+        The case (``analysis.sources`` chooses the random sources).
+    system
+        A prebuilt coupled system of the same case (optional, saves the modal analysis).
+    progress
+        Optional ``progress(done, total)`` callback over time steps.
+
+    Returns
+    -------
+    xarray.Dataset
+        INTERFACE.md schema: SDs (time × span/car/wheelset), plus per-source spectral moments.
+    """
+    t0 = _time.perf_counter()
+    sys_ = dataclasses.replace(system, case=case) if system is not None else build_system(case)
+    t_build = _time.perf_counter() - t0
+    wheel, ground = pem_blocks(case, sys_)
+    blocks = [*wheel, *ground]
+    times = time_grid(sys_)
+    names = [b.name for b in blocks]
+    n_out = 0
+    eng: Engine | None = None
+    if blocks:
+        eng = Engine(sys_, blocks)
+        n_out = eng.layout.size
+    lam = np.zeros((3, len(blocks), times.size, n_out))
+    if eng is not None:
+        # column → source indicator, weighted by ω^0, ω^1, ω^2
+        om = np.concatenate([b.omega for b in blocks])
+        src = np.concatenate([np.full(b.m, i) for i, b in enumerate(blocks)])
+        ind = np.zeros((om.size, len(blocks)))
+        ind[np.arange(om.size), src] = 1.0
+        weights = np.stack([ind, ind * om[:, None], ind * (om**2)[:, None]])  # (3, m, n_src)
+
+        def reduce(k: int, Y: Any) -> None:
+            p = (Y.real**2 + Y.imag**2) if np.iscomplexobj(Y) else Y**2
+            lam[:, :, k, :] = np.einsum("om,cms->cso", p, weights)
+
+        total = times.size - 1
+        cb = (lambda k: progress(k, total)) if progress is not None else None
+        log.info("PEM: %d columns (%s), %d steps", eng.m, ", ".join(names), total)
+        eng.run(times, reduce, progress=cb)
+    wall = _time.perf_counter() - t0
+    return build_dataset(
+        case,
+        sys_,
+        times,
+        names,
+        lam[0],
+        lam,
+        method="pem",
+        extra_attrs={
+            "n_frequencies": case.analysis.n_frequencies,
+            "n_columns": int(eng.m if eng else 0),
+            "wall_time_s": wall,
+            "build_time_s": t_build,
+        },
+        layout=eng.layout if eng is not None else None,
+    )

@@ -1,0 +1,13 @@
+"""Railway vehicle model (paper §2.3, Eq. 24, Table 2): rigid bodies on suspension springs.
+
+- :mod:`vbipem.vehicle.rigid`: generic rigid bodies, spring–dashpot elements, assembly.
+- :mod:`vbipem.vehicle.car`: one 27-DOF car (:func:`build_car`).
+- :mod:`vbipem.vehicle.train`: the train of a case, block-diagonal (:func:`build_train`).
+"""
+
+from __future__ import annotations
+
+from vbipem.vehicle.car import CarModel, WheelLoads, build_car
+from vbipem.vehicle.train import TrainModel, build_train
+
+__all__ = ["CarModel", "TrainModel", "WheelLoads", "build_car", "build_train"]

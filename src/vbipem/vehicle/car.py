@@ -1,0 +1,448 @@
+"""One railway car: car body, two bogies, four wheelsets (27 DOFs; paper §2.3, Eq. 24, Table 2).
+
+The matrices are assembled by :mod:`vbipem.vehicle.rigid` from the suspension elements and
+their attachment geometry (conventions.md "Vehicle"), never typed in.
+
+Geometry (car frame, origin at the car centre on the level of the wheelset centres;
+x forward, y to the left, z up):
+
+=========================  ===================================================
+body                       CG at (0, 0, h3 + h2 + h1)
+bogie 1 (front), 2 (rear)  CG at (±s, 0, h3)
+wheelsets 1..4             centres at (s + d, s − d, −s + d, −s − d; 0; 0)
+secondary springs          per bogie and side: at (±s, ±b, h3 + h2), vertical and
+                           lateral, each k₂ᵛ/c₂ᵛ resp. k₂ʰ/c₂ʰ (4 per car body)
+primary springs            per axle box: at (x_wheelset, ±a, 0), vertical and lateral,
+                           each k₁ᵛ/c₁ᵛ resp. k₁ʰ/c₁ʰ (4 per bogie)
+=========================  ===================================================
+
+DOF order (27): ``[body (y, z, roll, pitch, yaw), bogie 1 (5), bogie 2 (5), wheelset 1..4
+(y, z, roll each)]``; the v partition is the first 15, the w partition the last 12.
+Units: m and rad; forces N, moments N m.
+
+Kinematics with these springs (no longitudinal elements in Table 2): with the wheelsets free
+and no ground, K has a 9-dimensional null space, not 5. Besides the five rigid motions of the
+whole car (lateral, vertical, roll, pitch, yaw), each bogie can pitch and yaw together with
+its two wheelsets (a rigid motion of the bogie–wheelset sub-assembly) against the car body
+without straining any spring: the secondary springs sit at the bogie centre (no moment arm in
+pitch or yaw) and act only vertically and laterally. With the wheelsets held (perfect contact)
+these mechanisms are restrained by the primary springs and :math:`K_{vv}` is positive
+definite.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from vbipem.config import G_ACC, VehicleParams
+from vbipem.vehicle.rigid import Assembly, RigidBody, SpringDamper
+
+__all__ = [
+    "BODY_DOFS",
+    "BOGIE_DOFS",
+    "CAR_BODY_NAMES",
+    "N_CAR_DOF",
+    "N_V",
+    "N_W",
+    "WHEELSET_DOFS",
+    "CarModel",
+    "WheelLoads",
+    "build_car",
+    "car_assembly",
+    "wheel_loads",
+]
+
+logger = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+BODY_5: tuple[str, ...] = ("y", "z", "roll", "pitch", "yaw")
+WHEELSET_3: tuple[str, ...] = ("y", "z", "roll")
+
+N_V = 15
+"""Car-body and bogie DOFs per car (partition v)."""
+N_W = 12
+"""Wheelset DOFs per car (partition w)."""
+N_CAR_DOF = N_V + N_W
+"""DOFs per car (27)."""
+
+CAR_BODY_NAMES: tuple[str, ...] = (
+    "body",
+    "bogie1",
+    "bogie2",
+    "wheelset1",
+    "wheelset2",
+    "wheelset3",
+    "wheelset4",
+)
+"""Body names in DOF order; DOF labels are ``"{name}.{dof}"``."""
+
+BODY_DOFS: IntArray = np.arange(0, 5, dtype=np.intp)
+"""Indices (in the 27 and in the v numbering) of the car body's y, z, roll, pitch, yaw."""
+BOGIE_DOFS: IntArray = np.arange(5, 15, dtype=np.intp).reshape(2, 5)
+"""Indices (27 and v numbering) of the bogies' DOFs, shape (2, 5): front, rear."""
+WHEELSET_DOFS: IntArray = np.arange(0, 12, dtype=np.intp).reshape(4, 3)
+"""Indices in the w numbering of each wheelset's y, z, roll, shape (4, 3), front first
+(add :data:`N_V` for the 27 numbering)."""
+
+
+@dataclass(frozen=True)
+class WheelLoads:
+    """Static vertical wheel loads of a car's (or train's) wheelsets, N (positive = pressing
+    the wheel onto the rail, i.e. upward on the wheel).
+
+    Attributes
+    ----------
+    P_L, P_R : ndarray, shape (n_wheelsets,)
+        Left (y = +G/2) and right (y = −G/2) wheel, P = F_z/2 ± M_x/G, N.
+    P_bar : ndarray, shape (n_wheelsets,)
+        Mean static wheel load of the wheelset, (P_L + P_R)/2 = F_z/2, N (Eq. 55's P̄).
+    """
+
+    P_L: FloatArray
+    P_R: FloatArray
+    P_bar: FloatArray
+
+
+def wheel_loads(F_z: FloatArray, M_x: FloatArray, gauge_m: float) -> WheelLoads:
+    """Per-wheel loads from a wheelset's vertical force and roll moment (conventions.md).
+
+    Parameters
+    ----------
+    F_z : ndarray, shape (n,)
+        Vertical contact force on each wheelset, upward positive, N.
+    M_x : ndarray, shape (n,)
+        Contact roll moment on each wheelset about x (right-handed), N m.
+    gauge_m : float
+        Distance G between the two contact points, m (contact at y = ±G/2).
+
+    Returns
+    -------
+    WheelLoads
+        ``P_L = F_z/2 + M_x/G``, ``P_R = F_z/2 − M_x/G``, ``P_bar = F_z/2``, N.
+    """
+    if not gauge_m > 0:
+        raise ValueError(f"gauge_m must be > 0, got {gauge_m}")
+    fz = np.asarray(F_z, dtype=float)
+    mx = np.asarray(M_x, dtype=float)
+    return WheelLoads(P_L=fz / 2 + mx / gauge_m, P_R=fz / 2 - mx / gauge_m, P_bar=fz / 2)
+
+
+@dataclass(frozen=True, eq=False)
+class CarModel:
+    """Linear model of one car (27 DOFs; Eq. 24). Arrays are read-only.
+
+    Attributes
+    ----------
+    params : VehicleParams
+        The car type it was built from (Table 2).
+    assembly : Assembly
+        The rigid bodies and suspension elements (for inspection and rigid motions).
+    labels : tuple of str
+        The 27 DOF labels, e.g. ``"body.y"``, ``"bogie1.pitch"``, ``"wheelset4.roll"``.
+    M : ndarray, shape (27, 27)
+        Diagonal mass matrix, kg and kg m².
+    K : ndarray, shape (27, 27)
+        Symmetric stiffness matrix, N/m, N/rad, N m/rad.
+    C : ndarray, shape (27, 27)
+        Symmetric damping matrix (same units per s).
+    wheelset_offsets_m : ndarray, shape (4,)
+        x of the wheelsets relative to the car centre, front first: (s+d, s−d, −s+d, −s−d), m.
+    F_g : ndarray, shape (27,)
+        Weights as generalised forces: −m·g on every z DOF, N (g = ``G_ACC``).
+    u_static_v : ndarray, shape (15,)
+        Static deflection of body and bogies under gravity with the wheelsets held, m, rad.
+    F_static_w : ndarray, shape (12,)
+        Static contact force of the rails on each wheelset (y: N, z: N upward, roll: N m)
+        with the wheelsets held: ``K_wv u_static_v − F_g_w``; the z entries sum to the weight.
+    """
+
+    params: VehicleParams
+    assembly: Assembly
+    labels: tuple[str, ...]
+    M: FloatArray
+    K: FloatArray
+    C: FloatArray
+    wheelset_offsets_m: FloatArray
+    F_g: FloatArray
+    u_static_v: FloatArray
+    F_static_w: FloatArray
+
+    # ---- partition (Eq. 24) ----------------------------------------------------------------
+    @property
+    def M_v(self) -> FloatArray:
+        """Mass of body and bogies, (15, 15)."""
+        return self.M[:N_V, :N_V]
+
+    @property
+    def M_w(self) -> FloatArray:
+        """Mass of the wheelsets, (12, 12)."""
+        return self.M[N_V:, N_V:]
+
+    @property
+    def K_vv(self) -> FloatArray:
+        """Stiffness, body/bogie rows and columns, (15, 15)."""
+        return self.K[:N_V, :N_V]
+
+    @property
+    def K_vw(self) -> FloatArray:
+        """Stiffness, body/bogie rows, wheelset columns, (15, 12)."""
+        return self.K[:N_V, N_V:]
+
+    @property
+    def K_wv(self) -> FloatArray:
+        """Stiffness, wheelset rows, body/bogie columns, (12, 15) (= K_vwᵀ)."""
+        return self.K[N_V:, :N_V]
+
+    @property
+    def K_ww(self) -> FloatArray:
+        """Stiffness, wheelset rows and columns, (12, 12)."""
+        return self.K[N_V:, N_V:]
+
+    @property
+    def C_vv(self) -> FloatArray:
+        """Damping, body/bogie block, (15, 15)."""
+        return self.C[:N_V, :N_V]
+
+    @property
+    def C_vw(self) -> FloatArray:
+        """Damping, body/bogie rows, wheelset columns, (15, 12)."""
+        return self.C[:N_V, N_V:]
+
+    @property
+    def C_wv(self) -> FloatArray:
+        """Damping, wheelset rows, body/bogie columns, (12, 15)."""
+        return self.C[N_V:, :N_V]
+
+    @property
+    def C_ww(self) -> FloatArray:
+        """Damping, wheelset block, (12, 12)."""
+        return self.C[N_V:, N_V:]
+
+    @property
+    def F_g_v(self) -> FloatArray:
+        """Gravity forces on body and bogie DOFs, (15,), N."""
+        return self.F_g[:N_V]
+
+    @property
+    def F_g_w(self) -> FloatArray:
+        """Gravity forces on wheelset DOFs, (12,), N."""
+        return self.F_g[N_V:]
+
+    @property
+    def v_labels(self) -> tuple[str, ...]:
+        """Labels of the 15 v DOFs."""
+        return self.labels[:N_V]
+
+    @property
+    def w_labels(self) -> tuple[str, ...]:
+        """Labels of the 12 w DOFs."""
+        return self.labels[N_V:]
+
+    @property
+    def wheelset_masses_kg(self) -> FloatArray:
+        """Mass of each wheelset, (4,), kg."""
+        return np.full(4, self.params.wheelset_mass_kg)
+
+    @property
+    def weight_n(self) -> float:
+        """Weight of the whole car, N."""
+        return self.params.total_mass_kg * G_ACC
+
+    # ---- static contact ----------------------------------------------------------------------
+    @property
+    def F_z(self) -> FloatArray:
+        """Static vertical contact force on each wheelset, upward positive, (4,), N."""
+        return self.F_static_w.reshape(4, 3)[:, 1].copy()
+
+    @property
+    def M_x(self) -> FloatArray:
+        """Static contact roll moment on each wheelset (about +x), (4,), N m."""
+        return self.F_static_w.reshape(4, 3)[:, 2].copy()
+
+    def wheel_loads(self, gauge_m: float) -> WheelLoads:
+        """Static wheel loads of the four wheelsets for gauge ``gauge_m`` (m), N."""
+        return wheel_loads(self.F_z, self.M_x, gauge_m)
+
+    # ---- free vibration ----------------------------------------------------------------------
+    def natural_frequencies_hz(self) -> tuple[FloatArray, FloatArray]:
+        """Undamped natural frequencies and modes of body + bogies with the wheelsets held.
+
+        Returns
+        -------
+        f : ndarray, shape (15,)
+            Natural frequencies in ascending order, Hz.
+        modes : ndarray, shape (15, 15)
+            Mass-normalised mode shapes as columns (v DOF order).
+        """
+        lam, modes = scipy.linalg.eigh(self.K_vv, self.M_v)
+        return np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi), modes
+
+    def mode_names(self) -> tuple[str, ...]:
+        """For each mode of :meth:`natural_frequencies_hz`, the v DOF label holding the largest
+        share of its kinetic energy (a quick identification, e.g. ``"body.z"`` = bounce)."""
+        _, modes = self.natural_frequencies_hz()
+        energy = np.diag(self.M_v)[:, None] * modes**2
+        return tuple(self.v_labels[i] for i in np.argmax(energy, axis=0))
+
+
+def car_assembly(params: VehicleParams) -> Assembly:
+    """Bodies and suspension elements of one car (geometry in the module docstring).
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Table 2 values of the car type (SI, per spring).
+
+    Returns
+    -------
+    Assembly
+        Seven bodies in :data:`CAR_BODY_NAMES` order and 24 spring–dashpot elements
+        (8 secondary, 16 primary).
+    """
+    p = params
+    s, d = p.half_bogie_spacing_m, p.half_wheelbase_m
+    a, b = p.primary_half_span_m, p.secondary_half_span_m
+    z_bogie = p.bogie_cg_above_wheelset_m
+    z_sec = z_bogie + p.secondary_above_bogie_cg_m
+    z_body = z_sec + p.body_cg_above_secondary_m
+    x_bogie = (s, -s)
+    x_ws = np.array([s + d, s - d, -s + d, -s - d])
+
+    bodies = [
+        RigidBody(
+            "body",
+            p.body_mass_kg,
+            (p.body_roll_inertia_kg_m2, p.body_pitch_inertia_kg_m2, p.body_yaw_inertia_kg_m2),
+            np.array([0.0, 0.0, z_body]),
+            BODY_5,
+        ),
+        *(
+            RigidBody(
+                f"bogie{j + 1}",
+                p.bogie_mass_kg,
+                (
+                    p.bogie_roll_inertia_kg_m2,
+                    p.bogie_pitch_inertia_kg_m2,
+                    p.bogie_yaw_inertia_kg_m2,
+                ),
+                np.array([x_bogie[j], 0.0, z_bogie]),
+                BODY_5,
+            )
+            for j in range(2)
+        ),
+        *(
+            # wheelset pitch/yaw inertia is irrelevant: those DOFs are not modelled
+            RigidBody(
+                f"wheelset{i + 1}",
+                p.wheelset_mass_kg,
+                (p.wheelset_roll_inertia_kg_m2, 0.0, 0.0),
+                np.array([x_ws[i], 0.0, 0.0]),
+                WHEELSET_3,
+            )
+            for i in range(4)
+        ),
+    ]
+    ey, ez = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    sides = ((1.0, "L"), (-1.0, "R"))
+    elements: list[SpringDamper] = []
+    for j in range(2):
+        for sign, side in sides:
+            pt = np.array([x_bogie[j], sign * b, z_sec])
+            tag = f"secondary{j + 1}{side}"
+            elements += [
+                SpringDamper(
+                    f"{tag}.z",
+                    "body",
+                    pt,
+                    f"bogie{j + 1}",
+                    pt,
+                    ez,
+                    p.secondary_vertical_stiffness_n_m,
+                    p.secondary_vertical_damping_ns_m,
+                ),
+                SpringDamper(
+                    f"{tag}.y",
+                    "body",
+                    pt,
+                    f"bogie{j + 1}",
+                    pt,
+                    ey,
+                    p.secondary_lateral_stiffness_n_m,
+                    p.secondary_lateral_damping_ns_m,
+                ),
+            ]
+    for i in range(4):
+        for sign, side in sides:
+            pt = np.array([x_ws[i], sign * a, 0.0])
+            tag = f"primary{i + 1}{side}"
+            bogie = f"bogie{i // 2 + 1}"
+            elements += [
+                SpringDamper(
+                    f"{tag}.z",
+                    bogie,
+                    pt,
+                    f"wheelset{i + 1}",
+                    pt,
+                    ez,
+                    p.primary_vertical_stiffness_n_m,
+                    p.primary_vertical_damping_ns_m,
+                ),
+                SpringDamper(
+                    f"{tag}.y",
+                    bogie,
+                    pt,
+                    f"wheelset{i + 1}",
+                    pt,
+                    ey,
+                    p.primary_lateral_stiffness_n_m,
+                    p.primary_lateral_damping_ns_m,
+                ),
+            ]
+    return Assembly(bodies, elements)
+
+
+def build_car(params: VehicleParams) -> CarModel:
+    """Assemble the 27-DOF model of one car and its static state on a rigid, perfect track.
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Table 2 values of the car type (SI, per spring; conventions.md "Vehicle").
+
+    Returns
+    -------
+    CarModel
+        M, K, C (27 × 27), gravity loads, and the static contact forces with the wheelsets held
+        (u_w = 0): body/bogie deflection ``u_static_v = K_vv⁻¹ F_g_v`` and, from the wheelset
+        rows of Eq. 24, ``F_static_w = K_wv u_static_v − F_g_w``.
+    """
+    asm = car_assembly(params)
+    labels = asm.labels
+    M = asm.mass_matrix()
+    K = asm.stiffness_matrix()
+    C = asm.damping_matrix()
+    F_g = asm.gravity_vector(G_ACC)
+
+    K_vv = K[:N_V, :N_V]
+    u_static_v = scipy.linalg.solve(K_vv, F_g[:N_V], assume_a="pos")
+    F_static_w = K[N_V:, :N_V] @ u_static_v - F_g[N_V:]
+
+    s, d = params.half_bogie_spacing_m, params.half_wheelbase_m
+    offsets = np.array([s + d, s - d, -s + d, -s - d])
+    arrays = (M, K, C, offsets, F_g, u_static_v, F_static_w)
+    for arr in arrays:
+        arr.setflags(write=False)
+    logger.debug(
+        "car built: %d DOFs, %d elements, static wheelset loads %s N",
+        len(labels),
+        len(asm.elements),
+        np.array2string(F_static_w[1::3], precision=1),
+    )
+    return CarModel(params, asm, labels, *arrays)

@@ -1,0 +1,26 @@
+"""Shared fixtures: reduced cases that keep the default suite fast."""
+
+from __future__ import annotations
+
+import pytest
+
+from vbipem.config import load_case
+
+
+@pytest.fixture(scope="session")
+def paper_case():
+    return load_case("paper")
+
+
+@pytest.fixture(scope="session")
+def small_case(paper_case):
+    """Two spans, one motor car, few modes and frequencies: the reduced coupled case."""
+    return paper_case.with_overrides(
+        {
+            "bridge.n_spans": 2,
+            "train.cars": ["motor"],
+            "analysis.n_modes": 60,
+            "analysis.n_frequencies": 24,
+            "analysis.dt_s": 0.005,
+        }
+    )
