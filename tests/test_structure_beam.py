@@ -142,8 +142,9 @@ def test_simply_supported_midspan_deflection(n_el: int) -> None:
     PL³/(48EI) (Timoshenko & Gere, Table G-2, case 4); Hermite elements are nodally exact."""
     L = 24.0
     nodes = np.column_stack([np.linspace(0, L, n_el + 1), np.zeros(n_el + 1), np.zeros(n_el + 1)])
-    el = BeamElements.create(nodes[:-1], nodes[1:], (0, 1, 0), E=E, G=G, A=A, Iy=IY, Iz=IZ, J=J,
-                             rho=RHO)
+    el = BeamElements.create(
+        nodes[:-1], nodes[1:], (0, 1, 0), E=E, G=G, A=A, Iy=IY, Iz=IZ, J=J, rho=RHO
+    )
     dofs = (6 * np.arange(n_el)[:, None] + np.arange(12)[None, :]).astype(np.int64)
     K = assemble(el.stiffness(), dofs, 6 * (n_el + 1)).tolil()
     fixed = [0, 1, 2, 3, 6 * n_el + 1, 6 * n_el + 2]  # pin + roller, torsion held at one end
@@ -162,8 +163,9 @@ def test_simply_supported_midspan_deflection(n_el: int) -> None:
 def test_stack_functions_agree_with_dataclass() -> None:
     """The free functions and the BeamElements methods are one implementation."""
     el = _random_elements(np.random.default_rng(4), 5)
-    k = to_global(beam_local_stiffness(el.length, el.E, el.G, el.A, el.Iy, el.Iz, el.J),
-                  el.rotation())
+    k = to_global(
+        beam_local_stiffness(el.length, el.E, el.G, el.A, el.Iy, el.Iz, el.J), el.rotation()
+    )
     np.testing.assert_array_equal(k, el.stiffness())
     m = beam_local_mass(el.length, el.rho, el.A, el.Ip)
     np.testing.assert_array_equal(m, el.mass_local())
@@ -220,7 +222,7 @@ def test_locate_rejects_positions_outside() -> None:
     np.testing.assert_array_equal(e, [0, 1, 1, 1])
     np.testing.assert_allclose(xi, [0, 0, 2 / 3, 1])
     np.testing.assert_allclose(le, [1, 1.5, 1.5, 1.5])
-    with pytest.raises(ValueError, match="2.6"):
+    with pytest.raises(ValueError, match=r"2\.6"):
         locate(nodes, [1.0, 2.6])
     with pytest.raises(ValueError, match="nan"):
         locate(nodes, [np.nan])

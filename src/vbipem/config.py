@@ -266,6 +266,7 @@ class AnalysisParams(_Model):
     end_margin_s: NonNegFloat = 0.0
     seismic_formulation: Literal["decomposition", "absolute"] = "decomposition"
     seismic_damping_term: bool = False
+    contact: Literal["perfect", "static_correction"] = "perfect"
     samples: Annotated[int, Field(ge=2)] = 1000
     seed: Annotated[int, Field(ge=0)] = 1
 

@@ -32,7 +32,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.structure import Modes, Structure, build_structure, modal_basis
+from vbipem.solvers.linalg import rmatmul
+from vbipem.structure import Modes, Structure, build_structure, modal_basis, residual_flexibility
 from vbipem.structure import quasi_static_influence as _qsi
 from vbipem.vehicle import TrainModel, build_train
 
@@ -76,10 +77,18 @@ class CoupledSystem:
     # quasi-static influence (n_free × n_ground) or None when no seismic source
     R: Array | None = None
     seismic_direction: int = 1
+    #: "perfect" (Eq. 30–32, wheelsets eliminated) or "static_correction" (wheelsets kept as
+    #: DOFs on the rail's residual static flexibility, decisions.md)
+    contact: str = "perfect"
+    #: residual contact flexibility F_res tabulated along the track (static correction)
+    fres_x: Array | None = None
+    fres: Array | None = None
     _gamma: Array = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
+        if self.contact not in ("perfect", "static_correction"):
+            raise ValueError(f"unknown contact model {self.contact!r}")
 
     # ---- sizes ------------------------------------------------------------------------------
     @property
@@ -91,8 +100,59 @@ class CoupledSystem:
         return int(self.modes.phi.shape[1])
 
     @property
+    def n_w(self) -> int:
+        """Wheelset DOFs that are unknowns (0 under perfect contact)."""
+        return 3 * self.n_wheelsets if self.contact == "static_correction" else 0
+
+    @property
+    def q_offset(self) -> int:
+        """Index of the first modal coordinate in X."""
+        return self.n_v + self.n_w
+
+    @property
     def n(self) -> int:
-        return self.n_v + self.n_q
+        return self.n_v + self.n_w + self.n_q
+
+    def residual_damping(self, kres: Array) -> Array:
+        """C_res = D K_res D with D² = diag(η_y, η_z, η_z) per wheelset, η = ½ c_f/k_f.
+
+        The residual (local) rail deflection under a wheel stores about half its energy in the
+        fasteners (beam on elastic foundation under a point load: bending and foundation
+        energies are equal), so its damping is taken stiffness-proportional with half the
+        fasteners' ratio c_f/k_f in each direction (decisions.md D-18).
+        """
+        tk = self.case.track
+        eta_y = 0.5 * tk.fastener_lateral_damping_ns_m / tk.fastener_lateral_stiffness_n_m
+        eta_z = 0.5 * tk.fastener_vertical_damping_ns_m / tk.fastener_vertical_stiffness_n_m
+        d = np.sqrt(np.tile([eta_y, eta_z, eta_z], kres.shape[0] // 3))
+        return np.asarray(d[:, None] * kres * d[None, :])
+
+    def residual_stiffness(self, t: float) -> Array:
+        """K_res = (Γ F_res Γᵀ)⁻¹ per wheelset at time t, block-diagonal (3 N_w × 3 N_w).
+
+        F_res(x) (4 × 4 at the contact points y_L, z_L, y_R, z_R) is the static flexibility of
+        the rail under the wheel that the retained modes miss (structure.residual_flexibility),
+        interpolated linearly from a table along the track.
+        """
+        assert self.fres is not None and self.fres_x is not None
+        x = self.wheel_positions(t)
+        h = self.fres_x[1] - self.fres_x[0]
+        s = np.clip((x - self.fres_x[0]) / h, 0, self.fres_x.size - 1.000001)
+        i = s.astype(int)
+        f = (s - i)[:, None, None]
+        F = (1 - f) * self.fres[i] + f * self.fres[i + 1]  # (nw, 4, 4)
+        g = self._gamma
+        flex = np.einsum("dc,lce,fe->ldf", g, F, g)  # (nw, 3, 3)
+        # with (nearly) all modes kept the residual vanishes: cap K_res at 10⁴ fastener
+        # stiffnesses so that the limit is a stiff, not a singular, contact
+        floor = 1e-4 / self.case.track.fastener_vertical_stiffness_n_m
+        kres = np.linalg.inv(flex + floor * np.eye(3))
+        nw = x.size
+        out = np.zeros((3 * nw, 3 * nw))
+        for j in range(3):
+            for k in range(3):
+                out[np.arange(nw) * 3 + j, np.arange(nw) * 3 + k] = kres[:, j, k]
+        return out
 
     @property
     def n_wheelsets(self) -> int:
@@ -130,10 +190,15 @@ class CoupledSystem:
 
     # ---- operator ---------------------------------------------------------------------------
     def matrices_at(self, t: float) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
-        """Dense M, C, K (n × n) of Eq. 32 at time t, and (W, Ẇ, Ẅ)."""
+        """Dense M, C, K (n × n) of the coupled system at time t, and (W, Ẇ, Ẅ).
+
+        Perfect contact: Eq. 32 (coupled-system.md). Static correction: X = [u_v, u_w, q] with
+        the wheelsets tied to the modal rail by K_res(t): K gains [K_res, −K_res W;
+        −Wᵀ K_res, Wᵀ K_res W] on the (u_w, q) blocks.
+        """
         tr = self.train
         nv, nq = self.n_v, self.n_q
-        n = nv + nq
+        n = self.n
         W, Wd, Wdd = self.contact_rows(t, self.modes.phi)
         M = np.zeros((n, n))
         C = np.zeros((n, n))
@@ -141,6 +206,36 @@ class CoupledSystem:
         M[:nv, :nv] = tr.M_v
         C[:nv, :nv] = tr.C_vv
         K[:nv, :nv] = tr.K_vv
+        if self.contact == "static_correction":
+            nw = self.n_w
+            o = nv + nw
+            sl_w = slice(nv, o)
+            M[sl_w, sl_w] = tr.M_w
+            C[:nv, sl_w] = tr.C_vw
+            C[sl_w, :nv] = tr.C_wv
+            C[sl_w, sl_w] = tr.C_ww
+            K[:nv, sl_w] = tr.K_vw
+            K[sl_w, :nv] = tr.K_wv
+            M[o:, o:] = np.eye(nq)
+            C[o:, o:] = self.Cq
+            K[o:, o:] = self.Kq
+            if nw:
+                kr = self.residual_stiffness(t)
+                krw = kr @ W
+                K[sl_w, sl_w] = tr.K_ww + kr
+                K[sl_w, o:] = -krw
+                K[o:, sl_w] = -krw.T
+                K[o:, o:] += W.T @ krw
+                cr = self.residual_damping(kr)
+                crw = cr @ W
+                crwd = cr @ Wd
+                C[sl_w, sl_w] += cr
+                C[sl_w, o:] = -crw
+                C[o:, sl_w] = -crw.T
+                C[o:, o:] += W.T @ crw
+                K[sl_w, o:] -= crwd
+                K[o:, o:] += W.T @ crwd
+            return M, C, K, (W, Wd, Wdd)
         Mw, Cw, Kw = tr.M_w, tr.C_ww, tr.K_ww
         MwW = Mw @ W
         CwW = Cw @ W
@@ -163,16 +258,29 @@ class CoupledSystem:
         rd: AnyArray,
         rdd: AnyArray,
         fq: AnyArray | None = None,
+        kres: Array | None = None,
     ) -> AnyArray:
-        """F (n × m) of Eq. 32 for effective irregularities r_e, ṙ_e, r̈_e (3 N_w × m)."""
+        """F (n × m) for effective irregularities r_e, ṙ_e, r̈_e (3 N_w × m).
+
+        Perfect contact (Eq. 32): [−C_vw ṙ − K_vw r; −Wᵀ(M_w r̈ + C_ww ṙ + K_ww r)].
+        Static correction, with X = [u_v, w̃ = u_w − r_e, q]: [−C_vw ṙ − K_vw r;
+        −(M_w r̈ + C_ww ṙ + K_ww r); 0]. ``fq`` adds to the modal rows.
+        """
         tr = self.train
         m = r.shape[1]
         F = np.zeros((self.n, m), dtype=np.result_type(r, rd, rdd, float))
-        if self.n_wheelsets:
-            F[: self.n_v] = -(tr.C_vw @ rd + tr.K_vw @ r)
-            F[self.n_v :] = -(W.T @ (tr.M_w @ rdd + tr.C_ww @ rd + tr.K_ww @ r))
+        nv, o = self.n_v, self.q_offset
+        if self.n_wheelsets and self.contact == "static_correction":
+            # X holds the wheelset motion relative to the irregularity, w̃ = u_w − r_e, so the
+            # wheels start on the (irregular) rail surface as under perfect contact
+            F[:nv] = -(rmatmul(tr.C_vw, rd) + rmatmul(tr.K_vw, r))
+            F[nv:o] = -(rmatmul(tr.M_w, rdd) + rmatmul(tr.C_ww, rd) + rmatmul(tr.K_ww, r))
+        elif self.n_wheelsets:
+            F[:nv] = -(rmatmul(tr.C_vw, rd) + rmatmul(tr.K_vw, r))
+            wf = rmatmul(tr.M_w, rdd) + rmatmul(tr.C_ww, rd) + rmatmul(tr.K_ww, r)
+            F[nv:] = -rmatmul(W.T, wf)
         if fq is not None:
-            F[self.n_v :] += fq
+            F[o:] += fq
         return F
 
     def contact_force(
@@ -186,21 +294,33 @@ class CoupledSystem:
         r: AnyArray,
         rd: AnyArray,
         rdd: AnyArray,
+        kres: Array | None = None,
     ) -> AnyArray:
         """Dynamic contact force on the wheelsets (Eq. 31 / Eq. 56), (3 N_w × m).
 
         F_d = M_w ü_w + C_wv u̇_v + C_ww u̇_w + K_wv u_v + K_ww u_w, per wheelset (F_y, F_z, M_x)
-        in wheelset coordinates; gravity excluded (it gives the static loads).
+        in wheelset coordinates; gravity excluded (it gives the static loads). Under the static
+        correction this equals −K_res (w̃ − W q) − C_res (w̃̇ − W q̇ − Ẇ q), w̃ = u_w − r_e.
         """
         tr = self.train
         nv = self.n_v
-        q, qd, qdd = x[nv:], v[nv:], a[nv:]
-        uw = W @ q + r
-        uwd = W @ qd + Wd @ q + rd
-        uwdd = W @ qdd + 2.0 * (Wd @ qd) + Wdd @ q + rdd
-        return np.asarray(
-            tr.M_w @ uwdd + tr.C_wv @ v[:nv] + tr.C_ww @ uwd + tr.K_wv @ x[:nv] + tr.K_ww @ uw
-        )
+        nq = self.n_q
+        if self.contact == "static_correction":
+            assert kres is not None
+            o = self.q_offset
+            rel = x[nv:o] - rmatmul(W, x[o:])
+            reld = v[nv:o] - rmatmul(W, v[o:]) - rmatmul(Wd, x[o:])
+            cres = self.residual_damping(kres)
+            return np.asarray(-rmatmul(kres, rel) - rmatmul(cres, reld))
+        stacked = np.empty((W.shape[0], 3 * nq + 2 * nv))
+        stacked[:, :nq] = tr.M_w @ Wdd + tr.C_ww @ Wd + tr.K_ww @ W
+        stacked[:, nq : 2 * nq] = 2.0 * (tr.M_w @ Wd) + tr.C_ww @ W
+        stacked[:, 2 * nq : 3 * nq] = tr.M_w @ W
+        stacked[:, 3 * nq : 3 * nq + nv] = tr.K_wv
+        stacked[:, 3 * nq + nv :] = tr.C_wv
+        state = np.concatenate([x[nv:], v[nv:], a[nv:], x[:nv], v[:nv]], axis=0)
+        exc = rmatmul(tr.M_w, rdd) + rmatmul(tr.C_ww, rd) + rmatmul(tr.K_ww, r)
+        return np.asarray(rmatmul(stacked, state) + exc)
 
 
 def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
@@ -217,6 +337,10 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     R = None
     if with_seismic and case.analysis.seismic_formulation == "decomposition":
         R = np.asarray(_qsi(structure))
+    contact = case.analysis.contact
+    fres_x = fres = None
+    if contact == "static_correction" and train.x_w0.size:
+        fres_x, fres = residual_table(case, structure, modes, train.x_w0)
     log.info(
         "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets",
         train.M_v.shape[0],
@@ -235,4 +359,30 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         Kq=Kq,
         R=R,
         seismic_direction=DIRECTIONS["y"],
+        contact=contact,
+        fres_x=fres_x,
+        fres=fres,
     )
+
+
+#: table points per fastener spacing for the residual contact flexibility
+FRES_POINTS_PER_SPACING = 4
+
+
+def residual_table(
+    case: Case, structure: Structure, modes: Modes, x_w0: Array
+) -> tuple[Array, Array]:
+    """F_res(x) on a uniform grid covering every position a wheelset visits (decisions.md)."""
+    from vbipem.solvers.engine import analysis_end
+
+    speed = case.train.speed_m_s
+    t_end = analysis_end(case, x_w0, structure.x_supports)
+    lo = float(x_w0.min())
+    hi = float(x_w0.max()) + speed * t_end
+    h = case.track.fastener_spacing_m / FRES_POINTS_PER_SPACING
+    n = int(np.ceil((hi - lo) / h)) + 2
+    xs = lo + h * np.arange(n)
+    xs = np.clip(xs, structure.rail_x[0], structure.rail_x[-1])
+    table = residual_flexibility(structure, modes, xs)
+    table = 0.5 * (table + np.transpose(table, (0, 2, 1)))
+    return np.asarray(lo + h * np.arange(n), dtype=np.float64), np.asarray(table)

@@ -159,7 +159,7 @@ def simulate(
         Y[k] = y
 
     def keep_q(k: int, x: Any, v: Any, a: Any) -> None:
-        Q[k] = x[sys_.n_v :]
+        Q[k] = x[sys_.q_offset :]
 
     eng.run(tt, reduce, state=keep_q)
     data: dict[str, Any] = {}

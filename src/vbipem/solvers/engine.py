@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from vbipem.coupling.system import CoupledSystem
 from vbipem.excitation import modulation
 from vbipem.response.outputs import output_layout
+from vbipem.solvers.linalg import rmatmul
 from vbipem.solvers.newmark import integrate
 
 log = logging.getLogger(__name__)
@@ -40,23 +41,24 @@ class Block(Protocol):
     def m(self) -> int: ...
 
 
+def analysis_end(case: Any, x_w0: Array, x_supports: Array) -> float:
+    """End of the analysis, s (INTERFACE.md ``analysis.t_end_s`` and its default)."""
+    if case.analysis.t_end_s is not None:
+        return float(case.analysis.t_end_s)
+    if len(x_w0):
+        x_last = float(np.min(x_w0))
+        v = case.train.speed_m_s
+        return (case.bridge.length_m - x_last) / v + case.analysis.end_margin_s
+    s = case.seismic
+    lag_last = 0.0 if math.isinf(s.v_app_m_s) else (x_supports[-1] - x_supports[0]) / s.v_app_m_s
+    return float(s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + case.analysis.end_margin_s)
+
+
 def time_grid(system: CoupledSystem) -> Array:
     """t_k = k dt from 0 to the end of the analysis (INTERFACE.md ``analysis.t_end_s``)."""
     case = system.case
     dt = case.analysis.dt_s
-    if case.analysis.t_end_s is not None:
-        t_end = case.analysis.t_end_s
-    elif system.n_wheelsets:
-        x_last = float(system.train.x_w0.min())
-        t_end = (case.bridge.length_m - x_last) / system.speed + case.analysis.end_margin_s
-    else:
-        s = case.seismic
-        lag_last = (
-            0.0
-            if math.isinf(s.v_app_m_s)
-            else (system.structure.x_supports[-1] - system.structure.x_supports[0]) / s.v_app_m_s
-        )
-        t_end = s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + case.analysis.end_margin_s
+    t_end = analysis_end(case, system.train.x_w0, system.structure.x_supports)
     n_steps = max(1, math.ceil(t_end / dt - 1e-9))
     return np.asarray(np.arange(n_steps + 1) * dt, dtype=np.float64)
 
@@ -137,19 +139,28 @@ class Engine:
         if self.has_ground:
             if self.formulation == "decomposition":
                 Wg, Wgd, Wgdd = sys_.contact_rows(t, self.Rg)
-                r = r + Wg @ ug
-                rd = rd + Wgd @ ug + Wg @ ugd
-                rdd = rdd + Wgdd @ ug + 2.0 * (Wgd @ ugd) + Wg @ ugdd
-                fq = self.Lm @ ugdd
+                r = r + rmatmul(Wg, ug)
+                rd = rd + rmatmul(Wgd, ug) + rmatmul(Wg, ugd)
+                rdd = rdd + rmatmul(Wgdd, ug) + 2.0 * rmatmul(Wgd, ugd) + rmatmul(Wg, ugdd)
+                fq = rmatmul(self.Lm, ugdd)
                 if self.damping_term:
-                    fq = fq + self.Lc @ ugd
+                    fq = fq + rmatmul(self.Lc, ugd)
             else:
-                fq = self.Lk @ ug + self.Lc @ ugd + self.Lm @ ugdd
-        if loads is not None:
+                fq = rmatmul(self.Lk, ug) + rmatmul(self.Lc, ugd) + rmatmul(self.Lm, ugdd)
+        static_corr = sys_.contact == "static_correction"
+        if loads is not None and not static_corr:
             # moving loads: the rails feel −Wᵀ F (virtual work, Eq. 26)
-            fl = -(W.T @ loads)
+            fl = -rmatmul(W.T, loads)
             fq = fl if fq is None else fq + fl
-        F = sys_.forcing_from(W, r, rd, rdd, fq)
+        kres = (
+            sys_.residual_stiffness(t)
+            if sys_.contact == "static_correction" and sys_.n_wheelsets
+            else None
+        )
+        F = sys_.forcing_from(W, r, rd, rdd, fq, kres)
+        if loads is not None and static_corr:
+            # the static contact loads push the wheelsets onto the rails' residual springs
+            F[sys_.n_v : sys_.q_offset] -= loads
         self._cache_k = k
         self._cache = dict(
             M=M,
@@ -166,6 +177,7 @@ class Engine:
             ugd=ugd,
             ugdd=ugdd,
             loads=loads,
+            kres=kres,
         )
         return self._cache
 
@@ -173,17 +185,17 @@ class Engine:
         """All outputs (layout.size × m) at step k from the state blocks."""
         c = self._inputs(k, t)
         sys_ = self.sys
-        nv = sys_.n_v
-        q, qdd = x[nv:], a[nv:]
+        o = sys_.q_offset
+        q, qdd = x[o:], a[o:]
         Y = np.zeros((self.layout.size, x.shape[1]), dtype=x.dtype)
         L = self.layout.slices
-        dy, dz = self.Oy @ q, self.Oz @ q
-        ay, az = self.Oy @ qdd, self.Oz @ qdd
+        dy, dz = rmatmul(self.Oy, q), rmatmul(self.Oz, q)
+        ay, az = rmatmul(self.Oy, qdd), rmatmul(self.Oz, qdd)
         if self.has_ground and self.formulation == "decomposition":
-            dy = dy + self.Oy_g @ c["ug"]
-            dz = dz + self.Oz_g @ c["ug"]
-            ay = ay + self.Oy_g @ c["ugdd"]
-            az = az + self.Oz_g @ c["ugdd"]
+            dy = dy + rmatmul(self.Oy_g, c["ug"])
+            dz = dz + rmatmul(self.Oz_g, c["ug"])
+            ay = ay + rmatmul(self.Oy_g, c["ugdd"])
+            az = az + rmatmul(self.Oz_g, c["ugdd"])
         Y[L["bridge_lateral_displacement"]] = dy
         Y[L["bridge_vertical_displacement"]] = dz
         Y[L["bridge_lateral_acceleration"]] = ay
@@ -191,9 +203,11 @@ class Engine:
         if sys_.n_wheelsets:
             Y[L["car_lateral_acceleration"]] = a[self.body_y]
             Y[L["car_vertical_acceleration"]] = a[self.body_z]
-            Fc = sys_.contact_force(c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"])
-            if c["loads"] is not None:
-                Fc = Fc + c["loads"]
+            Fc = sys_.contact_force(
+                c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"], c["kres"]
+            )
+            if c["loads"] is not None and sys_.contact == "perfect":
+                Fc = Fc + c["loads"]  # under the static correction Fc already is the total
             fy, fz, mx = Fc[0::3], Fc[1::3], Fc[2::3]
             Y[L["wheel_lateral_force"]] = fy
             Y[L["wheel_vertical_force"]] = fz

@@ -85,7 +85,15 @@ def run_pem(
             lam[:, :, k, :] = np.einsum("om,cms->cso", p, weights)
 
         total = times.size - 1
-        cb = (lambda k: progress(k, total)) if progress is not None else None
+        t_loop = _time.perf_counter()
+
+        def cb(k: int) -> None:
+            if progress is not None:
+                progress(k, total)
+            if k % max(total // 10, 1) == 0:
+                el = _time.perf_counter() - t_loop
+                log.info("PEM step %d/%d, %.1f s, %.2f s/step", k, total, el, el / k)
+
         log.info("PEM: %d columns (%s), %d steps", eng.m, ", ".join(names), total)
         eng.run(times, reduce, progress=cb)
     wall = _time.perf_counter() - t0

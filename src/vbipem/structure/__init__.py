@@ -29,6 +29,7 @@ from vbipem.structure.modal import (
     modes_table,
     quasi_static_influence,
     residual_flexibility,
+    residual_mass_flexibility,
 )
 
 __all__ = [
@@ -52,4 +53,5 @@ __all__ = [
     "modes_table",
     "quasi_static_influence",
     "residual_flexibility",
+    "residual_mass_flexibility",
 ]

@@ -14,8 +14,11 @@ Geometry and idealisation follow ``conventions.md`` "Track and bridge":
   eliminated (master–slave), the masters being the pier-top DOFs or, at supports 1 and
   n_spans + 1 (rigid abutments), the support's ground translations.
 * Rails: two, rail 0 (left) at y = +G/2 and rail 1 (right) at y = −G/2, height h_r above the
-  centroid; 4 DOFs per node (v, θz, w, θy); one node per fastener; fasteners at
-  x_k = (k + ½)·s (a shifted grid is used if that puts one on a span joint).
+  centroid; 4 DOFs per node (v, θz, w, θy; axial and torsion dropped: they decouple from
+  the fasteners' y, z springs); a node at every fastener (and ``rail_subdivisions − 1``
+  more between neighbours if asked); fasteners at x_k = (k + ½)·s (a shifted grid is used if
+  that puts one on a span joint); the rails end at the outermost fasteners inside
+  [−L_left, n_spans·span + L_right].
 * Fasteners: per fastener per rail a lateral and a vertical spring + dashpot between the rail
   node and its seat. A seat over the bridge is rigidly linked to the girder:
   u_seat = u_g(x) + θ(x) × r, r = (0, ±G/2, h_r), with u_g(x), θ(x) interpolated on the girder
@@ -138,9 +141,7 @@ class RailInterpolation:
         nx = self.x.shape[0]
         rows = np.broadcast_to(np.arange(4 * nx).reshape(nx, 2, 2, 1), self.dofs.shape)
         keep = self.dofs >= 0
-        return sp.csr_matrix(
-            (shp[keep], (rows[keep], self.dofs[keep])), shape=(4 * nx, n_free)
-        )
+        return sp.csr_matrix((shp[keep], (rows[keep], self.dofs[keep])), shape=(4 * nx, n_free))
 
 
 @dataclass(eq=False)
@@ -165,15 +166,20 @@ class Structure:
     x_supports : ndarray, shape (N_b,)
         x of supports 1 … N_b, m.
     rail_x : ndarray, shape (n_rail_nodes,)
-        x of the rail nodes (= fasteners), m; the rails span [rail_x[0], rail_x[-1]].
+        x of the rail nodes, m (the fasteners, plus ``rail_subdivisions − 1`` equally spaced
+        nodes between neighbours); the rails span [rail_x[0], rail_x[-1]].
+    fastener_x : ndarray, shape (n_fasteners,)
+        x of the fasteners (per rail), m.
+    fastener_node : ndarray of int, shape (n_fasteners,)
+        Rail node index of each fastener.
     rail_y : ndarray, shape (2,)
         y of rail 0 (+G/2) and rail 1 (−G/2), m.
     rail_height : float
         Rail height above the girder centroid, m.
     girder_node_x : ndarray, shape (n_spans, elements_per_span + 1)
         x of the girder nodes of each span, m (shared x at joints: two distinct nodes).
-    fastener_on_bridge : ndarray of bool, shape (n_rail_nodes,)
-        Whether the fastener at each rail node sits on the bridge (else on an approach).
+    fastener_on_bridge : ndarray of bool, shape (n_fasteners,)
+        Whether each fastener sits on the bridge (else on an approach).
     rail_dof_table : ndarray of int, shape (2, n_rail_nodes, 2, 2)
         Free DOF of [rail, node, direction (0 = y, 1 = z), (0 = displacement, 1 = rotation)].
         Rotation is θz for y and θy for z.
@@ -201,6 +207,8 @@ class Structure:
     C_gg: sp.csr_matrix
     x_supports: FloatArray
     rail_x: FloatArray
+    fastener_x: FloatArray
+    fastener_node: IntArray
     rail_y: FloatArray
     rail_height: float
     girder_node_x: FloatArray
@@ -296,9 +304,7 @@ class Structure:
             out.append(np.where(valid, full, 0.0))
         return RailInterpolation(xa, dofs.astype(np.int64), out[0], out[1], out[2])
 
-    def girder_rows(
-        self, x: ArrayLike, direction: str
-    ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    def girder_rows(self, x: ArrayLike, direction: str) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """Girder-centroid displacement at positions x on the bridge, as rows.
 
         Parameters
@@ -363,7 +369,7 @@ def _girder_interp_rows(
     n_raw: int,
 ) -> sp.csr_matrix:
     """Rows over the raw DOFs giving the girder centroid displacement at x."""
-    n_spans, n_nodes = node_x.shape
+    n_spans = node_x.shape[0]
     total = n_spans * span
     if np.any(~((x >= 0) & (x <= total))):
         bad = float(x[~((x >= 0) & (x <= total))][0])
@@ -412,15 +418,14 @@ def _fastener_grid(x0: float, x1: float, spacing: float, span: float, n_spans: i
     for off in (0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875):
         k0 = math.ceil(x0 / spacing - off - 1e-9)
         k1 = math.floor(x1 / spacing - off + 1e-9)
-        xs = (np.arange(k0, k1 + 1) + off) * spacing
+        xs = np.asarray((np.arange(k0, k1 + 1) + off) * spacing, dtype=np.float64)
         gap = np.min(np.abs(xs[:, None] - joints[None, :]), axis=1)
         if np.all(gap > 1e-6 * spacing):
             if off != 0.5:
                 log.info("fastener grid offset %.3f·s (½·s would hit a span joint)", off)
             return xs
     raise ValueError(
-        f"cannot place fasteners at spacing {spacing} m without one on a span joint "
-        f"(span {span} m)"
+        f"cannot place fasteners at spacing {spacing} m without one on a span joint (span {span} m)"
     )
 
 
@@ -481,7 +486,9 @@ class _Dofs:
 # ---------------------------------------------------------------------------------------------
 
 
-def build_structure(case: Case, part: Part = "structure") -> Structure:
+def build_structure(
+    case: Case, part: Part = "structure", *, rail_subdivisions: int = 1
+) -> Structure:
     """Assemble the track–bridge structure of a case (Eq. 25).
 
     Parameters
@@ -491,6 +498,10 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
     part : {"structure", "bridge", "track"}
         ``"structure"``: rails + fasteners + bridge; ``"bridge"``: girders, piers and bearings
         on fixed supports; ``"track"``: the rails on fasteners on a rigid, fixed base.
+    rail_subdivisions : int
+        Rail elements per fastener spacing (default 1: rail nodes at the fasteners only, as
+        in conventions.md). More resolve the rail's bending between fasteners under a
+        wheel (see docs/validation.md).
 
     Returns
     -------
@@ -504,6 +515,8 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
     """
     if part not in ("structure", "bridge", "track"):
         raise ValueError(f"part {part!r}: must be 'structure', 'bridge' or 'track'")
+    if rail_subdivisions < 1:
+        raise ValueError(f"rail_subdivisions = {rail_subdivisions} must be at least 1")
     br = case.bridge
     tr = case.track
     ns = br.n_spans
@@ -523,7 +536,13 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
     # ---- rails: nodes at the fasteners -------------------------------------------------------
     if with_rails:
         l_left, l_right = case.approach_lengths_m()
-        rail_x = _fastener_grid(-l_left, ns * span + l_right, tr.fastener_spacing_m, span, ns)
+        fast_x = _fastener_grid(-l_left, ns * span + l_right, tr.fastener_spacing_m, span, ns)
+        sub = int(rail_subdivisions)
+        rail_x = np.append(
+            (fast_x[:-1, None] + np.diff(fast_x)[:, None] * (np.arange(sub) / sub)).ravel(),
+            fast_x[-1],
+        )
+        fast_node = np.arange(0, rail_x.size, sub, dtype=np.int64)
         nrn = rail_x.size
         rail_raw = np.stack(
             [
@@ -539,6 +558,8 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
         )  # (2, nrn, 4): v, θz, w, θy
     else:
         rail_x = np.zeros(0)
+        fast_x = np.zeros(0)
+        fast_node = np.zeros(0, dtype=np.int64)
         nrn = 0
         rail_raw = np.zeros((2, 0, 4), dtype=np.int64)
 
@@ -626,7 +647,7 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
         blocks_m.append(m_bridge)
 
     c_fast = sp.csr_matrix((n_raw, n_raw))
-    on_bridge = np.zeros(nrn, dtype=bool)
+    on_bridge = np.zeros(fast_x.size, dtype=bool)
     if with_rails:
         # rails: 4-DOF bending beams along x (axial and torsion dropped; they decouple)
         rel = BeamElements.create(
@@ -654,7 +675,15 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
         blocks_m.append(m_rail)
         # fasteners
         k_fast, c_fast, on_bridge = _fasteners(
-            case, part, rail_x, rail_raw, rail_y, node_x, girder_raw, ground_raw, n_raw
+            case,
+            part,
+            fast_x,
+            rail_raw[:, fast_node],
+            rail_y,
+            node_x,
+            girder_raw,
+            ground_raw,
+            n_raw,
         )
         blocks_k.append(k_fast)
 
@@ -723,6 +752,8 @@ def build_structure(case: Case, part: Part = "structure") -> Structure:
         C_gg=C_gg,
         x_supports=x_sup,
         rail_x=rail_x,
+        fastener_x=fast_x,
+        fastener_node=fast_node,
         rail_y=rail_y,
         rail_height=h_r,
         girder_node_x=node_x,
@@ -760,7 +791,7 @@ def _sum(blocks: list[sp.csr_matrix], n: int) -> sp.csr_matrix:
 def _fasteners(
     case: Case,
     part: str,
-    rail_x: FloatArray,
+    fast_x: FloatArray,
     rail_raw: IntArray,
     rail_y: FloatArray,
     node_x: FloatArray,
@@ -779,19 +810,19 @@ def _fasteners(
     tr = case.track
     br = case.bridge
     ns, span = br.n_spans, br.span_m
-    nrn = rail_x.size
+    nrn = fast_x.size
     h_r = tr.rail_height_m
     total = ns * span
-    on_bridge = (rail_x > 0.0) & (rail_x < total)
-    left = rail_x <= 0.0
-    cols = -np.ones((2, 2, nrn, 7), dtype=np.int64)  # [rail, dir(y,z), node, term]
+    on_bridge = (fast_x > 0.0) & (fast_x < total)
+    left = fast_x <= 0.0
+    cols = -np.ones((2, 2, nrn, 7), dtype=np.int64)  # [rail, dir(y,z), fastener, term]
     coef = np.zeros((2, 2, nrn, 7))
     for r in (0, 1):
         for d in (0, 1):
             cols[r, d, :, 0] = rail_raw[r, :, 2 * d]  # v (d=0) or w (d=1)
             coef[r, d, :, 0] = 1.0
     if part == "structure" and np.any(on_bridge):
-        xb = rail_x[on_bridge]
+        xb = fast_x[on_bridge]
         s = np.minimum(np.floor(xb / span).astype(np.int64), ns - 1)
         e, xi, le = locate(node_x[0] - node_x[0, 0], xb - s * span, what="fastener")
         cy, wy = _girder_field("y", s, e, xi, le, girder_raw)

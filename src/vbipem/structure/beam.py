@@ -99,9 +99,7 @@ def beam_local_stiffness(
     return _symmetrise_upper(k)
 
 
-def beam_local_mass(
-    length: ArrayLike, rho: ArrayLike, A: ArrayLike, Ip: ArrayLike
-) -> FloatArray:
+def beam_local_mass(length: ArrayLike, rho: ArrayLike, A: ArrayLike, Ip: ArrayLike) -> FloatArray:
     """Local 12×12 consistent mass matrices of 3D Euler–Bernoulli beams.
 
     Translational inertia ρA (axial: ρAL/6·[2 1; 1 2]; bending: the cubic-Hermite

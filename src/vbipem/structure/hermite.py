@@ -13,8 +13,9 @@ with :math:`w' = \\mathrm{d}w/\\mathrm{d}x` the nodal slope. These are the
 interpolation functions :math:`\\mathbf N, \\mathbf N_{,x}, \\mathbf N_{,xx}` of the
 paper's Eqs. 26 and 30 (the rail under a wheel). Whether the nodal rotation DOF equals
 :math:`+w'` or :math:`-w'` depends on the plane: for right-handed axes with x along the
-beam, :math:`\\theta_z = +\\mathrm{d}v/\\mathrm{d}x` and :math:`\\theta_y = -\\mathrm{d}w/\\mathrm{d}x`;
-callers flip the sign of :math:`N_2, N_4` for the :math:`(w, \\theta_y)` plane.
+beam, :math:`\\theta_z = +\\mathrm{d}v/\\mathrm{d}x` and
+:math:`\\theta_y = -\\mathrm{d}w/\\mathrm{d}x`; callers flip the sign of
+:math:`N_2, N_4` for the :math:`(w, \\theta_y)` plane.
 """
 
 from __future__ import annotations

@@ -13,6 +13,9 @@
 from __future__ import annotations
 
 import logging
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -38,6 +41,7 @@ __all__ = [
     "modes_table",
     "quasi_static_influence",
     "residual_flexibility",
+    "residual_mass_flexibility",
 ]
 
 log = logging.getLogger(__name__)
@@ -153,16 +157,23 @@ def lowest_eigenpairs(
     if method == "auto":
         dense = nf <= DENSE_MAX_DOFS or n > DENSE_FRACTION * nf or n >= nf - 1
         method = "dense" if dense else "sparse"
-    if method == "dense" or n >= nf - 1:
-        lam, phi = sla.eigh(
-            np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1]
-        )
-    elif method == "sparse":
-        lam, phi = _sliced_eigsh(sp.csc_matrix(K), sp.csc_matrix(M), n)
-    elif method == "arpack":
-        lam, phi = spla.eigsh(sp.csc_matrix(K), k=n, M=sp.csc_matrix(M), sigma=0.0, which="LM")
-    else:
+    if method not in ("dense", "sparse", "arpack"):
         raise ValueError(f"method {method!r}: must be 'auto', 'sparse', 'arpack' or 'dense'")
+    with _one_blas_thread():
+        if method == "dense" or n >= nf - 1:
+            lam, phi = sla.eigh(
+                np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1]
+            )
+        elif method == "sparse":
+            try:
+                lam, phi = _sliced_eigsh(sp.csc_matrix(K), sp.csc_matrix(M), n)
+            except np.linalg.LinAlgError as exc:
+                log.warning("spectrum slicing failed (%s); falling back to dense eigh", exc)
+                lam, phi = sla.eigh(
+                    np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1]
+                )
+        else:
+            lam, phi = spla.eigsh(sp.csc_matrix(K), k=n, M=sp.csc_matrix(M), sigma=0.0, which="LM")
     order = np.argsort(lam)
     lam = np.asarray(lam[order], dtype=float)
     phi = np.asarray(phi[:, order], dtype=float)
@@ -197,8 +208,11 @@ class _Inertia:
         self.K = K[p][:, p].tocsc()
         self.M = M[p][:, p].tocsc()
         self.n = K.shape[0]
+        self._memo: dict[float, int] = {}
 
     def __call__(self, sigma: float) -> int:
+        if sigma in self._memo:
+            return self._memo[sigma]
         lu = spla.splu(
             (self.K - sigma * self.M).tocsc(),
             permc_spec="NATURAL",
@@ -208,7 +222,53 @@ class _Inertia:
         ident = np.arange(self.n)
         if not (np.array_equal(lu.perm_r, ident) and np.array_equal(lu.perm_c, ident)):
             raise np.linalg.LinAlgError("inertia count: SuperLU pivoted off the diagonal")
-        return int(np.count_nonzero(lu.U.diagonal() < 0))
+        self._memo[sigma] = int(np.count_nonzero(lu.U.diagonal() < 0))
+        return self._memo[sigma]
+
+
+def _bisect_count(
+    count: _Inertia, a: float, hi: float, lo_target: int, hi_target: int
+) -> tuple[float, int]:
+    """A bound b in (a, hi] with lo_target ≤ ν(b) ≤ hi_target (ν(hi) ≥ lo_target)."""
+    left, right = a, hi
+    n_right = count(hi)
+    if n_right <= hi_target:
+        return hi, n_right
+    for _ in range(80):
+        b = math.sqrt(left * right) if left > 0 else 0.5 * right
+        n_b = count(b)
+        if lo_target <= n_b <= hi_target:
+            return b, n_b
+        if n_b < lo_target:
+            left = b
+        else:
+            right, n_right = b, n_b
+    return right, n_right  # too clustered to split finer: take the larger slice
+
+
+def _slice_bound(
+    count: _Inertia, a: float, n_a: int, hi: float, lo_target: int, hi_target: int
+) -> tuple[float, int]:
+    """An upper slice bound b > a with ν(b) ≤ hi_target, placed in a spectral gap.
+
+    ARPACK converges slowly when an end of its slice cuts a dense cluster (here: the rail
+    cut-on). b_max (ν(b_max) ≤ hi_target, by bisection) is found first; then 32 candidates
+    in (a, b_max] are tried from the top, and the first whose window b ± w·(b − a) holds no
+    eigenvalue is taken (w = 2 %, then 0.5 %, 0.1 %), if it holds at least one new
+    eigenvalue and, where possible, ``lo_target``; b_max itself is the fallback.
+    """
+    b_max, n_max = _bisect_count(count, a, hi, lo_target, hi_target)
+    cands = a + (b_max - a) * np.linspace(1.0, 1.0 / 32, 32)
+    for need in (lo_target, n_a + 1):
+        for w in (0.02, 0.005, 0.001):
+            for b in cands:
+                n_b = count(float(b))
+                if n_b < need:
+                    break  # lower candidates have fewer
+                d = w * (b - a)
+                if count(float(b + d)) == count(float(b - d)):
+                    return float(b), n_b
+    return b_max, n_max
 
 
 def _sliced_eigsh(
@@ -216,45 +276,65 @@ def _sliced_eigsh(
 ) -> tuple[FloatArray, FloatArray]:
     """Lowest ``n`` eigenpairs by spectrum slicing with shift-invert ARPACK.
 
-    Slice i puts the shift at the previous slice's upper bound, σ_i = lo (σ_0 = 0). ARPACK
-    returns the k eigenpairs nearest σ_i, i.e. every eigenvalue in (σ_i − r, σ_i + r) with r
-    their largest distance, so those in (lo, lo + r) are complete. They are accepted up to a
-    bound b in the widest relative gap of their upper third (so that a cluster is never cut
-    at its edge), and the inertia count ν(b) − ν(lo) must equal the number accepted (no
-    eigenvalue missed or duplicated); if not, the slice is repeated with twice k.
+    1. Sylvester inertia counts ν(σ) (:class:`_Inertia`, a banded LDLᵀ each, ~10 ms here)
+       bracket the n-th eigenvalue and cut (0, λ_n] into slices (a, b] holding
+       m = ν(b) − ν(a) ≈ ``per_slice`` eigenvalues each (bisection on σ).
+    2. Per slice, ARPACK in shift-invert mode about the slice centre σ = (a + b)/2 with
+       k = m: the m eigenvalues nearest σ are exactly those in (a, b), and the boundary
+       never sits on the edge of a cluster the way a fixed-k request from σ = 0 does.
+    3. The slice is accepted only if ARPACK returned m eigenvalues inside (a, b]; otherwise
+       it is repeated with a few more (k = m + 8) and filtered.
     """
     nf = K.shape[0]
     count = _Inertia(K, M)
-    lo, n_lo = 0.0, 0
+    hi = float(np.min(K.diagonal() / M.diagonal()))
+    while count(hi) < n:
+        hi *= 4.0
+    a, n_a = 0.0, 0
     vals: list[FloatArray] = []
     vecs: list[FloatArray] = []
-    k = min(per_slice, nf - 2)
-    while n_lo < n:
-        lam, phi = spla.eigsh(K, k=k, M=M, sigma=lo, which="LM")
-        order = np.argsort(lam)
-        lam, phi = lam[order], phi[:, order]
-        keep = lam > lo
-        cand, cvec = lam[keep], phi[:, keep]
-        if cand.size >= 2:
-            top = cand[-max(2, cand.size // 3) :]
-            j = int(np.argmax(np.diff(top) / top[1:]))
-            b = 0.5 * (top[j] + top[j + 1])
-            m = int(np.count_nonzero(cand < b))
-            n_b = count(b)
-            if n_b - n_lo == m:
-                vals.append(cand[:m])
-                vecs.append(cvec[:, :m])
-                log.debug("slice sigma=%.6g: %d eigenvalues in (%.6g, %.6g]", lo, m, lo, b)
-                lo, n_lo = b, n_b
-                k = min(per_slice, nf - 2)
-                continue
-        if k >= nf - 2:
-            raise np.linalg.LinAlgError(f"spectrum slicing failed at sigma = {lo:.6g}")
-        log.debug("slice at sigma=%.6g incomplete; k %d -> %d", lo, k, 2 * k)
-        k = min(2 * k, nf - 2)
-    lam_all = np.concatenate(vals)[:n]
-    phi_all = np.concatenate(vecs, axis=1)[:, :n]
-    return lam_all, phi_all
+    while n_a < n:
+        need = n - n_a
+        if need <= per_slice:
+            b, n_b = _slice_bound(count, a, n_a, hi, n, n + max(8, per_slice // 2))
+        else:
+            b, n_b = _slice_bound(count, a, n_a, hi, n_a + per_slice // 2, n_a + per_slice)
+        m = n_b - n_a
+        # first slice: nothing below 0, so shift at 0; later ones: the slice centre
+        sigma = 0.0 if n_a == 0 else 0.5 * (a + b)
+        for extra in (0, 8, 32):
+            k = min(m + extra, nf - 2)
+            lam, phi = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM")
+            inside = (lam > a) & (lam <= b)
+            if np.count_nonzero(inside) == m:
+                break
+            log.debug("slice (%.6g, %.6g]: %d of %d found, retrying", a, b, inside.sum(), m)
+        else:
+            raise np.linalg.LinAlgError(f"spectrum slicing failed in ({a:.6g}, {b:.6g}]")
+        order = np.argsort(lam[inside])
+        vals.append(lam[inside][order])
+        vecs.append(phi[:, inside][:, order])
+        log.debug("slice sigma=%.6g: %d eigenvalues in (%.6g, %.6g]", sigma, m, a, b)
+        a, n_a = b, n_b
+    return np.concatenate(vals)[:n], np.concatenate(vecs, axis=1)[:, :n]
+
+
+@contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """Limit BLAS to one thread inside the eigensolvers, a no-op without ``threadpoolctl``.
+
+    ARPACK's level-2 BLAS gains nothing from threads, and OpenBLAS threads that compete
+    with other processes for the cores slow LAPACK ``eigh`` down by up to 50× (measured on
+    the 2-core project machine: n = 1000, 8.6 s with 2 threads under load, 0.16 s with 1).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
 
 def modal_basis(structure: Structure, n_modes: int, *, method: Method = "auto") -> Modes:
     """The lowest ``n_modes`` natural modes of the structure (Eqs. 27–28).
@@ -315,7 +395,8 @@ def quasi_static_influence(structure: Structure) -> FloatArray:
     """
     lu = structure.k_factor()
     rhs = np.asarray(structure.K_fg.toarray())
-    return np.asarray(-lu.solve(rhs))
+    with _one_blas_thread():
+        return np.asarray(-lu.solve(rhs))
 
 
 def residual_flexibility(
@@ -356,32 +437,80 @@ def residual_flexibility(
     ndarray, shape (n_x, 4, 4), or (n_x, 4, n_x, 4) if ``coupled``
         Residual flexibility, m/N; component order (y_L, z_L, y_R, z_R).
     """
+    return _residual(structure, modes, x, coupled=coupled, chunk=chunk, order=0)
+
+
+def residual_mass_flexibility(
+    structure: Structure,
+    modes: Modes,
+    x: ArrayLike,
+    *,
+    coupled: bool = False,
+    chunk: int = 256,
+) -> FloatArray:
+    """Second term of the residual receptance of the rail contact DOFs.
+
+    The receptance of the contact DOFs is, with the retained modes Φ and the omitted ones,
+
+    .. math:: \\mathbf H(\\omega) = \\mathbf N\\boldsymbol\\Phi(\\boldsymbol\\Omega^2
+              - \\omega^2)^{-1}\\boldsymbol\\Phi^T\\mathbf N^T + \\mathbf F_\\mathrm{res}
+              + \\omega^2\\mathbf G_\\mathrm{res} + O(\\omega^4),\\qquad
+              \\mathbf G_\\mathrm{res} = \\mathbf N(\\mathbf K^{-1}\\mathbf M\\mathbf K^{-1}
+              - \\boldsymbol\\Phi\\boldsymbol\\Omega^{-4}\\boldsymbol\\Phi^T)\\mathbf N^T
+
+    (the expansion of Σ_omitted φφᵀ/(ω_j² − ω²) in ω²/ω_j²; F_res from
+    :func:`residual_flexibility`). G_res corrects the inertia of the omitted rail modes
+    below their frequencies.
+
+    Parameters and shapes as :func:`residual_flexibility`.
+
+    Returns
+    -------
+    ndarray, shape (n_x, 4, 4), or (n_x, 4, n_x, 4) if ``coupled``
+        G_res, m/N·s² (= m s²/N).
+    """
+    return _residual(structure, modes, x, coupled=coupled, chunk=chunk, order=1)
+
+
+def _residual(
+    structure: Structure,
+    modes: Modes,
+    x: ArrayLike,
+    *,
+    coupled: bool,
+    chunk: int,
+    order: int,
+) -> FloatArray:
+    """N (K⁻¹ (M K⁻¹)^order − Φ Ω^{−2(order+1)} Φᵀ) Nᵀ, per position or coupled."""
     xa = np.atleast_1d(np.asarray(x, dtype=float))
     it = structure.rail_interpolation(xa)
     nx = xa.size
     Nm = it.matrix(structure.n_free)  # (4 n_x, n_free)
     lu = structure.k_factor()
-    phi = modes.phi
-    nphi = np.asarray(Nm @ phi)  # (4 n_x, n_modes)
-    inv_w2 = 1.0 / modes.omega**2
+    nphi = np.asarray(Nm @ modes.phi)  # (4 n_x, n_modes)
+    inv_w = modes.omega ** (-2.0 * (order + 1))
+
+    def full_part(rows: slice) -> FloatArray:
+        """N_rows (K⁻¹ or K⁻¹MK⁻¹) N_rowsᵀ."""
+        with _one_blas_thread():
+            y = lu.solve(np.asarray(Nm[rows].T.toarray()))  # K⁻¹ Nᵀ, (n_free, 4 m)
+            if order == 0:
+                return np.asarray(Nm[rows] @ y)
+            return np.asarray(y.T @ np.asarray(structure.M @ y))
+
     if coupled:
-        full = np.zeros((4 * nx, 4 * nx))
-        for a in range(0, nx, chunk):
-            rows = slice(4 * a, 4 * min(a + chunk, nx))
-            y = lu.solve(np.asarray(Nm[rows].T.toarray()))  # (n_free, 4 chunk)
-            full[:, rows] = np.asarray(Nm @ y)
-        full -= (nphi * inv_w2) @ nphi.T
-        full = 0.5 * (full + full.T)
-        return full.reshape(nx, 4, nx, 4)
+        full = full_part(slice(0, 4 * nx))
+        full -= (nphi * inv_w) @ nphi.T
+        return np.asarray(0.5 * (full + full.T)).reshape(nx, 4, nx, 4)
     out = np.zeros((nx, 4, 4))
     for a in range(0, nx, chunk):
         b = min(a + chunk, nx)
-        y = lu.solve(np.asarray(Nm[4 * a : 4 * b].T.toarray()))  # (n_free, 4 m)
-        blk = np.asarray(Nm[4 * a : 4 * b] @ y).reshape(b - a, 4, b - a, 4)
+        rows = slice(4 * a, 4 * b)
+        blk = full_part(rows).reshape(b - a, 4, b - a, 4)
         idx = np.arange(b - a)
         out[a:b] = blk[idx, :, idx, :]
     p = nphi.reshape(nx, 4, -1)
-    out -= np.einsum("iam,m,ibm->iab", p, inv_w2, p)
+    out -= np.einsum("iam,m,ibm->iab", p, inv_w, p)
     return 0.5 * (out + out.transpose(0, 2, 1))
 
 
@@ -442,15 +571,13 @@ def modes_table(case: Case, part: str = "bridge", n: int = 20) -> list[dict[str,
     st = build_structure(case, part)  # type: ignore[arg-type]
     modes = modal_basis(st, min(n, st.n_free))
     shares = energy_shares(st, modes)
-    out: list[dict[str, Any]] = []
-    for i in range(modes.n_modes):
-        out.append(
-            {
-                "mode": i + 1,
-                "frequency_hz": float(modes.frequency_hz[i]),
-                "omega_rad_s": float(modes.omega[i]),
-                "character": CHARACTERS[int(np.argmax(shares[i]))],
-                "energy": {c: round(float(v), 4) for c, v in zip(CHARACTERS, shares[i], strict=True)},
-            }
-        )
-    return out
+    return [
+        {
+            "mode": i + 1,
+            "frequency_hz": float(modes.frequency_hz[i]),
+            "omega_rad_s": float(modes.omega[i]),
+            "character": CHARACTERS[int(np.argmax(shares[i]))],
+            "energy": {c: round(float(v), 4) for c, v in zip(CHARACTERS, shares[i], strict=True)},
+        }
+        for i in range(modes.n_modes)
+    ]

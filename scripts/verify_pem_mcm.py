@@ -1,0 +1,124 @@
+"""The paper's verification (§4.1) as a recipe: lateral seismic excitation, intensity VI,
+PEM against MCM with several sample counts, on the same model and integrator.
+
+    python scripts/verify_pem_mcm.py [--samples 50 1000] [--source seismic] [--set k=v ...]
+                                     [--out results/verify]
+
+Writes the PEM and MCM result files, the Fig. 3 analogue (SD curves of the lateral
+acceleration and displacement at the 6th span midpoint, or the last span if fewer), a car
+and a wheelset output, the max relative differences (text + JSON), and a log-log plot of the
+PEM-MCM difference against N with the N^-1/2 reference slope.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from vbipem.compare import differences
+from vbipem.config import load_case, parse_set_option
+from vbipem.coupling.system import build_system
+from vbipem.io import write_dataset
+from vbipem.plots import save
+from vbipem.solvers.mcm import run_mcm
+from vbipem.solvers.pem import run_pem
+
+OUTPUTS = [
+    ("bridge_lateral_acceleration", "span"),
+    ("bridge_lateral_displacement", "span"),
+    ("car_lateral_acceleration", "car"),
+    ("wheel_lateral_force", "wheelset"),
+]
+
+
+def rel_diff(p, m, var, dim, el):
+    a = m[var].sel({dim: el}).values
+    b = p[var].sel({dim: el}).values
+    return float(np.max(np.abs(a - b)) / np.max(b))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--samples", type=int, nargs="+", default=[50, 1000])
+    ap.add_argument("--source", default="seismic", choices=["seismic", "track"])
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--out", default="results/verify")
+    args = ap.parse_args(argv)
+    case = load_case("paper").with_overrides(
+        {"analysis.sources": [args.source], "seismic.intensity": "VI", "analysis.seed": args.seed}
+    )
+    if args.sets:
+        case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
+    out = Path(args.out) / args.source
+    system = build_system(case)
+    t0 = time.perf_counter()
+    pem = run_pem(case, system=system)
+    t_pem = time.perf_counter() - t0
+    write_dataset(pem, out / "pem.nc")
+    span = min(6, case.bridge.n_spans)
+    n_cars = len(case.train.cars)
+    elements = {"span": span, "car": min(5, max(n_cars, 1)), "wheelset": min(18, 4 * n_cars)}
+    summary: dict = {"pem_s": t_pem, "source": args.source, "span": span, "runs": []}
+    mcms = {}
+    for n in sorted(args.samples):
+        t1 = time.perf_counter()
+        m = run_mcm(case.with_overrides({"analysis.samples": n}), system=system)
+        t_m = time.perf_counter() - t1
+        write_dataset(m, out / f"mcm_{n}.nc")
+        mcms[n] = m
+        row = {"samples": n, "mcm_s": t_m}
+        for var, dim in OUTPUTS:
+            if m[var].size:
+                row[f"{var}[{elements[dim]}]"] = rel_diff(pem, m, var, dim, elements[dim])
+        row["worst_over_all"] = {d.variable: d.max_rel for d in differences(m, pem)}
+        summary["runs"].append(row)
+        print(json.dumps(row))
+    # Fig. 3 analogue
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    axes = fig.subplots(2, 2)
+    for ax, (var, dim) in zip(axes.ravel(), OUTPUTS, strict=True):
+        if pem[var].size == 0:
+            continue
+        el = elements[dim]
+        t = pem["time"].values
+        ax.plot(t, pem[var].sel({dim: el}).values, "k-", lw=2, label="PEM")
+        for n, m in mcms.items():
+            ax.plot(t, m[var].sel({dim: el}).values, lw=0.9, label=f"MCM, {n} samples")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"SD of {var.replace('_', ' ')} ({pem[var].attrs['units']})")
+        ax.set_title(f"{dim} {el}")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    save(fig, out / "fig3_pem_vs_mcm")
+    # convergence with N
+    if len(mcms) >= 3:
+        fig = Figure(figsize=(6, 4.5), layout="constrained")
+        ax = fig.subplots()
+        ns = np.array(sorted(mcms))
+        for var, dim in OUTPUTS:
+            key = f"{var}[{elements[dim]}]"
+            d = np.array([r[key] for r in summary["runs"] if key in r])
+            if d.size == ns.size:
+                ax.loglog(ns, d, "o-", label=key)
+                slope = np.polyfit(np.log(ns), np.log(d), 1)[0]
+                summary[f"slope_{key}"] = float(slope)
+        ax.loglog(ns, 2.0 / np.sqrt(ns), "k--", label="∝ N$^{-1/2}$")
+        ax.set_xlabel("number of MCM samples N")
+        ax.set_ylabel("max over time |σ_MCM − σ_PEM| / max σ_PEM")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize="small")
+        save(fig, out / "mcm_convergence")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k != "runs"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
