@@ -50,6 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--out", default="results/verify")
+    ap.add_argument("--block", type=int, default=250, help="samples per integrator block")
     args = ap.parse_args(argv)
     case = load_case("paper").with_overrides(
         {"analysis.sources": [args.source], "seismic.intensity": "VI", "analysis.seed": args.seed}
@@ -66,10 +67,13 @@ def main(argv: list[str] | None = None) -> int:
     n_cars = len(case.train.cars)
     elements = {"span": span, "car": min(5, max(n_cars, 1)), "wheelset": min(18, 4 * n_cars)}
     summary: dict = {"pem_s": t_pem, "source": args.source, "span": span, "runs": []}
+    print(json.dumps({"pem_s": t_pem}), flush=True)
     mcms = {}
     for n in sorted(args.samples):
         t1 = time.perf_counter()
-        m = run_mcm(case.with_overrides({"analysis.samples": n}), system=system)
+        m = run_mcm(
+            case.with_overrides({"analysis.samples": n}), system=system, block_size=args.block
+        )
         t_m = time.perf_counter() - t1
         write_dataset(m, out / f"mcm_{n}.nc")
         mcms[n] = m
@@ -79,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
                 row[f"{var}[{elements[dim]}]"] = rel_diff(pem, m, var, dim, elements[dim])
         row["worst_over_all"] = {d.variable: d.max_rel for d in differences(m, pem)}
         summary["runs"].append(row)
-        print(json.dumps(row))
+        print(json.dumps(row), flush=True)
     # Fig. 3 analogue
     fig = Figure(figsize=(10, 7), layout="constrained")
     axes = fig.subplots(2, 2)

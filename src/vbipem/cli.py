@@ -106,15 +106,27 @@ def run(
 def sweep(
     vary: Annotated[list[str], typer.Option(help="key=START:STOP:STEP or key=v1,v2,...")],
     case: CaseOpt = "paper",
+    method: Annotated[str | None, typer.Option(help="pem or mcm")] = None,
+    samples: Annotated[int | None, typer.Option(help="MCM sample count")] = None,
+    seed: Annotated[int | None, typer.Option(help="MCM random seed")] = None,
     set_: SetOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
-    scheduler: Annotated[str | None, typer.Option(help="tcp://HOST:PORT or local:N")] = None,
-    resume: Annotated[bool, typer.Option(help="skip finished points")] = False,
+    scheduler: Annotated[
+        str | None, typer.Option(help="pool:N (processes), local:N (Dask) or tcp://HOST:PORT")
+    ] = None,
+    resume: Annotated[bool, typer.Option(help="skip points whose file exists")] = False,
     quiet: QuietOpt = False,
 ) -> None:
-    """Run a case for every combination of the varied keys."""
-    resolve_case(case, set_)
-    raise NotAvailableError("'vbipem sweep' is not implemented yet (issue: studies)")
+    """Run a case for every combination of the varied keys (one file per point + index)."""
+    from vbipem.studies.sweep import run_sweep
+
+    c = resolve_case(
+        case,
+        set_,
+        {"analysis.method": method, "analysis.samples": samples, "analysis.seed": seed},
+    )
+    files = run_sweep(c, vary, out, scheduler=scheduler, resume=resume)
+    typer.echo(f"wrote {len(files)} points and {out / 'sweep.csv'}")
 
 
 @app.command()

@@ -106,16 +106,17 @@ class SelfWeight:
     """
 
     loads: Array  # (3 N_w,)
+    m: int = 1
     name: str = "self_weight"
     complex: bool = False
-    m: int = 1
-    _col: Array = field(init=False, repr=False)
+    _cols: Array = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self._col = np.asarray(self.loads, dtype=float).reshape(-1, 1)
+        col = np.asarray(self.loads, dtype=float).reshape(-1, 1)
+        self._cols = np.repeat(col, self.m, axis=1)
 
     def wheel_loads(self, t: float) -> Array:
-        return self._col
+        return self._cols
 
 
 def simulate(
@@ -143,12 +144,7 @@ def simulate(
             blocks.append(b)
             m = b.m
     if self_weight:
-        loads = np.asarray(sys_.train.F_static_w, dtype=float).reshape(-1)
-        sw = SelfWeight(loads)
-        if m > 1:
-            sw.m = m
-            sw._col = np.repeat(sw._col, m, axis=1)
-        blocks.append(sw)
+        blocks.append(SelfWeight(np.asarray(sys_.train.F_static_w, dtype=float).reshape(-1), m))
     merged = _Merged(blocks, m)
     eng = Engine(sys_, [merged])
     n_out = eng.layout.size

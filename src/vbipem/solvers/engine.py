@@ -10,13 +10,12 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.coupling.system import CoupledSystem
-from vbipem.excitation import modulation
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.linalg import rmatmul
 from vbipem.solvers.newmark import integrate
@@ -24,21 +23,6 @@ from vbipem.solvers.newmark import integrate
 log = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
-
-
-class Block(Protocol):
-    """A set of integrator columns of one kind of excitation.
-
-    A block implements any of ``wheel_inputs(t)`` (effective irregularity r, ṙ, r̈ at the
-    wheelsets, each (3 N_w × m)), ``ground_inputs(t)`` (support motion u_g, u̇_g, ü_g in the
-    seismic direction, each (n_b × m)) and ``wheel_loads(t)`` (constant-in-frame contact
-    forces on the wheelsets, e.g. the static loads of the self-weight, (3 N_w × m)).
-    """
-
-    name: str
-
-    @property
-    def m(self) -> int: ...
 
 
 def analysis_end(case: Any, x_w0: Array, x_supports: Array) -> float:
@@ -64,7 +48,14 @@ def time_grid(system: CoupledSystem) -> Array:
 
 
 class Engine:
-    """Drives blocks of columns through the coupled system and evaluates all outputs."""
+    """Drives blocks of columns through the coupled system and evaluates all outputs.
+
+    A block is a set of integrator columns with a ``name``, a column count ``m`` and any of
+    ``wheel_inputs(t)`` (effective irregularity r, ṙ, r̈ at the wheelsets, each 3 N_w × m),
+    ``ground_inputs(t)`` (support motion u_g, u̇_g, ü_g in the seismic direction, each
+    n_b × m) and ``wheel_loads(t)`` (contact forces carried with the wheelsets, e.g. the static
+    loads of the self-weight, 3 N_w × m); ``complex = False`` marks real blocks (MCM).
+    """
 
     def __init__(self, system: CoupledSystem, blocks: Sequence[Any]) -> None:
         self.sys = system
@@ -246,11 +237,3 @@ class Engine:
 
         constant = self.sys.n_wheelsets == 0
         integrate(_Step(), n_steps, dt, observe, constant_operator=constant, progress=progress)
-
-
-def modulation_of(system: CoupledSystem, t: Array) -> Array:
-    """g(t − t0 − τ_j) at every support (n_t, n_b) — for plots and checks."""
-    s = system.case.seismic
-    x = system.structure.x_supports
-    lags = np.zeros_like(x) if math.isinf(s.v_app_m_s) else (x - x[0]) / s.v_app_m_s
-    return modulation(t[:, None] - s.start_s - lags[None, :], s.tb_s, s.tc_s, s.c)

@@ -1,0 +1,99 @@
+"""Sweeps (issue 7, first increment): the same numbers in-process and in a process pool;
+--resume skips finished points; bad --vary specs exit 2."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from vbipem.cli import main
+from vbipem.io import read_dataset
+from vbipem.studies.sweep import parse_vary, run_sweep
+
+
+@pytest.fixture(scope="module")
+def tiny(paper_case):
+    return paper_case.with_overrides(
+        {
+            "bridge.n_spans": 1,
+            "bridge.elements_per_span": 4,
+            "train.cars": ["motor"],
+            "analysis.n_modes": 20,
+            "analysis.n_frequencies": 6,
+            "analysis.dt_s": 0.01,
+        }
+    )
+
+
+def test_parse_vary():
+    assert parse_vary("train.speed_kmh=110:130:10") == ("train.speed_kmh", [110, 120, 130])
+    assert parse_vary('seismic.intensity="0","VI"')[1] == ["0", "VI"]
+    assert parse_vary("seismic.v_app_m_s=100,inf")[1] == [100, float("inf")]
+
+
+def test_inprocess_equals_pool_and_resume(tiny, tmp_path):
+    vary = ["train.speed_kmh=150:250:50"]
+    a = run_sweep(tiny, vary, tmp_path / "a")
+    b = run_sweep(tiny, vary, tmp_path / "b", scheduler="pool:2")
+    c = run_sweep(tiny, vary, tmp_path / "c", scheduler="local:2")  # Dask LocalCluster
+    assert len(a) == 3
+    for fa, fb, fc in zip(a, b, c, strict=True):
+        da, db, dc = read_dataset(fa), read_dataset(fb), read_dataset(fc)
+        np.testing.assert_array_equal(da["wheel_lateral_force"], db["wheel_lateral_force"])
+        np.testing.assert_array_equal(da["wheel_lateral_force"], dc["wheel_lateral_force"])
+    rows = list(csv.DictReader((tmp_path / "a" / "sweep.csv").open()))
+    assert [float(r["train.speed_kmh"]) for r in rows] == [150, 200, 250]
+    # resume: delete one point, rerun; the others are not recomputed (mtime unchanged)
+    mtimes = [f.stat().st_mtime_ns for f in a]
+    a[1].unlink()
+    run_sweep(tiny, vary, tmp_path / "a", resume=True)
+    assert a[1].is_file()
+    assert a[0].stat().st_mtime_ns == mtimes[0] and a[2].stat().st_mtime_ns == mtimes[2]
+    assert not list((tmp_path / "a").glob("*.part"))
+
+
+@pytest.mark.parametrize("spec", ["train.speed_kmh=300:100:10", "nokey", "train.speed_kmh=-5,10"])
+def test_bad_vary_exit_2(spec, tmp_path, capsys):
+    assert main(["sweep", "--vary", spec, "--out", str(tmp_path / "s")]) == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_sigkill_then_resume(tiny, tmp_path):
+    """A sweep killed with SIGKILL loses at most the point in flight; --resume completes it
+    and the index equals an uninterrupted run's; no partial file remains."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    case_file = tmp_path / "tiny.toml"
+    case_file.write_text(tiny.to_toml())
+    vary = "train.speed_kmh=150,175,200,225"
+    args = [
+        sys.executable,
+        "-m",
+        "vbipem.cli",
+        "sweep",
+        "--case",
+        str(case_file),
+        "--vary",
+        vary,
+        "--quiet",
+    ]
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([*args, "--out", str(out)])
+    t0 = time.time()
+    while not list(out.glob("p*.nc")) and time.time() - t0 < 120:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert len(list(out.glob("p*.nc"))) < 4
+    subprocess.run([*args, "--out", str(out), "--resume"], check=True)
+    ref = tmp_path / "ref"
+    subprocess.run([*args, "--out", str(ref)], check=True)
+    assert (out / "sweep.csv").read_text().replace("killed", "") == (
+        ref / "sweep.csv"
+    ).read_text().replace("ref", "")
+    assert not list(out.glob(".*.part")) and not list(out.glob("*.part"))
