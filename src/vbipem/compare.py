@@ -10,19 +10,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-log = logging.getLogger(__name__)
+from vbipem.response.outputs import SD_VARIABLES
 
-SD_VARIABLES = (
-    "bridge_lateral_acceleration",
-    "bridge_vertical_acceleration",
-    "bridge_lateral_displacement",
-    "bridge_vertical_displacement",
-    "car_lateral_acceleration",
-    "car_vertical_acceleration",
-    "wheel_lateral_force",
-    "wheel_vertical_force",
-    "offload_factor",
-)
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,12 @@ OUTPUTS: dict[str, tuple[str, str, str]] = {
     "wheel_right_load": ("wheelset", "N", "dynamic vertical load of the right wheel"),
 }
 
+#: outputs written directly as SD variables (the per-wheel loads feed the offload factor)
+DIRECT_SD = tuple(n for n in OUTPUTS if not n.startswith("wheel_") or "force" in n)
+
+#: every SD variable of a result file (INTERFACE.md "Result files")
+SD_VARIABLES = (*DIRECT_SD, "offload_factor")
+
 
 @dataclass
 class OutputLayout:

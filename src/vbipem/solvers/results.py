@@ -12,21 +12,10 @@ from numpy.typing import NDArray
 import vbipem
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
-from vbipem.response.outputs import OUTPUTS, OutputLayout, output_layout
+from vbipem.response.outputs import DIRECT_SD, OUTPUTS, OutputLayout, output_layout
 
 Array = NDArray[np.float64]
 
-#: outputs written as SD variables (the per-wheel loads feed the offload factor)
-PUBLIC = [
-    "bridge_lateral_acceleration",
-    "bridge_vertical_acceleration",
-    "bridge_lateral_displacement",
-    "bridge_vertical_displacement",
-    "car_lateral_acceleration",
-    "car_vertical_acceleration",
-    "wheel_lateral_force",
-    "wheel_vertical_force",
-]
 
 
 def build_dataset(
@@ -68,7 +57,7 @@ def build_dataset(
         "source": ("source", np.array(sources, dtype=object) if sources else np.array([], "U1")),
     }
     data: dict[str, Any] = {}
-    for name in PUBLIC:
+    for name in DIRECT_SD:
         _, units, long = OUTPUTS[name]
         data[name] = (
             ("time", dims_of[name]),
@@ -91,7 +80,7 @@ def build_dataset(
         pbar,
         {"units": "N", "long_name": "mean static wheel load P̄ of the wheelset"},
     )
-    for name in (*PUBLIC, "wheel_left_load", "wheel_right_load"):
+    for name in (*DIRECT_SD, "wheel_left_load", "wheel_right_load"):
         _, units, long = OUTPUTS[name]
         d = dims_of[name]
         data[f"{name}_variance"] = (
