@@ -170,7 +170,7 @@ def plot(
     out: Annotated[Path | None, typer.Option(help="figure folder")] = None,
 ) -> None:
     """Figures of SD curves and max-SD profiles (PNG and PDF)."""
-    from vbipem.plots import max_profiles, plot_result, save
+    from vbipem.plots import max_profiles, plot_result, save, study_time_curves
 
     target = (
         out if out is not None else (path.with_suffix("") if path.is_file() else path) / "figures"
@@ -180,7 +180,9 @@ def plot(
         if not files:
             raise CaseError(f"{str(path)!r} holds no .nc result files", key="path")
         dss = [_open(f, f.name) for f in files]
-        written = save(max_profiles(dss, [f.stem for f in files]), target / "max_sd")
+        labels = [f.stem for f in files]
+        written = save(max_profiles(dss, labels), target / "max_sd")
+        written += save(study_time_curves(dss, labels), target / "sd_time_curves")
     else:
         written = plot_result(_open(path, "path"), target, label=path.stem)
     typer.echo(f"wrote {len(written)} figure files to {target}")

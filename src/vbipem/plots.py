@@ -84,6 +84,32 @@ def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figur
     return fig
 
 
+def study_time_curves(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figure:
+    """The paper's V_app-study time curves: SD of the 10th span midpoint lateral acceleration,
+    the 5th car's lateral acceleration, the 18th wheelset's lateral force and offload factor
+    (or the last span/car/wheelset when the case is smaller), one curve per result."""
+    panels = [
+        ("bridge_lateral_acceleration", "span", 10),
+        ("car_lateral_acceleration", "car", 5),
+        ("wheel_lateral_force", "wheelset", 18),
+        ("offload_factor", "wheelset", 18),
+    ]
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    axes = fig.subplots(2, 2)
+    for ax, (v, dim, want) in zip(axes.ravel(), panels, strict=True):
+        for ds, lab in zip(datasets, labels, strict=True):
+            if v not in ds or ds.sizes.get(dim, 0) == 0:
+                continue
+            el = min(want, int(ds[dim].values[-1]))
+            ax.plot(ds["time"].values, ds[v].sel({dim: el}).values, label=lab)
+            ax.set_title(f"{v.replace('_', ' ')}, {dim} {el}")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(_ylabel(v))
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    return fig
+
+
 def save(fig: Figure, stem: Path) -> list[Path]:
     """Write ``stem.png`` and ``stem.pdf``."""
     stem.parent.mkdir(parents=True, exist_ok=True)

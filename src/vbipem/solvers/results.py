@@ -17,7 +17,6 @@ from vbipem.response.outputs import DIRECT_SD, OUTPUTS, OutputLayout, output_lay
 Array = NDArray[np.float64]
 
 
-
 def build_dataset(
     case: Case,
     system: CoupledSystem,
