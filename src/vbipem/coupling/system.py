@@ -189,7 +189,9 @@ class CoupledSystem:
         return out[0], out[1], out[2]
 
     # ---- operator ---------------------------------------------------------------------------
-    def matrices_at(self, t: float) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
+    def matrices_at(
+        self, t: float, kres: Array | None = None
+    ) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
         """Dense M, C, K (n × n) of the coupled system at time t, and (W, Ẇ, Ẅ).
 
         Perfect contact: Eq. 32 (coupled-system.md). Static correction: X = [u_v, u_w, q] with
@@ -220,7 +222,7 @@ class CoupledSystem:
             C[o:, o:] = self.Cq
             K[o:, o:] = self.Kq
             if nw:
-                kr = self.residual_stiffness(t)
+                kr = self.residual_stiffness(t) if kres is None else kres
                 krw = kr @ W
                 K[sl_w, sl_w] = tr.K_ww + kr
                 K[sl_w, o:] = -krw

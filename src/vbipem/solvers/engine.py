@@ -99,13 +99,24 @@ class Engine:
         )
         self._cache_k = -1
         self._cache: dict[str, Any] = {}
+        self._constant: tuple[Any, ...] | None = None
 
     # ---- per-step evaluation ---------------------------------------------------------------
     def _inputs(self, k: int, t: float) -> dict[str, Any]:
         if k == self._cache_k:
             return self._cache
         sys_ = self.sys
-        M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t)
+        kres = (
+            sys_.residual_stiffness(t)
+            if sys_.contact == "static_correction" and sys_.n_wheelsets
+            else None
+        )
+        if sys_.n_wheelsets or self._constant is None:
+            M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t, kres)
+            if not sys_.n_wheelsets:  # no train: the operator is constant, build it once
+                self._constant = (M, C, K, (W, Wd, Wdd))
+        else:
+            M, C, K, (W, Wd, Wdd) = self._constant
         nw3 = 3 * sys_.n_wheelsets
         nb = sys_.n_supports
         dtype = complex if self.complex else float
@@ -143,11 +154,6 @@ class Engine:
             # moving loads: the rails feel −Wᵀ F (virtual work, Eq. 26)
             fl = -rmatmul(W.T, loads)
             fq = fl if fq is None else fq + fl
-        kres = (
-            sys_.residual_stiffness(t)
-            if sys_.contact == "static_correction" and sys_.n_wheelsets
-            else None
-        )
         F = sys_.forcing_from(W, r, rd, rdd, fq, kres)
         if loads is not None and static_corr:
             # the static contact loads push the wheelsets onto the rails' residual springs
