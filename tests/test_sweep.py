@@ -45,6 +45,12 @@ def test_inprocess_equals_pool_and_resume(tiny, tmp_path):
         np.testing.assert_array_equal(da["wheel_lateral_force"], dc["wheel_lateral_force"])
     rows = list(csv.DictReader((tmp_path / "a" / "sweep.csv").open()))
     assert [float(r["train.speed_kmh"]) for r in rows] == [150, 200, 250]
+    idx = read_dataset(tmp_path / "a" / "sweep.nc")
+    np.testing.assert_array_equal(idx["train.speed_kmh"].values, [150, 200, 250])
+    np.testing.assert_allclose(
+        idx["wheel_lateral_force"].sel(point=2).values,
+        read_dataset(a[2])["wheel_lateral_force"].max("time").values,
+    )
     # resume: delete one point, rerun; the others are not recomputed (mtime unchanged)
     mtimes = [f.stat().st_mtime_ns for f in a]
     a[1].unlink()

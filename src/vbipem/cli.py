@@ -125,8 +125,19 @@ def sweep(
         set_,
         {"analysis.method": method, "analysis.samples": samples, "analysis.seed": seed},
     )
-    files = run_sweep(c, vary, out, scheduler=scheduler, resume=resume)
-    typer.echo(f"wrote {len(files)} points and {out / 'sweep.csv'}")
+    if not quiet and sys.stdout.isatty():
+        from rich.progress import Progress
+
+        with Progress() as bar:
+            task = bar.add_task("sweep points", total=None)
+
+            def update(done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total)
+
+            files = run_sweep(c, vary, out, scheduler=scheduler, resume=resume, progress=update)
+    else:
+        files = run_sweep(c, vary, out, scheduler=scheduler, resume=resume)
+    typer.echo(f"wrote {len(files)} points, {out / 'sweep.csv'} and {out / 'sweep.nc'}")
 
 
 @app.command()

@@ -194,19 +194,24 @@ def _run_dask(
 
 
 def write_index(points: list[Point], out: Path) -> Path:
-    """``sweep.csv``: per point, its values and the max over time of every SD per element."""
-    from vbipem.io import read_dataset
+    """``sweep.csv`` and ``sweep.nc``: per point, its values and the max over time of every
+    SD per span/car/wheelset."""
+    from vbipem.io import read_dataset, write_dataset
 
     rows = []
+    maxima: dict[str, list[Any]] = {}
+    done: list[Point] = []
     for p in points:
         f = out / f"{p.stem}.nc"
         if not f.is_file():
             continue
         ds = read_dataset(f)
+        done.append(p)
         row: dict[str, Any] = {"point": p.index, "file": f.name, **p.overrides}
         for v in SD_VARIABLES:
             if v not in ds:
                 continue
+            maxima.setdefault(v, []).append(ds[v].max("time"))
             mx = ds[v].max("time").values
             for j, val in enumerate(np.atleast_1d(mx), start=1):
                 row[f"{v}[{j}]"] = float(val)
@@ -221,4 +226,16 @@ def write_index(points: list[Point], out: Path) -> Path:
         w.writeheader()
         w.writerows(rows)
     tmp.replace(path)
+    if done:
+        import xarray as xr
+
+        data = {v: xr.concat(das, dim="point") for v, das in maxima.items()}
+        idx = xr.Dataset(data).assign_coords(point=[p.index for p in done])
+        for key in done[0].overrides:
+            vals = [p.overrides[key] for p in done]
+            numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals)
+            idx[key] = ("point", np.asarray(vals, dtype=float if numeric else str))
+        for v in maxima:
+            idx[v].attrs["statistic"] = "maximum over time of the standard deviation"
+        write_dataset(idx, out / "sweep.nc")
     return path
