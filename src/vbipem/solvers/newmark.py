@@ -92,14 +92,16 @@ def integrate(
     """
     f0 = system.forcing(0)
     n, m = f0.shape
-    # BLAS threads only pay for large blocks; on small ones they spin (and collapse under load)
+    # one BLAS thread: measured faster on the 2-core machine even for the paper case (n = 590,
+    # 1,600 real columns: 15 s vs 23 s for 100 steps); small blocks collapse under load
     threads = 1 if n * n * m < BLAS_THREADS_MIN_WORK else None
     with threadpool_limits(limits=threads, user_api="blas"):
         _integrate(system, n_steps, dt, observe, params, constant_operator, progress)
 
 
-#: n² m above which multi-threaded BLAS is used in the step (measured on the 2-core machine)
-BLAS_THREADS_MIN_WORK = 2.0e7
+#: n² m above which multi-threaded BLAS is used in the step; infinite = always one thread,
+#: the measured optimum on the 2-core machine (docs/performance.md)
+BLAS_THREADS_MIN_WORK = float("inf")
 
 
 def _integrate(
