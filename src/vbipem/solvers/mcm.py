@@ -24,6 +24,7 @@ from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, build_system
 from vbipem.excitation import make_coherency_model, modulation
 from vbipem.excitation.track import band_from_wavelengths
+from vbipem.response.outputs import output_layout
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
@@ -203,8 +204,11 @@ def run_mcm(
         if progress is not None:
             progress(done, n)
         log.info("MCM: %d/%d samples", done, n)
-    if s1 is None or s2 is None:
-        var = np.zeros((0, times.size, 0))
+    if s1 is None or s2 is None:  # no random source in this case: zero SDs
+        n_out = output_layout(
+            case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
+        ).size
+        var = np.zeros((0, times.size, n_out))
         names: list[str] = []
     else:
         mean = s1 / n

@@ -19,6 +19,7 @@ import xarray as xr
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, build_system
+from vbipem.response.outputs import output_layout
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.results import build_dataset
@@ -66,11 +67,13 @@ def run_pem(
     blocks = [*wheel, *ground]
     times = time_grid(sys_)
     names = [b.name for b in blocks]
-    n_out = 0
+    layout = output_layout(
+        case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
+    )
+    n_out = layout.size
     eng: Engine | None = None
     if blocks:
         eng = Engine(sys_, blocks)
-        n_out = eng.layout.size
     lam = np.zeros((3, len(blocks), times.size, n_out))
     if eng is not None:
         # column → source indicator, weighted by ω^0, ω^1, ω^2
@@ -111,5 +114,5 @@ def run_pem(
             "wall_time_s": wall,
             "build_time_s": t_build,
         },
-        layout=eng.layout if eng is not None else None,
+        layout=layout,
     )

@@ -39,8 +39,6 @@ def build_dataset(
     """
     nw = system.n_wheelsets
     lay = layout or output_layout(case.bridge.n_spans, len(case.train.cars), nw)
-    if variance.shape[-1] != lay.size:
-        variance = np.zeros((len(sources), times.size, lay.size))
     total = variance.sum(axis=0) if sources else np.zeros((times.size, lay.size))
     sd = np.sqrt(np.maximum(total, 0.0))
     dims_of = {name: dim for name, (dim, _, _) in OUTPUTS.items()}
