@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from vbipem.config import load_case
@@ -349,3 +350,16 @@ def test_paper_structure_500_modes_sliced_equals_dense() -> None:
     b = modal_basis(st, 500, method="dense")
     np.testing.assert_allclose(a.omega, b.omega, rtol=1e-9)
     np.testing.assert_allclose(a.phi.T @ (st.M @ a.phi), np.eye(500), atol=1e-8)
+
+
+def test_sparse_modes_do_not_depend_on_earlier_arpack_calls(three_span) -> None:  # type: ignore[no-untyped-def]
+    """ARPACK draws its starting vector from an internal generator whose state advances with
+    every call; a fixed start vector makes the modes of a structure the same whatever ran
+    before in the process (in-process sweeps must equal fresh pool workers bit for bit)."""
+    first = modal_basis(three_span, 30, method="sparse")
+    # advance ARPACK's internal state with unrelated calls without a start vector
+    K = sp.random(60, 60, density=0.2, random_state=1)
+    spla.eigsh((K + K.T + 20 * sp.eye(60)).tocsc(), k=4)
+    again = modal_basis(three_span, 30, method="sparse")
+    np.testing.assert_array_equal(first.omega, again.omega)
+    np.testing.assert_array_equal(first.phi, again.phi)

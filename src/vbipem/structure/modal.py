@@ -173,7 +173,14 @@ def lowest_eigenpairs(
                     np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1]
                 )
         else:
-            lam, phi = spla.eigsh(sp.csc_matrix(K), k=n, M=sp.csc_matrix(M), sigma=0.0, which="LM")
+            lam, phi = spla.eigsh(
+                sp.csc_matrix(K),
+                k=n,
+                M=sp.csc_matrix(M),
+                sigma=0.0,
+                which="LM",
+                v0=_start_vector(nf),
+            )
     order = np.argsort(lam)
     lam = np.asarray(lam[order], dtype=float)
     phi = np.asarray(phi[:, order], dtype=float)
@@ -271,6 +278,14 @@ def _slice_bound(
     return b_max, n_max
 
 
+def _start_vector(n: int) -> FloatArray:
+    """ARPACK's starting vector, fixed: without it ARPACK draws one from its own internal
+    generator, whose state depends on every earlier call in the process, so a sweep point run
+    after others (in-process) got eigenvectors different in the last digits from the same
+    point in a fresh worker. A seeded Gaussian vector has a component along every mode."""
+    return np.random.default_rng(20261213).standard_normal(n)
+
+
 def _sliced_eigsh(
     K: sp.csc_matrix, M: sp.csc_matrix, n: int, per_slice: int = SLICE_MODES
 ) -> tuple[FloatArray, FloatArray]:
@@ -304,7 +319,7 @@ def _sliced_eigsh(
         sigma = 0.0 if n_a == 0 else 0.5 * (a + b)
         for extra in (0, 8, 32):
             k = min(m + extra, nf - 2)
-            lam, phi = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM")
+            lam, phi = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", v0=_start_vector(nf))
             inside = (lam > a) & (lam <= b)
             if np.count_nonzero(inside) == m:
                 break
