@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 from matplotlib.figure import Figure
 
 from vbipem.compare import differences
@@ -26,7 +27,7 @@ from vbipem.config import load_case, parse_set_option
 from vbipem.coupling.system import build_system
 from vbipem.io import write_dataset
 from vbipem.plots import save
-from vbipem.solvers.mcm import run_mcm
+from vbipem.solvers.mcm import run_mcm_nested
 from vbipem.solvers.pem import run_pem
 
 OUTPUTS = [
@@ -38,9 +39,18 @@ OUTPUTS = [
 
 
 def rel_diff(p, m, var, dim, el):
+    """max over time |σ_MCM − σ_PEM| / max σ_PEM."""
     a = m[var].sel({dim: el}).values
     b = p[var].sel({dim: el}).values
     return float(np.max(np.abs(a - b)) / np.max(b))
+
+
+def rms_diff(p, m, var, dim, el):
+    """RMS over time of (σ_MCM − σ_PEM) / max σ_PEM: the whole curve's sampling error,
+    which falls as N^-1/2 without the upward bias of a maximum over 3,000 noisy points."""
+    a = m[var].sel({dim: el}).values
+    b = p[var].sel({dim: el}).values
+    return float(np.sqrt(np.mean((a - b) ** 2)) / np.max(b))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +61,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--out", default="results/verify")
     ap.add_argument("--block", type=int, default=250, help="samples per integrator block")
+    ap.add_argument(
+        "--workers", type=int, default=1, help="forked processes sharing the MCM blocks"
+    )
+    ap.add_argument("--pem", help="reuse this PEM result file instead of running PEM")
     args = ap.parse_args(argv)
     case = load_case("paper").with_overrides(
         {"analysis.sources": [args.source], "seismic.intensity": "VI", "analysis.seed": args.seed}
@@ -60,27 +74,39 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) / args.source
     system = build_system(case)
     t0 = time.perf_counter()
-    pem = run_pem(case, system=system)
-    t_pem = time.perf_counter() - t0
-    write_dataset(pem, out / "pem.nc")
+    if args.pem:
+        pem = xr.load_dataset(args.pem)
+        t_pem = float(pem.attrs.get("wall_time_s", float("nan")))
+    else:
+        pem = run_pem(case, system=system)
+        t_pem = time.perf_counter() - t0
+        write_dataset(pem, out / "pem.nc")
     span = min(6, case.bridge.n_spans)
     n_cars = len(case.train.cars)
     elements = {"span": span, "car": min(5, max(n_cars, 1)), "wheelset": min(18, 4 * n_cars)}
     summary: dict = {"pem_s": t_pem, "source": args.source, "span": span, "runs": []}
     print(json.dumps({"pem_s": t_pem}), flush=True)
-    mcms = {}
-    for n in sorted(args.samples):
-        t1 = time.perf_counter()
-        m = run_mcm(
-            case.with_overrides({"analysis.samples": n}), system=system, block_size=args.block
-        )
-        t_m = time.perf_counter() - t1
+    # one run of the largest count; the first N samples give every smaller count (the same
+    # samples as a separate run with N samples and the same seed)
+    t1 = time.perf_counter()
+    mcms = run_mcm_nested(
+        case.with_overrides({"analysis.workers": args.workers}),
+        args.samples,
+        system=system,
+        block_size=args.block,
+    )
+    t_m = time.perf_counter() - t1
+    summary["mcm_s"] = t_m
+    summary["mcm_samples"] = max(mcms)
+    summary["mcm_workers"] = args.workers
+    summary["mcm_s_per_sample_core"] = t_m * args.workers / max(mcms)
+    for n, m in sorted(mcms.items()):
         write_dataset(m, out / f"mcm_{n}.nc")
-        mcms[n] = m
-        row = {"samples": n, "mcm_s": t_m}
+        row = {"samples": n}
         for var, dim in OUTPUTS:
             if m[var].size:
                 row[f"{var}[{elements[dim]}]"] = rel_diff(pem, m, var, dim, elements[dim])
+                row[f"rms {var}[{elements[dim]}]"] = rms_diff(pem, m, var, dim, elements[dim])
         row["worst_over_all"] = {d.variable: d.max_rel for d in differences(m, pem)}
         summary["runs"].append(row)
         print(json.dumps(row), flush=True)
@@ -93,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         el = elements[dim]
         t = pem["time"].values
         ax.plot(t, pem[var].sel({dim: el}).values, "k-", lw=2, label="PEM")
-        for n, m in mcms.items():
+        for n in sorted(mcms)[-3:] if len(mcms) > 3 else sorted(mcms):
+            m = mcms[n]
             ax.plot(t, m[var].sel({dim: el}).values, lw=0.9, label=f"MCM, {n} samples")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"SD of {var.replace('_', ' ')} ({pem[var].attrs['units']})")
@@ -103,21 +130,26 @@ def main(argv: list[str] | None = None) -> int:
     save(fig, out / "fig3_pem_vs_mcm")
     # convergence with N
     if len(mcms) >= 3:
-        fig = Figure(figsize=(6, 4.5), layout="constrained")
-        ax = fig.subplots()
+        fig = Figure(figsize=(11, 4.5), layout="constrained")
+        axes = fig.subplots(1, 2)
         ns = np.array(sorted(mcms))
-        for var, dim in OUTPUTS:
-            key = f"{var}[{elements[dim]}]"
-            d = np.array([r[key] for r in summary["runs"] if key in r])
-            if d.size == ns.size:
-                ax.loglog(ns, d, "o-", label=key)
-                slope = np.polyfit(np.log(ns), np.log(d), 1)[0]
-                summary[f"slope_{key}"] = float(slope)
-        ax.loglog(ns, 2.0 / np.sqrt(ns), "k--", label="∝ N$^{-1/2}$")
-        ax.set_xlabel("number of MCM samples N")
-        ax.set_ylabel("max over time |σ_MCM − σ_PEM| / max σ_PEM")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize="small")
+        for ax, prefix, title in (
+            (axes[0], "", "max over time |σ_MCM − σ_PEM| / max σ_PEM"),
+            (axes[1], "rms ", "RMS over time (σ_MCM − σ_PEM) / max σ_PEM"),
+        ):
+            for var, dim in OUTPUTS:
+                key = f"{prefix}{var}[{elements[dim]}]"
+                d = np.array([r[key] for r in summary["runs"] if key in r])
+                if d.size == ns.size:
+                    ax.loglog(ns, d, "o-", label=f"{var}[{elements[dim]}]")
+                    slope = np.polyfit(np.log(ns), np.log(d), 1)[0]
+                    summary[f"slope_{key}"] = float(slope)
+            ref = 2.0 if not prefix else 0.5
+            ax.loglog(ns, ref / np.sqrt(ns), "k--", label="∝ N$^{-1/2}$")
+            ax.set_xlabel("number of MCM samples N")
+            ax.set_ylabel(title)
+            ax.grid(alpha=0.3, which="both")
+        axes[0].legend(fontsize="small")
         save(fig, out / "mcm_convergence")
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(json.dumps({k: v for k, v in summary.items() if k != "runs"}, indent=1))

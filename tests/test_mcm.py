@@ -11,7 +11,13 @@ from scipy.integrate import quad
 from vbipem.coupling.system import build_system
 from vbipem.excitation.track import band_from_wavelengths
 from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
-from vbipem.solvers.mcm import _sample_rngs, run_mcm, seismic_histories, track_profiles
+from vbipem.solvers.mcm import (
+    _sample_rngs,
+    run_mcm,
+    run_mcm_nested,
+    seismic_histories,
+    track_profiles,
+)
 from vbipem.solvers.pem import run_pem
 
 GROUPS = [
@@ -67,6 +73,29 @@ def test_same_seed_same_result_any_block_size(mcm_case, mcm_system):
     for v in ("bridge_lateral_acceleration", "wheel_vertical_force"):
         np.testing.assert_allclose(a[v], b[v], rtol=1e-10)
         assert float(np.abs(a[v] - c[v]).max()) > 1e-3 * float(a[v].max())
+
+
+def test_nested_counts_and_workers_equal_separate_runs(mcm_case, mcm_system):
+    """One run of 12 samples gives the statistics of its first 5 and of all 12, equal to
+    separate runs of 5 and 12 samples; splitting the blocks over two forked workers changes
+    nothing (the blocks' sums are added in block order)."""
+    case = mcm_case.with_overrides(
+        {"analysis.samples": 12, "analysis.sources": ["seismic", "track"]}
+    )
+    nested = run_mcm_nested(case, [5, 12], system=mcm_system, block_size=4)
+    five = run_mcm(case.with_overrides({"analysis.samples": 5}), system=mcm_system)
+    twelve = run_mcm(case, system=mcm_system, block_size=12)
+    par = run_mcm_nested(
+        case.with_overrides({"analysis.workers": 2}), [5, 12], system=mcm_system, block_size=3
+    )
+    for v in ("bridge_lateral_acceleration", "car_lateral_acceleration", "wheel_vertical_force"):
+        np.testing.assert_allclose(nested[5][v], five[v], rtol=1e-9)
+        np.testing.assert_allclose(nested[12][v], twelve[v], rtol=1e-9)
+        np.testing.assert_allclose(par[5][v], five[v], rtol=1e-9)
+        np.testing.assert_allclose(par[12][v], twelve[v], rtol=1e-9)
+        # the first five samples are not the whole ensemble
+        assert float(np.abs(five[v] - twelve[v]).max()) > 1e-3 * float(twelve[v].max())
+    assert nested[5].attrs["n_samples"] == 5 and par[12].attrs["n_samples"] == 12
 
 
 def test_seismic_samples_as_driven(mcm_case, mcm_system):

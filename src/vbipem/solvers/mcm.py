@@ -11,9 +11,9 @@ from ``SeedSequence(seed)``: results do not depend on the block size.
 from __future__ import annotations
 
 import logging
-import math
+import multiprocessing as mp
 import time as _time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -189,6 +189,107 @@ def sample_block(
     return _Merged(parts, m)
 
 
+def _block_edges(n: int, block_size: int, checkpoints: Sequence[int]) -> list[int]:
+    """Sample indices where blocks start/end: every ``block_size`` and at every checkpoint."""
+    edges = set(range(0, n, max(block_size, 1))) | {n}
+    edges |= {c for c in checkpoints if 0 < c < n}
+    return sorted(edges)
+
+
+def _block_sums(
+    case: Case,
+    sys_: CoupledSystem,
+    times: Array,
+    rngs: list[np.random.Generator],
+    n_terms: int,
+    start: int,
+    tracker: PeakTracker | None = None,
+) -> tuple[Array, Array] | None:
+    """Integrate one block of samples; per time step the sum and the sum of squares of every
+    output over the block's samples: (n_t, n_out) each, or ``None`` without a random source."""
+    blk = sample_block(case, sys_, times, rngs, n_terms)
+    if not blk.blocks:
+        return None
+    eng = Engine(sys_, [blk])
+    s1 = np.zeros((times.size, eng.layout.size))
+    s2 = np.zeros_like(s1)
+
+    def reduce(k: int, Y: Any) -> None:
+        s1[k] = Y.sum(axis=1)
+        s2[k] = np.einsum("om,om->o", Y, Y)
+        if tracker is not None:
+            tracker.update(k, Y, start)
+
+    eng.run(times, reduce)
+    return s1, s2
+
+
+#: the work of a parallel MCM run, inherited by forked workers (never pickled)
+_JOB: dict[str, Any] = {}
+
+
+def _segment_sums(
+    job: Mapping[str, Any], j: int, workers: int, tick: Callable[[int], None]
+) -> dict[int, tuple[Array, Array]]:
+    """Blocks j, j + workers, … of ``job["edges"]``, their sums added per segment (the samples
+    between two consecutive checkpoints): memory grows with the checkpoints, not the samples."""
+    edges, seg_of = job["edges"], job["segment"]
+    out: dict[int, tuple[Array, Array]] = {}
+    for b in range(j, len(edges) - 1, workers):
+        lo, hi = edges[b], edges[b + 1]
+        r = _block_sums(
+            job["case"],
+            job["system"],
+            job["times"],
+            job["rngs"][lo:hi],
+            job["n_terms"],
+            lo,
+            job["tracker"],
+        )
+        if r is not None:
+            g = seg_of[b]
+            if g in out:
+                out[g][0][...] += r[0]
+                out[g][1][...] += r[1]
+            else:
+                out[g] = r
+        tick(hi - lo)
+    return out
+
+
+def _mcm_worker(j: int) -> dict[int, tuple[Array, Array]]:
+    counter = _JOB["counter"]
+
+    def tick(k: int) -> None:
+        with counter.get_lock():
+            counter.value += k
+
+    return _segment_sums(_JOB, j, _JOB["workers"], tick)
+
+
+def _parallel_segment_sums(
+    job: dict[str, Any], workers: int, progress: Callable[[int, int], None] | None
+) -> list[dict[int, tuple[Array, Array]]]:
+    """The blocks dealt round-robin over ``workers`` forked processes; each returns its sums
+    per segment, so the total equals a one-process run (up to round-off)."""
+    import concurrent.futures as cf
+
+    ctx = mp.get_context("fork")
+    counter = ctx.Value("i", 0)
+    _JOB.update(job, workers=workers, counter=counter)
+    n = job["edges"][-1]
+    try:
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+            futures = [ex.submit(_mcm_worker, j) for j in range(workers)]
+            while not all(f.done() for f in futures):
+                cf.wait(futures, timeout=0.5)
+                if progress is not None:
+                    progress(int(counter.value), n)
+            return [f.result() for f in futures]
+    finally:
+        _JOB.clear()
+
+
 def run_mcm(
     case: Case,
     system: CoupledSystem | None = None,
@@ -207,68 +308,105 @@ def run_mcm(
     every output plus ``peak_offset`` (output name → (n_t, n) array, e.g. the self-weight
     mean; missing names: 0) as ``<name>_sample_max`` / ``<name>_sample_min``
     (sample, span/car/wheelset), for first-passage checks (:class:`PeakTracker`).
+    With ``analysis.workers`` > 1 (and ``peaks=False``) the blocks are shared by forked
+    processes; the result does not change.
+    """
+    n = case.analysis.samples
+    return run_mcm_nested(case, [n], system, progress, block_size, n_terms, peaks, peak_offset)[n]
+
+
+def run_mcm_nested(
+    case: Case,
+    counts: Sequence[int],
+    system: CoupledSystem | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    block_size: int = 100,
+    n_terms: int = DEFAULT_TERMS,
+    peaks: bool = False,
+    peak_offset: Mapping[str, Any] | None = None,
+) -> dict[int, xr.Dataset]:
+    """Monte Carlo with the ensemble statistics of the first N samples for every N in
+    ``counts`` (the largest is the number run; ``case.analysis.samples`` is ignored).
+
+    Sample i is the same whatever the count, so the result for N equals ``run_mcm`` with
+    ``analysis.samples = N``: one run of the largest count gives a whole convergence study.
     """
     t0 = _time.perf_counter()
+    counts = sorted({int(c) for c in counts})
+    if not counts or counts[0] < 2:
+        raise ValueError(f"MCM sample counts must be >= 2, got {counts}")
+    n = counts[-1]
     sys_ = system if system is not None else build_system(case)
     times = time_grid(sys_)
-    n = case.analysis.samples
     rngs = _sample_rngs(case.analysis.seed, n)
-    s1: Array | None = None
-    s2: Array | None = None
     tracker = PeakTracker.for_case(case, sys_, times, n, peak_offset) if peaks else None
-    done = 0
-    n_blocks = math.ceil(n / block_size)
-    for b in range(n_blocks):
-        chunk = rngs[b * block_size : (b + 1) * block_size]
-        blk = sample_block(case, sys_, times, chunk, n_terms)
-        if not blk.blocks:
-            break
-        eng = Engine(sys_, [blk])
-        if s1 is None:
-            s1 = np.zeros((times.size, eng.layout.size))
-            s2 = np.zeros_like(s1)
-        acc1, acc2 = s1, s2
-
-        def reduce(
-            k: int, Y: Any, acc1: Array = acc1, acc2: Any = acc2, start: int = b * block_size
-        ) -> None:
-            acc1[k] += Y.sum(axis=1)
-            acc2[k] += np.einsum("om,om->o", Y, Y)
-            if tracker is not None:
-                tracker.update(k, Y, start)
-
-        eng.run(times, reduce)
-        done += len(chunk)
-        if progress is not None:
-            progress(done, n)
-        log.info("MCM: %d/%d samples", done, n)
-    if s1 is None or s2 is None:  # no random source in this case: zero SDs
-        n_out = output_layout(
-            case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
-        ).size
-        var = np.zeros((0, times.size, n_out))
-        names: list[str] = []
-    else:
-        mean = s1 / n
-        var = ((s2 - n * mean**2) / (n - 1))[None]
-        names = ["all"]
-    wall = _time.perf_counter() - t0
-    ds = build_dataset(
-        case,
-        sys_,
-        times,
-        names,
-        var,
-        None,
-        method="mcm",
-        extra_attrs={
-            "n_samples": n,
-            "seed": case.analysis.seed,
-            "wall_time_s": wall,
-            "n_terms": n_terms,
-        },
+    edges = _block_edges(n, block_size, counts)
+    # segment of every block: index of the first checkpoint at or after the block's end
+    segment = [int(np.searchsorted(counts, hi)) for hi in edges[1:]]
+    job = dict(
+        case=case,
+        system=sys_,
+        times=times,
+        rngs=rngs,
+        n_terms=n_terms,
+        edges=edges,
+        segment=segment,
+        tracker=tracker,
     )
-    return ds.assign(tracker.variables()) if tracker is not None else ds
+    workers = min(case.analysis.workers, len(edges) - 1)
+    parts: list[dict[int, tuple[Array, Array]]]
+    if workers > 1 and tracker is None and "fork" in mp.get_all_start_methods():
+        parts = _parallel_segment_sums(job, workers, progress)
+    else:
+        done = 0
+
+        def tick(k: int) -> None:
+            nonlocal done
+            done += k
+            if progress is not None:
+                progress(done, n)
+            log.info("MCM: %d/%d samples", done, n)
+
+        parts = [_segment_sums(job, 0, 1, tick)]
+    n_out = output_layout(
+        case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
+    ).size
+    wall = _time.perf_counter() - t0
+    out: dict[int, xr.Dataset] = {}
+    s1 = np.zeros((times.size, n_out))
+    s2 = np.zeros_like(s1)
+    random = any(parts)
+    for g, hi in enumerate(counts):
+        for p in parts:
+            if g in p:
+                s1 += p[g][0]
+                s2 += p[g][1]
+        if random:
+            mean = s1 / hi
+            var = ((s2 - hi * mean**2) / (hi - 1))[None]
+            names = ["all"]
+        else:
+            var = np.zeros((0, times.size, n_out))
+            names = []
+        ds = build_dataset(
+            case,
+            sys_,
+            times,
+            names,
+            var,
+            None,
+            method="mcm",
+            extra_attrs={
+                "n_samples": hi,
+                "seed": case.analysis.seed,
+                "wall_time_s": wall,
+                "n_terms": n_terms,
+            },
+        )
+        if tracker is not None and hi == n:
+            ds = ds.assign(tracker.variables())
+        out[hi] = ds
+    return out
 
 
 class PeakTracker:
