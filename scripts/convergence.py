@@ -1,8 +1,9 @@
-"""Convergence of the paper case's PEM outputs with the frequency grid, the time step and
-the number of modes (issue: PEM engine). Each study varies one setting around a base and
-reports the max-over-time SD of a bridge, a car and a wheelset output.
+"""Convergence of the paper case's PEM outputs with the frequency grid, the time step, the
+number of modes and the run-in length (issue: PEM engine). Each study varies one setting
+around a base and reports the max-over-time SD of a bridge, a car and a wheelset output
+(the element, or the last one in a reduced case) and the worst over all elements.
 
-    python scripts/convergence.py --study freq|dt|modes [--values ...] [--set k=v ...]
+    python scripts/convergence.py --study freq|dt|modes|runin [--values ...] [--set k=v ...]
                                   [--json results/convergence_<study>.json]
 """
 
@@ -19,8 +20,20 @@ from vbipem.config import load_case, parse_set_option
 from vbipem.coupling.system import build_system
 from vbipem.solvers.pem import run_pem
 
-KEYS = {"freq": "analysis.n_frequencies", "dt": "analysis.dt_s", "modes": "analysis.n_modes"}
-DEFAULTS = {"freq": [50, 100, 200, 400], "dt": [0.004, 0.002, 0.001], "modes": [150, 300, 500, 800]}
+KEYS = {
+    "freq": "analysis.n_frequencies",
+    "dt": "analysis.dt_s",
+    "modes": "analysis.n_modes",
+    "runin": "analysis.run_in_s",
+}
+DEFAULTS = {
+    "freq": [50, 100, 200, 400],
+    "dt": [0.004, 0.002, 0.001],
+    "modes": [150, 300, 500, 800],
+    "runin": [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],
+}
+# studies whose value changes the structure or the train's approach: rebuild the system
+REBUILD = {"modes", "runin"}
 OUT = [
     ("bridge_lateral_acceleration", {"span": 6}),
     ("bridge_vertical_acceleration", {"span": 6}),
@@ -39,6 +52,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--values", nargs="+", type=float)
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--json")
+    ap.add_argument(
+        "--after", type=float, default=0.0, help="also report the max over t >= AFTER (s)"
+    )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     base = load_case("paper")
@@ -49,9 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     system = None
     for val in values:
-        v = int(val) if args.study != "dt" else float(val)
+        v = float(val) if args.study in ("dt", "runin") else int(val)
         case = base.with_overrides({key: v})
-        if args.study != "modes" and system is not None:
+        if args.study not in REBUILD and system is not None:
             sys_ = system
         else:
             sys_ = build_system(case)
@@ -59,8 +75,17 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         ds = run_pem(case, system=sys_)
         row = {key: v, "wall_s": time.perf_counter() - t0}
+        sizes = {"span": ds.sizes["span"], "car": ds.sizes["car"], "wheelset": ds.sizes["wheelset"]}
+        late = ds.time >= args.after
         for name, sel in OUT:
-            row[f"{name}{next(iter(sel.values()))}"] = float(ds[name].sel(sel).max())
+            dim, el = next(iter(sel.items()))
+            el = min(el, sizes[dim])
+            da = ds[name].sel({dim: el})
+            row[f"{name}{el}"] = float(da.max())
+            if args.after > 0:
+                row[f"{name}{el}_after"] = float(da.where(late).max())
+            # the worst element of the output (max over time and elements)
+            row[f"{name}_all"] = float(ds[name].max())
         rows.append(row)
         print(json.dumps(row), flush=True)
     out = Path(args.json or f"results/convergence_{args.study}.json")

@@ -33,6 +33,8 @@ def girder_case(base: Case, span: float, ei: float, m: float, n_el: int = 10) ->
             "track.left_approach_m": 3.0,
             "track.right_approach_m": 3.0,
             "train.cars": [],
+            # the closed forms start the load at the span's end at t = 0, from rest
+            "analysis.run_in_s": 0.0,
         }
     )
 

@@ -39,6 +39,7 @@ def tiny(paper_case):
             "analysis.dt_s": 0.004,
             "analysis.seismic_damping_term": True,
             "seismic.v_app_m_s": V_APP,
+            "analysis.run_in_s": 0.0,  # explicit short approaches (a run-in needs v·T more)
         }
     )
     n_free = build_system(case.with_overrides({"analysis.n_modes": 5})).structure.n_free

@@ -75,3 +75,26 @@ def test_pem_equals_mcm_with_run_in(track_case):
         p = pem[v].max("time").values
         m = mcm[v].max("time").values
         np.testing.assert_allclose(m, p, rtol=tol)
+
+
+def test_seismic_only_skips_the_run_in_exactly(small_case, monkeypatch):
+    """The ground is at rest before t = 0, so a seismic-only run needs no run-in: skipping it
+    must give the result of integrating the zero input over −T ≤ t < 0 (same system)."""
+    from vbipem.solvers import excitation_blocks
+
+    case = small_case.with_overrides(
+        {
+            "analysis.sources": ["seismic"],
+            "analysis.run_in_s": 0.2,
+            "analysis.t_end_s": 0.3,
+            "analysis.n_modes": 40,
+            "analysis.n_frequencies": 24,
+        }
+    )
+    system = build_system(case, with_seismic=True)
+    skipped = run_pem(case, system=system)
+    monkeypatch.setattr(excitation_blocks.SeismicPseudoBlock, "at_rest_before_zero", False)
+    integrated = run_pem(case, system=system)
+    for v in ["bridge_lateral_acceleration", "car_lateral_acceleration", "wheel_lateral_force"]:
+        assert float(skipped[v].max()) > 0.0
+        np.testing.assert_allclose(skipped[v].values, integrated[v].values, rtol=1e-9, atol=0)

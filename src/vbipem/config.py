@@ -326,9 +326,11 @@ class AnalysisParams(_Model):
     #: per-step operator work, so 2 workers on 2 cores give ≈ 1.7× (docs/performance.md)
     workers: Annotated[int, Field(ge=1, le=256)] = 1
     #: seconds the train runs on the left approach before t = 0 with the track irregularity
-    #: tapered in (sin² over the run-in), so that t = 0 finds it in motion instead of at
-    #: rest; outputs are kept for t ≥ 0 only (decisions.md D-24). 0 = start at rest.
-    run_in_s: Annotated[float, Field(ge=0, le=60)] = 0.0
+    #: tapered in by a C² smootherstep (the weight acts from −T), so that t = 0 finds it in
+    #: motion instead of at rest; outputs are kept for t ≥ 0 only; the "auto" left approach
+    #: grows by v·T. 0 = start at rest. Default 1 s from the convergence study in
+    #: docs/validation.md "Run-in" (decisions.md D-24).
+    run_in_s: Annotated[float, Field(ge=0, le=60)] = 1.0
     t_end_s: PositiveFloat | None = None
     end_margin_s: NonNegFloat = 0.0
     seismic_formulation: Literal["decomposition", "absolute"] = "decomposition"
@@ -400,8 +402,14 @@ class Case(_Model):
             if val != "auto" and self.train.cars:
                 need = self.approach_lengths_required()[0 if key.startswith("left") else 1]
                 if val < need:
+                    extra = (
+                        f", of which {self.train.speed_m_s * self.analysis.run_in_s:.2f} m "
+                        f"for analysis.run_in_s={self.analysis.run_in_s:g}"
+                        if key.startswith("left") and self.analysis.run_in_s > 0
+                        else ""
+                    )
                     raise ValueError(
-                        f"track.{key}={val} m is too short: the train needs {need:.2f} m"
+                        f"track.{key}={val} m is too short: the train needs {need:.2f} m{extra}"
                     )
         return self
 

@@ -8,7 +8,7 @@ blocks are independent runs (e.g. Monte-Carlo samples); a single run has one col
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import xarray as xr
@@ -88,6 +88,8 @@ class GroundHistories:
     ``seismic_directions`` (from ``seismic.direction``; lateral only by default).
     """
 
+    #: the ground is at rest before t = 0: a run-in has nothing to integrate
+    at_rest_before_zero: ClassVar[bool] = True
     dt: float
     disp: Array
     vel: Array
@@ -188,6 +190,7 @@ class _Merged:
         self.m = m
         self.name = "+".join(b.name for b in blocks)
         self.complex = False
+        self.at_rest_before_zero = all(getattr(b, "at_rest_before_zero", False) for b in blocks)
         if any(hasattr(b, "wheel_inputs") for b in blocks):
             self.wheel_inputs = self._wheel
         if any(hasattr(b, "ground_inputs") for b in blocks):

@@ -245,10 +245,13 @@ class Engine:
         ``state(k, x, v, a)``, if given, also receives the raw state blocks. With
         ``analysis.run_in_s`` = T > 0 the integration starts at t = −T (the train further
         back, the track input tapered in by the blocks) and ``reduce``/``state`` see only
-        t_k = k dt ≥ 0, with k counted from t = 0.
+        t_k = k dt ≥ 0, with k counted from t = 0. Blocks that are at rest before t = 0 (the
+        seismic ones: ``at_rest_before_zero``) need no run-in; if all are, it is skipped.
         """
         dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
         k0 = round(self.sys.case.analysis.run_in_s / dt)
+        if all(getattr(b, "at_rest_before_zero", False) for b in self.blocks):
+            k0 = 0  # every input is zero before t = 0 and the system starts at rest there
         n_steps = times.size - 1 + k0
         engine = self
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -294,6 +294,8 @@ class SeismicPseudoBlock:
     −ω² (Eqs. 43–44, slowly varying modulation).
     """
 
+    #: the modulated ground is at rest before t = 0: a run-in has nothing to integrate
+    at_rest_before_zero: ClassVar[bool] = True
     name: str
     omega: Array  # per column, rad/s
     p: CArray  # (n_g, m): pseudo ground acceleration amplitudes, m/s² (weights folded in)
