@@ -67,11 +67,18 @@ class Engine:
         self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
         self.complex = any(getattr(b, "complex", True) for b in self.blocks)
         self.load_cols: list[slice] = []
+        seismic: list[Any] = []
         col = 0
         for b in self.blocks:
             if hasattr(b, "wheel_loads"):
                 self.load_cols.append(slice(col, col + b.m))
+            if hasattr(b, "ground_inputs"):
+                seismic.append(np.arange(col, col + b.m))
             col += b.m
+        #: the columns that carry ground motion (the seismic blocks'): the ground terms are
+        #: formed there only, not on the track columns where they are zero; None = all
+        sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
+        self.seismic_idx: Any = None if sc.size == self.m else sc
         case = system.case
         st = system.structure
         phi = system.modes.phi
@@ -94,6 +101,7 @@ class Engine:
         rows_z = st.midspan_rows("z")
         self.Oy = np.asarray(rows_y @ phi)
         self.Oz = np.asarray(rows_z @ phi)
+        self.Oyz = np.vstack([self.Oy, self.Oz])  # one pass over q for both directions
         if self.has_ground:
             if self.formulation == "decomposition":
                 assert system.R is not None
@@ -156,16 +164,29 @@ class Engine:
             col += b.m
         fq = None
         if self.has_ground:
+            gi = self.seismic_idx
+            g0, g1, g2 = (ug, ugd, ugdd) if gi is None else (ug[:, gi], ugd[:, gi], ugdd[:, gi])
             if self.formulation == "decomposition":
                 Wg, Wgd, Wgdd = sys_.contact_rows(t, self.Rg)
-                r = r + rmatmul(Wg, ug)
-                rd = rd + rmatmul(Wgd, ug) + rmatmul(Wg, ugd)
-                rdd = rdd + rmatmul(Wgdd, ug) + 2.0 * rmatmul(Wgd, ugd) + rmatmul(Wg, ugdd)
-                fq = rmatmul(self.Lm, ugdd)
+                dr = rmatmul(Wg, g0)
+                drd = rmatmul(Wgd, g0) + rmatmul(Wg, g1)
+                drdd = rmatmul(Wgdd, g0) + 2.0 * rmatmul(Wgd, g1) + rmatmul(Wg, g2)
+                fg = rmatmul(self.Lm, g2)
                 if self.damping_term:
-                    fq = fq + rmatmul(self.Lc, ugd)
+                    fg = fg + rmatmul(self.Lc, g1)
+                if gi is None:
+                    r, rd, rdd = r + dr, rd + drd, rdd + drdd
+                else:
+                    r[:, gi] += dr
+                    rd[:, gi] += drd
+                    rdd[:, gi] += drdd
             else:
-                fq = rmatmul(self.Lk, ug) + rmatmul(self.Lc, ugd) + rmatmul(self.Lm, ugdd)
+                fg = rmatmul(self.Lk, g0) + rmatmul(self.Lc, g1) + rmatmul(self.Lm, g2)
+            if gi is None:
+                fq = fg
+            else:
+                fq = np.zeros((fg.shape[0], self.m), dtype=np.result_type(fg, ug))
+                fq[:, gi] = fg
         static_corr = sys_.contact == "static_correction"
         if loads is not None and not static_corr:
             # moving loads: the rails feel −Wᵀ F (virtual work, Eq. 26), only in the columns
@@ -206,13 +227,23 @@ class Engine:
         q, qdd = x[o:], a[o:]
         Y = np.zeros((self.layout.size, x.shape[1]), dtype=x.dtype)
         L = self.layout.slices
-        dy, dz = rmatmul(self.Oy, q), rmatmul(self.Oz, q)
-        ay, az = rmatmul(self.Oy, qdd), rmatmul(self.Oz, qdd)
+        ny = self.Oy.shape[0]
+        d_yz, a_yz = rmatmul(self.Oyz, q), rmatmul(self.Oyz, qdd)
+        dy, dz = d_yz[:ny], d_yz[ny:]
+        ay, az = a_yz[:ny], a_yz[ny:]
         if self.has_ground and self.formulation == "decomposition":
-            dy = dy + rmatmul(self.Oy_g, c["ug"])
-            dz = dz + rmatmul(self.Oz_g, c["ug"])
-            ay = ay + rmatmul(self.Oy_g, c["ugdd"])
-            az = az + rmatmul(self.Oz_g, c["ugdd"])
+            gi = self.seismic_idx
+            ug, ugdd = (c["ug"], c["ugdd"]) if gi is None else (c["ug"][:, gi], c["ugdd"][:, gi])
+            if gi is None:
+                dy = dy + rmatmul(self.Oy_g, ug)
+                dz = dz + rmatmul(self.Oz_g, ug)
+                ay = ay + rmatmul(self.Oy_g, ugdd)
+                az = az + rmatmul(self.Oz_g, ugdd)
+            else:
+                dy[:, gi] += rmatmul(self.Oy_g, ug)
+                dz[:, gi] += rmatmul(self.Oz_g, ug)
+                ay[:, gi] += rmatmul(self.Oy_g, ugdd)
+                az[:, gi] += rmatmul(self.Oz_g, ugdd)
         Y[L["bridge_lateral_displacement"]] = dy
         Y[L["bridge_vertical_displacement"]] = dz
         Y[L["bridge_lateral_acceleration"]] = ay
