@@ -38,8 +38,9 @@ KEY = [
 SAFETY = ["offload", "derailment", "lateral_force"]
 
 
-#: the track input starts abruptly at t = 0 on a train at rest (no run-in yet): car and
-#: wheel SDs carry a start transient that decays within ~0.1 s; maxima are also given after it
+#: without a run-in (analysis.run_in_s = 0, the default before session 3) the track input
+#: starts abruptly at t = 0 on a train at rest: car and wheel SDs carry a start transient
+#: that decays within ~0.1 s; maxima are also given after it
 STEADY_FROM_S = 0.5
 
 
@@ -83,7 +84,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--root", default="results/studies")
     ap.add_argument("--out", default="docs/figures/studies")
+    ap.add_argument(
+        "--studies",
+        nargs="+",
+        default=["speed", "intensity", "vapp"],
+        choices=["speed", "intensity", "vapp"],
+        help="which studies to plot and tabulate (the sources at the base point always)",
+    )
     args = ap.parse_args(argv)
+    todo = set(args.studies)
     root, out = Path(args.root), Path(args.out)
     summary: dict[str, list[dict[str, object]]] = {}
 
@@ -92,13 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     speed = [xr.open_dataset(f) for f in speed_files]
     labels = [f"{ds.attrs['speed_kmh']:g} km/h" for ds in speed]
-    save(max_profiles(speed, labels), out / "speed_max_sd")
-    save(max_profiles(steady(speed), labels), out / "speed_max_sd_steady")
-    save(exceedance_probabilities(speed, labels), out / "speed_exceedance")
-    summary["speed"] = [{"value": ds.attrs["speed_kmh"], **maxima(ds)} for ds in speed]
-    summary["speed_steady"] = [
-        {"value": ds.attrs["speed_kmh"], **maxima(ds, STEADY_FROM_S)} for ds in speed
-    ]
+    if "speed" in todo:
+        save(max_profiles(speed, labels), out / "speed_max_sd")
+        save(max_profiles(steady(speed), labels), out / "speed_max_sd_steady")
+        save(exceedance_probabilities(speed, labels), out / "speed_exceedance")
+        summary["speed"] = [{"value": ds.attrs["speed_kmh"], **maxima(ds)} for ds in speed]
+        summary["speed_steady"] = [
+            {"value": ds.attrs["speed_kmh"], **maxima(ds, STEADY_FROM_S)} for ds in speed
+        ]
     base = next(ds for ds in speed if math.isclose(float(ds.attrs["speed_kmh"]), 210.0))
     tracks = [str(s) for s in base["source"].values if str(s).startswith("track")]
 
@@ -112,67 +122,71 @@ def main(argv: list[str] | None = None) -> int:
         {"value": lab, **maxima(ds, STEADY_FROM_S)} for lab, ds in split
     ]
 
-    inten = []
-    for i in ["0", "VI", "VII", "VIII", "IX"]:
-        parts = [(base, tracks, 1.0)]
-        if i != "0":
-            parts.append((base, ["seismic"], intensity_scale(i)))
-        inten.append(combine_sources(parts, {"intensity": i}))
-    ilabels = [f"intensity {i}" for i in ["0", "VI", "VII", "VIII", "IX"]]
-    save(max_profiles(inten, ilabels), out / "intensity_max_sd")
-    save(max_profiles(steady(inten), ilabels), out / "intensity_max_sd_steady")
-    summary["intensity_steady"] = [
-        {"value": i, **maxima(ds, STEADY_FROM_S)}
-        for i, ds in zip(["0", "VI", "VII", "VIII", "IX"], inten, strict=True)
-    ]
-    summary["intensity"] = [
-        {"value": i, **maxima(ds)}
-        for i, ds in zip(["0", "VI", "VII", "VIII", "IX"], inten, strict=True)
-    ]
+    if "intensity" in todo:
+        inten = []
+        for i in ["0", "VI", "VII", "VIII", "IX"]:
+            parts = [(base, tracks, 1.0)]
+            if i != "0":
+                parts.append((base, ["seismic"], intensity_scale(i)))
+            inten.append(combine_sources(parts, {"intensity": i}))
+        ilabels = [f"intensity {i}" for i in ["0", "VI", "VII", "VIII", "IX"]]
+        save(max_profiles(inten, ilabels), out / "intensity_max_sd")
+        save(max_profiles(steady(inten), ilabels), out / "intensity_max_sd_steady")
+        summary["intensity_steady"] = [
+            {"value": i, **maxima(ds, STEADY_FROM_S)}
+            for i, ds in zip(["0", "VI", "VII", "VIII", "IX"], inten, strict=True)
+        ]
+        summary["intensity"] = [
+            {"value": i, **maxima(ds)}
+            for i, ds in zip(["0", "VI", "VII", "VIII", "IX"], inten, strict=True)
+        ]
 
-    vfiles = sorted(
-        (root / "vapp_seismic").glob("v_app_m_s=*.nc"),
-        key=lambda p: float(p.stem.split("=")[1]),
-    )
-    vapp, vlabels = [], []
-    for f in vfiles:
-        seis = xr.open_dataset(f)
-        v = float(seis.attrs["v_app_m_s"])
-        vapp.append(
-            combine_sources([(base, tracks, 1.0), (seis, ["seismic"], 1.0)], {"v_app_m_s": v})
+    if "vapp" in todo:
+        vfiles = sorted(
+            (root / "vapp_seismic").glob("v_app_m_s=*.nc"),
+            key=lambda p: float(p.stem.split("=")[1]),
         )
-        vlabels.append(f"V_app = {v:g} m/s")
-    vapp.append(combine_sources([(base, [*tracks, "seismic"], 1.0)], {"v_app_m_s": math.inf}))
-    vlabels.append("V_app = ∞")
-    save(max_profiles(vapp, vlabels), out / "vapp_max_sd")
-    save(max_profiles(steady(vapp), vlabels), out / "vapp_max_sd_steady")
-    save(study_time_curves(vapp, vlabels), out / "vapp_sd_time_curves")
-    summary["vapp_steady"] = [
-        {"value": lab.split("= ")[1], **maxima(ds, STEADY_FROM_S)}
-        for lab, ds in zip(vlabels, vapp, strict=True)
-    ]
-    summary["vapp"] = [
-        {"value": lab.split("= ")[1], **maxima(ds)} for lab, ds in zip(vlabels, vapp, strict=True)
-    ]
+        vapp, vlabels = [], []
+        for f in vfiles:
+            seis = xr.open_dataset(f)
+            v = float(seis.attrs["v_app_m_s"])
+            vapp.append(
+                combine_sources([(base, tracks, 1.0), (seis, ["seismic"], 1.0)], {"v_app_m_s": v})
+            )
+            vlabels.append(f"V_app = {v:g} m/s")
+        vapp.append(combine_sources([(base, [*tracks, "seismic"], 1.0)], {"v_app_m_s": math.inf}))
+        vlabels.append("V_app = ∞")
+        save(max_profiles(vapp, vlabels), out / "vapp_max_sd")
+        save(max_profiles(steady(vapp), vlabels), out / "vapp_max_sd_steady")
+        save(study_time_curves(vapp, vlabels), out / "vapp_sd_time_curves")
+        summary["vapp_steady"] = [
+            {"value": lab.split("= ")[1], **maxima(ds, STEADY_FROM_S)}
+            for lab, ds in zip(vlabels, vapp, strict=True)
+        ]
+        summary["vapp"] = [
+            {"value": lab.split("= ")[1], **maxima(ds)}
+            for lab, ds in zip(vlabels, vapp, strict=True)
+        ]
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "studies.json").write_text(json.dumps(summary, indent=1))
-    print(table(summary["sources_at_base"], "210 km/h, V_app = ∞"))
-    print()
-    print(table(summary["sources_at_base_steady"], f"same, t ≥ {STEADY_FROM_S} s"))
-    print()
-    print(table(summary["speed"], "speed (km/h)"))
-    print()
-    print(table(summary["speed_steady"], f"speed, t ≥ {STEADY_FROM_S} s"))
-    print()
-    print(table(summary["intensity"], "intensity"))
-    print()
-    print(table(summary["vapp"], "V_app (m/s)"))
-    print()
-    print(table(summary["intensity_steady"], f"intensity, t ≥ {STEADY_FROM_S} s"))
-    print()
-    print(table(summary["vapp_steady"], f"V_app, t ≥ {STEADY_FROM_S} s"))
-    for s in summary["speed"]:
+    old = out / "studies.json"  # keep the tables of studies not redone in this call
+    merged = {**(json.loads(old.read_text()) if old.exists() else {}), **summary}
+    old.write_text(json.dumps(merged, indent=1))
+    titles = {
+        "sources_at_base": "210 km/h, V_app = ∞",
+        "sources_at_base_steady": f"same, t ≥ {STEADY_FROM_S} s",
+        "speed": "speed (km/h)",
+        "speed_steady": f"speed, t ≥ {STEADY_FROM_S} s",
+        "intensity": "intensity",
+        "intensity_steady": f"intensity, t ≥ {STEADY_FROM_S} s",
+        "vapp": "V_app (m/s)",
+        "vapp_steady": f"V_app, t ≥ {STEADY_FROM_S} s",
+    }
+    for key, title in titles.items():
+        if key in summary:
+            print(table(summary[key], title))
+            print()
+    for s in summary.get("speed", []):
         print(s["value"], {k: v for k, v in s.items() if "probability" in k})
     return 0
 
