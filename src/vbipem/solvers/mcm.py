@@ -11,7 +11,6 @@ from ``SeedSequence(seed)``: results do not depend on the block size.
 from __future__ import annotations
 
 import logging
-import multiprocessing as mp
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -33,6 +32,7 @@ from vbipem.solvers.excitation_blocks import (
     seismic_psd_ref,
     track_spectrum,
 )
+from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
 
 log = logging.getLogger(__name__)
@@ -272,20 +272,10 @@ def _parallel_segment_sums(
 ) -> list[dict[int, tuple[Array, Array]]]:
     """The blocks dealt round-robin over ``workers`` forked processes; each returns its sums
     per segment, so the total equals a one-process run (up to round-off)."""
-    import concurrent.futures as cf
-
-    ctx = mp.get_context("fork")
-    counter = ctx.Value("i", 0)
+    counter = shared_counter()
     _JOB.update(job, workers=workers, counter=counter)
-    n = job["edges"][-1]
     try:
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-            futures = [ex.submit(_mcm_worker, j) for j in range(workers)]
-            while not all(f.done() for f in futures):
-                cf.wait(futures, timeout=0.5)
-                if progress is not None:
-                    progress(int(counter.value), n)
-            return [f.result() for f in futures]
+        return map_forked(_mcm_worker, workers, counter, job["edges"][-1], progress)
     finally:
         _JOB.clear()
 
@@ -355,7 +345,7 @@ def run_mcm_nested(
     )
     workers = min(case.analysis.workers, len(edges) - 1)
     parts: list[dict[int, tuple[Array, Array]]]
-    if workers > 1 and tracker is None and "fork" in mp.get_all_start_methods():
+    if workers > 1 and tracker is None and fork_available():
         parts = _parallel_segment_sums(job, workers, progress)
     else:
         done = 0

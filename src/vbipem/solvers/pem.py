@@ -23,6 +23,7 @@ from vbipem.response.first_passage import add_safety, layout_means, self_weight_
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
+from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
 
 log = logging.getLogger(__name__)
@@ -203,13 +204,9 @@ def _accumulate_parallel(
     operator work (assembly, inverse), which is what limits the speed-up (docs/performance.md).
     Columns are dealt round-robin so that every worker gets every source and frequency range.
     """
-    import concurrent.futures as cf
-    import multiprocessing as mp
-
-    if "fork" not in mp.get_all_start_methods():  # pragma: no cover - non-POSIX
+    if not fork_available():  # pragma: no cover - non-POSIX
         log.warning("no fork start method: running PEM in one process")
         return accumulate(sys_, blocks, list(range(len(blocks))), sw, times, n_out, progress)
-    ctx = mp.get_context("fork")
     groups: list[list[Any]] = [[] for _ in range(workers)]
     sources: list[list[int]] = [[] for _ in range(workers)]
     for i, b in enumerate(blocks):
@@ -218,7 +215,7 @@ def _accumulate_parallel(
             if idx.size:
                 groups[j].append(b.subset(idx))
                 sources[j].append(i)
-    counter = ctx.Value("i", 0)
+    counter = shared_counter()
     _JOB.update(
         system=sys_,
         groups=groups,
@@ -231,13 +228,7 @@ def _accumulate_parallel(
     )
     total = times.size - 1
     try:
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-            futures = [ex.submit(_worker, j) for j in range(workers)]
-            while not all(f.done() for f in futures):
-                cf.wait(futures, timeout=0.5)
-                if progress is not None:
-                    progress(int(counter.value), total)
-            parts = [f.result() for f in futures]
+        parts = map_forked(_worker, workers, counter, total, progress)
     finally:
         _JOB.clear()
     lam = sum(p[0] for p in parts)
