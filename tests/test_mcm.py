@@ -12,6 +12,8 @@ from vbipem.coupling.system import build_system
 from vbipem.excitation.track import band_from_wavelengths
 from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
 from vbipem.solvers.mcm import (
+    _block_edges,
+    _deal_blocks,
     _sample_rngs,
     run_mcm,
     run_mcm_nested,
@@ -96,6 +98,18 @@ def test_nested_counts_and_workers_equal_separate_runs(mcm_case, mcm_system):
         # the first five samples are not the whole ensemble
         assert float(np.abs(five[v] - twelve[v]).max()) > 1e-3 * float(twelve[v].max())
     assert nested[5].attrs["n_samples"] == 5 and par[12].attrs["n_samples"] == 12
+
+
+def test_blocks_dealt_to_workers_partition_and_balance():
+    """Checkpoints cut blocks of unequal size; the workers get every block exactly once and
+    sample counts that differ by at most one block."""
+    edges = _block_edges(5000, 250, [50, 100, 200, 500, 1000, 2000, 5000])
+    assert edges[:5] == [0, 50, 100, 200, 250] and edges[-1] == 5000
+    for workers in (1, 2, 3, 7):
+        dealt = _deal_blocks(edges, workers)
+        assert sorted(b for d in dealt for b in d) == list(range(len(edges) - 1))
+        loads = [sum(edges[b + 1] - edges[b] for b in d) for d in dealt]
+        assert max(loads) - min(loads) <= 250, (workers, loads)
 
 
 def test_seismic_samples_as_driven(mcm_case, mcm_system):

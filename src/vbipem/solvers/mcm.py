@@ -231,11 +231,12 @@ _JOB: dict[str, Any] = {}
 def _segment_sums(
     job: Mapping[str, Any], j: int, workers: int, tick: Callable[[int], None]
 ) -> dict[int, tuple[Array, Array]]:
-    """Blocks j, j + workers, … of ``job["edges"]``, their sums added per segment (the samples
-    between two consecutive checkpoints): memory grows with the checkpoints, not the samples."""
+    """Worker j's blocks of ``job["edges"]`` (:func:`_deal_blocks`), their sums added per
+    segment (the samples between two consecutive checkpoints): memory grows with the
+    checkpoints, not the samples."""
     edges, seg_of = job["edges"], job["segment"]
     out: dict[int, tuple[Array, Array]] = {}
-    for b in range(j, len(edges) - 1, workers):
+    for b in _deal_blocks(edges, workers)[j]:
         lo, hi = edges[b], edges[b + 1]
         r = _block_sums(
             job["case"],
@@ -255,6 +256,19 @@ def _segment_sums(
                 out[g] = r
         tick(hi - lo)
     return out
+
+
+def _deal_blocks(edges: Sequence[int], workers: int) -> list[list[int]]:
+    """Block indices per worker, balanced by sample count: the largest blocks first, each to
+    the least-loaded worker (blocks differ in size where checkpoints cut them)."""
+    sizes = np.diff(np.asarray(edges))
+    load = [0] * workers
+    dealt: list[list[int]] = [[] for _ in range(workers)]
+    for b in sorted(range(sizes.size), key=lambda i: (-sizes[i], i)):
+        w = min(range(workers), key=lambda i: (load[i], i))
+        dealt[w].append(b)
+        load[w] += int(sizes[b])
+    return [sorted(d) for d in dealt]
 
 
 def _mcm_worker(j: int) -> dict[int, tuple[Array, Array]]:
