@@ -65,6 +65,11 @@ def main(argv: list[str] | None = None) -> int:
         "--workers", type=int, default=1, help="forked processes sharing the MCM blocks"
     )
     ap.add_argument("--pem", help="reuse this PEM result file instead of running PEM")
+    ap.add_argument(
+        "--replot",
+        action="store_true",
+        help="no runs: redo figures and tables from OUT/<source>/pem.nc and mcm_<N>.nc",
+    )
     args = ap.parse_args(argv)
     case = load_case("paper").with_overrides(
         {"analysis.sources": [args.source], "seismic.intensity": "VI", "analysis.seed": args.seed}
@@ -72,8 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.sets:
         case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
     out = Path(args.out) / args.source
-    system = build_system(case)
+    system = None if args.replot else build_system(case)
     t0 = time.perf_counter()
+    if args.replot:
+        args.pem = str(out / "pem.nc")
     if args.pem:
         pem = xr.load_dataset(args.pem)
         t_pem = float(pem.attrs.get("wall_time_s", float("nan")))
@@ -89,19 +96,25 @@ def main(argv: list[str] | None = None) -> int:
     # one run of the largest count; the first N samples give every smaller count (the same
     # samples as a separate run with N samples and the same seed)
     t1 = time.perf_counter()
-    mcms = run_mcm_nested(
-        case.with_overrides({"analysis.workers": args.workers}),
-        args.samples,
-        system=system,
-        block_size=args.block,
-    )
-    t_m = time.perf_counter() - t1
-    summary["mcm_s"] = t_m
-    summary["mcm_samples"] = max(mcms)
-    summary["mcm_workers"] = args.workers
-    summary["mcm_s_per_sample_core"] = t_m * args.workers / max(mcms)
+    if args.replot:  # figures and tables again from the files of an earlier run
+        mcms = {n: xr.load_dataset(out / f"mcm_{n}.nc") for n in args.samples}
+        old = json.loads((out / "summary.json").read_text())
+        summary.update({k: old[k] for k in old if k.startswith("mcm_") or k == "pem_s"})
+    else:
+        mcms = run_mcm_nested(
+            case.with_overrides({"analysis.workers": args.workers}),
+            args.samples,
+            system=system,
+            block_size=args.block,
+        )
+        t_m = time.perf_counter() - t1
+        summary["mcm_s"] = t_m
+        summary["mcm_samples"] = max(mcms)
+        summary["mcm_workers"] = args.workers
+        summary["mcm_s_per_sample_core"] = t_m * args.workers / max(mcms)
     for n, m in sorted(mcms.items()):
-        write_dataset(m, out / f"mcm_{n}.nc")
+        if not args.replot:
+            write_dataset(m, out / f"mcm_{n}.nc")
         row = {"samples": n}
         for var, dim in OUTPUTS:
             if m[var].size:
@@ -119,7 +132,9 @@ def main(argv: list[str] | None = None) -> int:
         el = elements[dim]
         t = pem["time"].values
         ax.plot(t, pem[var].sel({dim: el}).values, "k-", lw=2, label="PEM")
-        for n in sorted(mcms)[-3:] if len(mcms) > 3 else sorted(mcms):
+        # the paper's 50 and 1,000 samples where run, and the largest count
+        shown = sorted({c for c in (50, 1000) if c in mcms} | {min(mcms), max(mcms)})
+        for n in shown:
             m = mcms[n]
             ax.plot(t, m[var].sel({dim: el}).values, lw=0.9, label=f"MCM, {n} samples")
         ax.set_xlabel("time (s)")
