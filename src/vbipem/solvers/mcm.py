@@ -284,7 +284,7 @@ def _mcm_worker(j: int) -> dict[int, tuple[Array, Array]]:
 def _parallel_segment_sums(
     job: dict[str, Any], workers: int, progress: Callable[[int, int], None] | None
 ) -> list[dict[int, tuple[Array, Array]]]:
-    """The blocks dealt round-robin over ``workers`` forked processes; each returns its sums
+    """The blocks dealt over ``workers`` forked processes by sample count; each returns its sums
     per segment, so the total equals a one-process run (up to round-off)."""
     counter = shared_counter()
     _JOB.update(job, workers=workers, counter=counter)
