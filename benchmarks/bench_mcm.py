@@ -38,7 +38,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--t-end", type=float, default=0.3)
     ap.add_argument("--json", default="benchmarks/out/mcm.json")
     args = ap.parse_args(argv)
-    case = load_case("paper").with_overrides({"analysis.t_end_s": args.t_end})
+    # the integrator on the window itself: no run-in (it would add a fixed 1 s to both)
+    case = load_case("paper").with_overrides(
+        {"analysis.t_end_s": args.t_end, "analysis.run_in_s": 0.0}
+    )
     system = build_system(case)
     n_steps = time_grid(system).size - 1
     t0 = time.perf_counter()

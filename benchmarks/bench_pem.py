@@ -21,7 +21,8 @@ from threadpoolctl import threadpool_info, threadpool_limits
 
 from vbipem.config import load_case, parse_set_option
 from vbipem.coupling.system import build_system
-from vbipem.solvers.engine import time_grid
+from vbipem.response.first_passage import self_weight_block
+from vbipem.solvers.engine import run_in_steps, time_grid
 from vbipem.solvers.pem import pem_blocks, run_pem
 
 
@@ -39,6 +40,23 @@ def gemm_rate(n: int, m: int, repeats: int = 5, threads: int | None = 1) -> floa
             a @ b
             best = min(best, time.perf_counter() - t0)
     return 2.0 * n * n * m / best
+
+
+def matvec_time(n: int, repeats: int = 200) -> float:
+    """Best time (s) of one real (n × n) matrix times one complex vector, alone (as two real
+    columns, one BLAS thread): the dense product the machine needs for a single right-hand
+    side when it is not batched with others."""
+    rng = np.random.default_rng(1)
+    a = rng.standard_normal((n, n))
+    z = rng.standard_normal((n, 2))
+    with threadpool_limits(limits=1, user_api="blas"):
+        a @ z
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            a @ z
+            best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def step_flops(system: Any, n_real_cols: int) -> float:
@@ -75,7 +93,12 @@ def main(argv: list[str] | None = None) -> int:
     t_build = time.perf_counter() - t0
     wheel, ground = pem_blocks(case, system)
     m_complex = sum(b.m for b in [*wheel, *ground])
-    n_steps = time_grid(system).size - 1
+    sw = self_weight_block(case, system)
+    # steps integrated: the output steps plus the run-in (analysis.run_in_s) where it is run
+    n_out_steps = time_grid(system).size - 1
+    n_steps = n_out_steps + run_in_steps(
+        case, [*wheel, *ground, *([sw] if sw is not None else [])], case.analysis.dt_s
+    )
     t1 = time.perf_counter()
     ds = run_pem(case, system=system)
     t_pem = time.perf_counter() - t1
@@ -89,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     achieved = flops_step * n_steps / t_pem
     per_col_step = t_pem / (n_steps * m_complex)
     gemm_col_step = 2.0 * n * n * 2 / rate  # one real n×n product on the 2 real columns
+    matvec_col = matvec_time(n)  # the same product for one complex vector on its own
     res = {
         "case": case.name,
         "n_structural_dofs": system.structure.n_free,
@@ -96,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
         "n_vehicle_dofs": system.n_v,
         "n_operator": n,
         "n_columns_complex": m_complex,
-        "n_steps": n_steps,
+        "n_steps": n_out_steps,
+        "n_steps_integrated": n_steps,
         "build_s": t_build,
         "pem_s": t_pem,
         "peak_rss_mib": peak_mib,
@@ -110,6 +135,8 @@ def main(argv: list[str] | None = None) -> int:
         "roofline_fraction": achieved / rate,
         "s_per_step_per_complex_column": per_col_step,
         "ratio_to_one_gemm_per_column": per_col_step / gemm_col_step,
+        "matvec_s_one_complex_vector": matvec_col,
+        "ratio_to_one_matvec_per_column": per_col_step / matvec_col,
         "blas": [
             {k: i.get(k) for k in ("internal_api", "num_threads", "version")}
             for i in threadpool_info()

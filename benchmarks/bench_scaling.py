@@ -37,6 +37,8 @@ def base_case(quick: bool) -> Any:
             "analysis.n_modes": 100 if quick else 150,
             "analysis.n_frequencies": 25 if quick else 50,
             "analysis.t_end_s": 0.25 if quick else 0.5,
+            # the integrator on the window itself: no run-in (it would add a fixed 1 s)
+            "analysis.run_in_s": 0.0,
         }
     )
 

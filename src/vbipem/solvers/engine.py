@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.linalg import rmatmul
@@ -45,6 +46,15 @@ def time_grid(system: CoupledSystem) -> Array:
     t_end = analysis_end(case, system.train.x_w0, system.structure.x_supports)
     n_steps = max(1, math.ceil(t_end / dt - 1e-9))
     return np.asarray(np.arange(n_steps + 1) * dt, dtype=np.float64)
+
+
+def run_in_steps(case: Case, blocks: Sequence[Any], dt: float) -> int:
+    """Steps integrated before t = 0: ``analysis.run_in_s / dt``, or 0 when every block is
+    at rest before t = 0 (seismic blocks: ``at_rest_before_zero``) and the system starts at
+    rest there anyway."""
+    if all(getattr(b, "at_rest_before_zero", False) for b in blocks):
+        return 0
+    return round(case.analysis.run_in_s / dt)
 
 
 class Engine:
@@ -280,9 +290,7 @@ class Engine:
         seismic ones: ``at_rest_before_zero``) need no run-in; if all are, it is skipped.
         """
         dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
-        k0 = round(self.sys.case.analysis.run_in_s / dt)
-        if all(getattr(b, "at_rest_before_zero", False) for b in self.blocks):
-            k0 = 0  # every input is zero before t = 0 and the system starts at rest there
+        k0 = run_in_steps(self.sys.case, self.blocks, dt)
         n_steps = times.size - 1 + k0
         engine = self
 
