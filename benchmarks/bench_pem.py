@@ -26,9 +26,9 @@ from vbipem.solvers.engine import run_in_steps, time_grid
 from vbipem.solvers.pem import pem_blocks, run_pem
 
 
-def gemm_rate(n: int, m: int, repeats: int = 5, threads: int | None = 1) -> float:
-    """Sustained flop rate (flop/s) of a real (n × n) @ (n × m) product in this process, on
-    ``threads`` BLAS threads (1: what the integrator uses, vbipem.solvers.newmark)."""
+def best_product_time(n: int, m: int, repeats: int, threads: int | None = 1) -> float:
+    """Best time (s) of a real (n × n) @ (n × m) product in this process, on ``threads`` BLAS
+    threads (1: what the integrator uses, vbipem.solvers.newmark), after one warm-up."""
     rng = np.random.default_rng(0)
     a = rng.standard_normal((n, n))
     b = rng.standard_normal((n, m))
@@ -39,24 +39,19 @@ def gemm_rate(n: int, m: int, repeats: int = 5, threads: int | None = 1) -> floa
             t0 = time.perf_counter()
             a @ b
             best = min(best, time.perf_counter() - t0)
-    return 2.0 * n * n * m / best
+    return float(best)
+
+
+def gemm_rate(n: int, m: int, repeats: int = 5, threads: int | None = 1) -> float:
+    """Sustained flop rate (flop/s) of a real (n × n) @ (n × m) product."""
+    return 2.0 * n * n * m / best_product_time(n, m, repeats, threads)
 
 
 def matvec_time(n: int, repeats: int = 200) -> float:
     """Best time (s) of one real (n × n) matrix times one complex vector, alone (as two real
     columns, one BLAS thread): the dense product the machine needs for a single right-hand
     side when it is not batched with others."""
-    rng = np.random.default_rng(1)
-    a = rng.standard_normal((n, n))
-    z = rng.standard_normal((n, 2))
-    with threadpool_limits(limits=1, user_api="blas"):
-        a @ z
-        best = np.inf
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            a @ z
-            best = min(best, time.perf_counter() - t0)
-    return best
+    return best_product_time(n, 2, repeats)
 
 
 def step_flops(system: Any, n_real_cols: int) -> float:

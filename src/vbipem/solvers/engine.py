@@ -86,9 +86,9 @@ class Engine:
                 seismic.append(np.arange(col, col + b.m))
             col += b.m
         #: the columns that carry ground motion (the seismic blocks'): the ground terms are
-        #: formed there only, not on the track columns where they are zero; None = all
+        #: formed there only, not on the track columns where they are zero (a slice: all)
         sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
-        self.seismic_idx: Any = None if sc.size == self.m else sc
+        self.seismic_idx: Any = slice(None) if sc.size == self.m else sc
         case = system.case
         st = system.structure
         phi = system.modes.phi
@@ -109,9 +109,9 @@ class Engine:
         # output rows of the bridge, in modal and ground coordinates
         rows_y = st.midspan_rows("y")
         rows_z = st.midspan_rows("z")
-        self.Oy = np.asarray(rows_y @ phi)
-        self.Oz = np.asarray(rows_z @ phi)
-        self.Oyz = np.vstack([self.Oy, self.Oz])  # one pass over q for both directions
+        # lateral and vertical rows stacked: one pass over q for both directions
+        self.n_out_y = rows_y.shape[0]
+        self.Oyz = np.vstack([np.asarray(rows_y @ phi), np.asarray(rows_z @ phi)])
         if self.has_ground:
             if self.formulation == "decomposition":
                 assert system.R is not None
@@ -175,24 +175,18 @@ class Engine:
         fq = None
         if self.has_ground:
             gi = self.seismic_idx
-            g0, g1, g2 = (ug, ugd, ugdd) if gi is None else (ug[:, gi], ugd[:, gi], ugdd[:, gi])
+            g0, g1, g2 = ug[:, gi], ugd[:, gi], ugdd[:, gi]
             if self.formulation == "decomposition":
                 Wg, Wgd, Wgdd = sys_.contact_rows(t, self.Rg)
-                dr = rmatmul(Wg, g0)
-                drd = rmatmul(Wgd, g0) + rmatmul(Wg, g1)
-                drdd = rmatmul(Wgdd, g0) + 2.0 * rmatmul(Wgd, g1) + rmatmul(Wg, g2)
+                r[:, gi] += rmatmul(Wg, g0)
+                rd[:, gi] += rmatmul(Wgd, g0) + rmatmul(Wg, g1)
+                rdd[:, gi] += rmatmul(Wgdd, g0) + 2.0 * rmatmul(Wgd, g1) + rmatmul(Wg, g2)
                 fg = rmatmul(self.Lm, g2)
                 if self.damping_term:
                     fg = fg + rmatmul(self.Lc, g1)
-                if gi is None:
-                    r, rd, rdd = r + dr, rd + drd, rdd + drdd
-                else:
-                    r[:, gi] += dr
-                    rd[:, gi] += drd
-                    rdd[:, gi] += drdd
             else:
                 fg = rmatmul(self.Lk, g0) + rmatmul(self.Lc, g1) + rmatmul(self.Lm, g2)
-            if gi is None:
+            if fg.shape[1] == self.m:
                 fq = fg
             else:
                 fq = np.zeros((fg.shape[0], self.m), dtype=np.result_type(fg, ug))
@@ -237,23 +231,17 @@ class Engine:
         q, qdd = x[o:], a[o:]
         Y = np.zeros((self.layout.size, x.shape[1]), dtype=x.dtype)
         L = self.layout.slices
-        ny = self.Oy.shape[0]
+        ny = self.n_out_y
         d_yz, a_yz = rmatmul(self.Oyz, q), rmatmul(self.Oyz, qdd)
         dy, dz = d_yz[:ny], d_yz[ny:]
         ay, az = a_yz[:ny], a_yz[ny:]
         if self.has_ground and self.formulation == "decomposition":
             gi = self.seismic_idx
-            ug, ugdd = (c["ug"], c["ugdd"]) if gi is None else (c["ug"][:, gi], c["ugdd"][:, gi])
-            if gi is None:
-                dy = dy + rmatmul(self.Oy_g, ug)
-                dz = dz + rmatmul(self.Oz_g, ug)
-                ay = ay + rmatmul(self.Oy_g, ugdd)
-                az = az + rmatmul(self.Oz_g, ugdd)
-            else:
-                dy[:, gi] += rmatmul(self.Oy_g, ug)
-                dz[:, gi] += rmatmul(self.Oz_g, ug)
-                ay[:, gi] += rmatmul(self.Oy_g, ugdd)
-                az[:, gi] += rmatmul(self.Oz_g, ugdd)
+            ug, ugdd = c["ug"][:, gi], c["ugdd"][:, gi]
+            dy[:, gi] += rmatmul(self.Oy_g, ug)
+            dz[:, gi] += rmatmul(self.Oz_g, ug)
+            ay[:, gi] += rmatmul(self.Oy_g, ugdd)
+            az[:, gi] += rmatmul(self.Oz_g, ugdd)
         Y[L["bridge_lateral_displacement"]] = dy
         Y[L["bridge_vertical_displacement"]] = dz
         Y[L["bridge_lateral_acceleration"]] = ay
