@@ -44,6 +44,25 @@ def test_max_profiles_axes(results):
     assert len(axes[0].get_lines()) == 2
 
 
+def test_many_curves_share_one_legend_in_order(results):
+    """A 32-point study: one figure legend with every label in order, curves along a colormap
+    (distinct colours), no per-panel legend; the exceedance figure does the same."""
+    from vbipem.plots import MANY_CURVES, exceedance_probabilities
+
+    a, b, _ = results
+    n = 3 * MANY_CURVES + 2
+    labels = [f"{110 + 10 * i} km/h" for i in range(n)]
+    for fig in (
+        max_profiles([a, b] * (n // 2), labels),
+        exceedance_probabilities([a, b] * (n // 2), labels),
+    ):
+        assert fig.axes[0].get_legend() is None
+        (legend,) = fig.legends
+        assert [t.get_text() for t in legend.get_texts()] == labels
+        colors = {tuple(line.get_color()) for line in fig.axes[0].get_lines()}
+        assert len(colors) == n
+
+
 def test_sd_curves_and_time_curves(results):
     a, b, _ = results
     fig = sd_curves([a, b], ["A", "B"], "bridge_lateral_acceleration", 2)

@@ -27,6 +27,30 @@ LABELS = {
     "offload_factor": ("SD of offload factor", "–"),
 }
 DIM_LABEL = {"span": "span number", "car": "car number", "wheelset": "wheelset number"}
+#: above this many curves a figure colours them along a colormap (in the order given, e.g.
+#: by speed) and puts one legend outside the panels instead of one per panel
+MANY_CURVES = 10
+
+
+def _colors(n: int) -> list[object]:
+    """One colour per curve: matplotlib's cycle for a few, viridis in order for many."""
+    if n <= MANY_CURVES:
+        return [None] * n
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    return [cmap(i / (n - 1)) for i in range(n)]
+
+
+def _legend(fig: Figure, ax: object, n: int) -> None:
+    """A legend in ``ax`` for a few curves; one figure legend at the right for many."""
+    if n <= MANY_CURVES:
+        ax.legend(fontsize="small")  # type: ignore[attr-defined]
+    else:
+        handles, labels = ax.get_legend_handles_labels()  # type: ignore[attr-defined]
+        fig.legend(
+            handles, labels, loc="outside right upper", fontsize="x-small", ncols=1 + n // 40
+        )
 
 
 def _ylabel(v: str) -> str:
@@ -71,17 +95,17 @@ def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figur
     fig = Figure(figsize=(10, 10), layout="constrained")
     axes = fig.subplots(3, 2)
     for ax, v, letter in zip(axes.ravel(), panels, "abcdef", strict=True):
-        for ds, lab in zip(datasets, labels, strict=True):
+        for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
             if v not in ds or ds[v].size == 0:
                 continue
             da = ds[v].max("time")
             dim = da.dims[0]
-            ax.plot(ds[dim].values, da.values, marker="o", ms=3, label=lab)
+            ax.plot(ds[dim].values, da.values, marker="o", ms=3, label=lab, color=color)
             ax.set_xlabel(DIM_LABEL[str(dim)])
         ax.set_ylabel("max " + _ylabel(v))
         ax.set_title(f"({letter}) {v.replace('_', ' ')}")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize="small")
+    _legend(fig, axes[0, 0], len(labels))
     return fig
 
 
@@ -107,7 +131,7 @@ def study_time_curves(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> 
         ax.set_xlabel("time (s)")
         ax.set_ylabel(_ylabel(v))
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize="small")
+    _legend(fig, axes[0, 0], len(labels))
     return fig
 
 
@@ -126,40 +150,50 @@ def exceedance_probabilities(datasets: Sequence[xr.Dataset], labels: Sequence[st
     """Running safety by first passage: (top) probability that each check fails at least once
     during the analysis, per wheelset, one marker line per result (log axis; values below
     ``PROBABILITY_FLOOR`` drawn at it); (bottom) the out-crossing rate (1/s) over time of the
-    wheelset with the largest probability."""
-    fig = Figure(figsize=(12, 6.5), layout="constrained")
+    wheelset with the largest probability. With more than ``MANY_CURVES`` results the curves
+    follow a colormap, the limit goes into the panel title and one legend names the results."""
+    n = len(labels)
+    many = n > MANY_CURVES
+    fig = Figure(figsize=(14 if many else 12, 6.5), layout="constrained")
     axes = fig.subplots(2, 3)
     for col, (key, title) in enumerate(SAFETY_CHECKS.items()):
         top, bottom = axes[0, col], axes[1, col]
         pvar, rvar = f"{key}_exceedance_probability", f"{key}_upcrossing_rate"
-        for ds, lab in zip(datasets, labels, strict=True):
+        limit = "?"
+        for ds, lab, color in zip(datasets, labels, _colors(n), strict=True):
             if pvar not in ds or ds[pvar].size == 0:
                 continue
             pf = ds[pvar]
+            limit = pf.attrs.get("limit", "?")
             top.plot(
                 ds["wheelset"].values,
                 np.maximum(pf.values, PROBABILITY_FLOOR),
                 marker="o",
                 ms=3,
-                label=f"{lab} (limit {pf.attrs.get('limit', '?')})",
+                color=color,
+                label=lab if many else f"{lab} (limit {limit})",
             )
             worst = int(pf.idxmax("wheelset").values)
             rate = ds[rvar].sel(wheelset=worst)
-            bottom.plot(ds["time"].values, rate.values, label=f"{lab}, wheelset {worst}")
+            bottom.plot(
+                ds["time"].values, rate.values, color=color, label=f"{lab}, wheelset {worst}"
+            )
         top.set_yscale("log")
         top.set_ylim(PROBABILITY_FLOOR / 2, 2.0)
         top.set_xlabel(DIM_LABEL["wheelset"])
         top.xaxis.set_major_locator(MaxNLocator(integer=True))
         top.set_ylabel("exceedance probability (–)")
-        top.set_title(f"({'abc'[col]}) {title}")
+        top.set_title(f"({'abc'[col]}) {title}" + (f" (limit {limit})" if many else ""))
         top.grid(alpha=0.3, which="both")
         bottom.set_xlabel("time (s)")
         bottom.set_ylabel("out-crossing rate (s$^{-1}$)")
         bottom.set_title(f"({'def'[col]}) out-crossing rate, worst wheelset")
         bottom.grid(alpha=0.3)
-        if top.get_lines():
+        if top.get_lines() and not many:
             top.legend(fontsize="small")
             bottom.legend(fontsize="small")
+    if many and axes[0, 0].get_lines():
+        _legend(fig, axes[0, 0], n)
     return fig
 
 
