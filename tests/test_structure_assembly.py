@@ -22,7 +22,7 @@ from vbipem.structure import (
     residual_flexibility,
     residual_mass_flexibility,
 )
-from vbipem.structure.modal import _one_blas_thread
+from vbipem.structure.modal import _one_blas_thread, count_modes_below
 
 
 def _case(n_spans: int = 2, approach: float = 12.0, **extra):  # type: ignore[no-untyped-def]
@@ -363,3 +363,41 @@ def test_sparse_modes_do_not_depend_on_earlier_arpack_calls(three_span) -> None:
     again = modal_basis(three_span, 30, method="sparse")
     np.testing.assert_array_equal(first.omega, again.omega)
     np.testing.assert_array_equal(first.phi, again.phi)
+
+
+def test_frequency_cutoff_keeps_exactly_the_modes_below_it() -> None:
+    """``max_frequency_hz`` (D-28): the Sylvester inertia count (the negative pivots of
+    K − ω_c² M, Bathe, *Finite Element Procedures*, §11.4.3) equals the number of dense
+    generalized eigenvalues below ω_c², and the basis is those modes, whatever the count
+    limit above it. Cut-offs placed midway between two consecutive dense frequencies."""
+    st = build_structure(_case(2, approach=3.0), "structure")
+    with _one_blas_thread():
+        lam = sla.eigh(st.K.toarray(), st.M.toarray(), eigvals_only=True)
+    f = np.sqrt(lam) / (2 * np.pi)
+    for k in (5, 40, 120):
+        fc = 0.5 * (f[k - 1] + f[k])
+        assert count_modes_below(st, fc) == k
+        modes = modal_basis(st, 400, max_frequency_hz=fc)
+        assert modes.n_modes == k
+        np.testing.assert_allclose(modes.frequency_hz, f[:k], rtol=1e-8)
+    with pytest.raises(ValueError, match=r"analysis.max_mode_frequency_hz = .* keeps 120 modes"):
+        modal_basis(st, 100, max_frequency_hz=0.5 * (f[119] + f[120]))
+    with pytest.raises(ValueError, match="no mode below"):
+        modal_basis(st, 100, max_frequency_hz=0.5 * f[0])
+
+
+def test_frequency_cutoff_reaches_the_coupled_system() -> None:
+    """The case key sets the modal basis of the coupled system; a longer approach then adds
+    rail modes instead of pushing the top modes out (D-25): every mode below the cut-off is
+    kept for both lengths, so the count grows with the length."""
+    from vbipem.coupling.system import build_system
+
+    counts = []
+    for approach in (12.0, 30.0):
+        case = _case(2, approach=approach, **{"analysis.max_mode_frequency_hz": 150.0})
+        system = build_system(case)
+        st = build_structure(case, "structure")
+        assert system.n_q == count_modes_below(st, 150.0)
+        assert float(np.sqrt(system.Kq.diagonal().max()) / (2 * np.pi)) < 150.0
+        counts.append(system.n_q)
+    assert counts[1] > counts[0]

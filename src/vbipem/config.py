@@ -318,6 +318,9 @@ class AnalysisParams(_Model):
     sources: list[Source] = Field(default_factory=_all_sources)
     dt_s: Annotated[float, Field(gt=0, le=0.1)] = 0.002
     n_modes: Annotated[int, Field(ge=1, le=20000)] = 500
+    #: Hz; if set, the structure keeps every mode below it (at most n_modes) instead of the
+    #: lowest n_modes, so the basis does not change with the modelled approach length (D-28)
+    max_mode_frequency_hz: PositiveFloat | None = None
     n_frequencies: Annotated[int, Field(ge=2, le=100000)] = 200
     #: frequency grid of the track source: "hybrid" (log below a crossover set by the train
     #: length, uniform above; docs/validation.md), "log" or "uniform"; seismic is always log

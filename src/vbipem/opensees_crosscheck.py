@@ -209,7 +209,11 @@ def vbipem_system(case: Case, part: str = "structure") -> CoupledSystem:
     if part != "bridge":
         raise ValueError(f"part {part!r}: must be 'structure' or 'bridge'")
     st = build_structure(case, "bridge")
-    modes = modal_basis(st, min(case.analysis.n_modes, st.n_free))
+    modes = modal_basis(
+        st,
+        min(case.analysis.n_modes, st.n_free),
+        max_frequency_hz=case.analysis.max_mode_frequency_hz,
+    )
     phi = modes.phi
     cq = np.asarray(phi.T @ (st.C @ phi))
     R = None

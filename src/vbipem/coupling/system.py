@@ -386,7 +386,9 @@ class CoupledSystem:
 def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     """Assemble structure, modal basis, train and the constant part of the operator."""
     structure = build_structure(case, part="structure")
-    modes = modal_basis(structure, case.analysis.n_modes)
+    modes = modal_basis(
+        structure, case.analysis.n_modes, max_frequency_hz=case.analysis.max_mode_frequency_hz
+    )
     train = build_train(case)
     phi = modes.phi
     Cq = np.asarray(phi.T @ (structure.C @ phi))

@@ -25,6 +25,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
+from vbipem.errors import CaseError
 from vbipem.structure.assembly import PART_GIRDER, PART_PIER, PART_RAIL, Structure
 
 if TYPE_CHECKING:
@@ -351,7 +352,22 @@ def _one_blas_thread() -> Iterator[None]:
         yield
 
 
-def modal_basis(structure: Structure, n_modes: int, *, method: Method = "auto") -> Modes:
+def count_modes_below(structure: Structure, frequency_hz: float) -> int:
+    """Number of natural modes with f < ``frequency_hz`` (Sylvester's law of inertia: the
+    negative pivots of K − ω²M, without solving for any mode)."""
+    if not frequency_hz > 0:
+        raise ValueError(f"frequency_hz = {frequency_hz}: must be > 0")
+    count = _Inertia(sp.csc_matrix(structure.K), sp.csc_matrix(structure.M))
+    return count((2.0 * np.pi * frequency_hz) ** 2)
+
+
+def modal_basis(
+    structure: Structure,
+    n_modes: int,
+    *,
+    method: Method = "auto",
+    max_frequency_hz: float | None = None,
+) -> Modes:
     """The lowest ``n_modes`` natural modes of the structure (Eqs. 27–28).
 
     Parameters
@@ -359,15 +375,40 @@ def modal_basis(structure: Structure, n_modes: int, *, method: Method = "auto") 
     structure : Structure
         The assembled structure (free DOFs; ground fixed).
     n_modes : int
-        Number of modes (the paper keeps 500).
+        Number of modes (the paper keeps 500); with ``max_frequency_hz``, the most modes
+        allowed.
     method : {"auto", "sparse", "arpack", "dense"}
         Eigensolver, see :func:`lowest_eigenpairs`.
+    max_frequency_hz : float, optional
+        Keep every mode below this frequency instead of a fixed count (decisions.md D-28):
+        the basis then does not depend on how much approach rail is modelled.
 
     Returns
     -------
     Modes
         ω (rad/s, ascending) and mass-normalised Φ (n_free × n_modes).
+
+    Raises
+    ------
+    CaseError
+        If the cut-off keeps no mode or more than ``n_modes`` (a ValueError).
     """
+    if max_frequency_hz is not None:
+        n_below = count_modes_below(structure, max_frequency_hz)
+        if n_below < 1:
+            raise CaseError(
+                f"analysis.max_mode_frequency_hz = {max_frequency_hz:g}: no mode below it "
+                f"(the lowest is above {max_frequency_hz:g} Hz)",
+                key="analysis.max_mode_frequency_hz",
+            )
+        if n_below > n_modes:
+            raise CaseError(
+                f"analysis.max_mode_frequency_hz = {max_frequency_hz:g} keeps {n_below} "
+                f"modes, more than analysis.n_modes = {n_modes}: raise n_modes or lower the "
+                "cut-off",
+                key="analysis.max_mode_frequency_hz",
+            )
+        n_modes = n_below
     lam, phi = lowest_eigenpairs(structure.K, structure.M, n_modes, method)
     if np.any(lam <= 0):
         raise ValueError("non-positive eigenvalue: the structure is not restrained")
