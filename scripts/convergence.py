@@ -1,9 +1,9 @@
 """Convergence of the paper case's PEM outputs with the frequency grid, the time step, the
-number of modes and the run-in length (issue: PEM engine). Each study varies one setting
+number of modes, the run-in length and the girder mesh (issue: PEM engine). Each study varies one setting
 around a base and reports the max-over-time SD of a bridge, a car and a wheelset output
 (the element, or the last one in a reduced case) and the worst over all elements.
 
-    python scripts/convergence.py --study freq|dt|modes|runin [--values ...] [--set k=v ...]
+    python scripts/convergence.py --study freq|dt|modes|runin|mesh [--values ...] [--set k=v ...]
                                   [--json results/convergence_<study>.json]
 """
 
@@ -25,15 +25,17 @@ KEYS = {
     "dt": "analysis.dt_s",
     "modes": "analysis.n_modes",
     "runin": "analysis.run_in_s",
+    "mesh": "bridge.elements_per_span",
 }
 DEFAULTS = {
     "freq": [50, 100, 200, 400],
     "dt": [0.004, 0.002, 0.001],
     "modes": [150, 300, 500, 800],
     "runin": [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],
+    "mesh": [8, 16, 24, 40],
 }
 # studies whose value changes the structure or the train's approach: rebuild the system
-REBUILD = {"modes", "runin"}
+REBUILD = {"modes", "runin", "mesh"}
 OUT = [
     ("bridge_lateral_acceleration", {"span": 6}),
     ("bridge_vertical_acceleration", {"span": 6}),
