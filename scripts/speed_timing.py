@@ -60,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     n_all = np.array([v[0] for v in pool.values()], float)
     t_seq_all = float(np.sum(c + b * n_all))
     t_pool = float(sum(a.pool_wall_s))
-    eff = t_seq_all / (2.0 * t_pool)
+    speed_up = t_seq_all / t_pool
+    eff = speed_up / 2.0
     rows = []
     print("| speed (km/h) | steps | pool worker (s) | sequential (s) | pool / sequential |")
     print("|---|---|---|---|---|")
@@ -77,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         "sequential_s_fitted": t_seq_all,
         "pool_worker_sum_s": float(sum(v[1] for v in pool.values())),
         "pool_wall_s": t_pool,
-        "speed_up": t_seq_all / t_pool,
+        "speed_up": speed_up,
         "efficiency": eff,
         "points": rows,
     }
@@ -88,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"{len(pool)} points: sequential {t_seq_all / 3600:.2f} h (fitted), pool "
-        f"{t_pool / 3600:.2f} h (measured), speed-up {t_seq_all / t_pool:.2f}, "
+        f"{t_pool / 3600:.2f} h (measured), speed-up {speed_up:.2f}, "
         f"efficiency {eff:.2f}"
     )
     if a.json:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
@@ -42,12 +43,12 @@ def _colors(n: int) -> list[object]:
     return [cmap(i / (n - 1)) for i in range(n)]
 
 
-def _legend(fig: Figure, ax: object, n: int) -> None:
+def _legend(fig: Figure, ax: Axes, n: int) -> None:
     """A legend in ``ax`` for a few curves; one figure legend at the right for many."""
     if n <= MANY_CURVES:
-        ax.legend(fontsize="small")  # type: ignore[attr-defined]
+        ax.legend(fontsize="small")
     else:
-        handles, labels = ax.get_legend_handles_labels()  # type: ignore[attr-defined]
+        handles, labels = ax.get_legend_handles_labels()
         fig.legend(
             handles, labels, loc="outside right upper", fontsize="x-small", ncols=1 + n // 40
         )
@@ -122,11 +123,11 @@ def study_time_curves(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> 
     fig = Figure(figsize=(10, 7), layout="constrained")
     axes = fig.subplots(2, 2)
     for ax, (v, dim, want) in zip(axes.ravel(), panels, strict=True):
-        for ds, lab in zip(datasets, labels, strict=True):
+        for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
             if v not in ds or ds.sizes.get(dim, 0) == 0:
                 continue
             el = min(want, int(ds[dim].values[-1]))
-            ax.plot(ds["time"].values, ds[v].sel({dim: el}).values, label=lab)
+            ax.plot(ds["time"].values, ds[v].sel({dim: el}).values, label=lab, color=color)
             ax.set_title(f"{v.replace('_', ' ')}, {dim} {el}")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(_ylabel(v))
