@@ -68,3 +68,73 @@ def test_fast_step_equals_plain_lu_newmark(system):
     scale = np.abs(np.array(ref)).max(axis=(0, 2), keepdims=True)[0]
     for yk, rk in zip(got, ref, strict=True):
         np.testing.assert_allclose(yk / scale, rk / scale, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("t", [0.0, 0.37, 1.1])
+def test_trapezoid_operator_inverse_equals_dense_inverse(system, t):
+    """The Woodbury + Schur-complement inverse of the trapezoidal step = inv(K + c2 M + c1 C)
+    of the dense Eq. 32 matrices; its wheel-local rows B, B_v = d(contact force)/dy."""
+    dt = 0.004
+    c1, c2 = 2 / dt, 4 / dt**2
+    M, C, K, (W, _Wd, _Wdd) = system.matrices_at(t)
+    op = system.trapezoid_operator(t, dt)
+    ref = np.linalg.inv(K + c2 * M + c1 * C)
+    assert np.abs(W).max() > 0
+    np.testing.assert_allclose(op.inv, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+    # A_qq = A0 + Wᵀ B and A_qv = Wᵀ B_v: the coupling rows of A are Wᵀ times these
+    A = K + c2 * M + c1 * C
+    nv = system.n_v
+    np.testing.assert_allclose(A[nv:, :nv], W.T @ op.Bv, atol=1e-9 * np.abs(A).max())
+    q = A[nv:, nv:] - W.T @ op.B
+    np.testing.assert_allclose(q, q.T, atol=1e-9 * np.abs(A).max())  # A0 is symmetric
+
+
+def _runs(sys_, blocks, times):
+    out = {}
+    for fast in (True, False):
+        got: list[np.ndarray] = []
+        Engine(sys_, blocks, fast=fast).run(times, lambda k, Y: got.append(np.array(Y)))
+        out[fast] = np.array(got)
+    return out[True], out[False]
+
+
+@pytest.mark.parametrize(
+    ("formulation", "damping_term"), [("decomposition", True), ("absolute", False)]
+)
+def test_trapezoid_run_equals_general_newmark(system, formulation, damping_term):
+    """The damping-free trapezoidal run (engine default) = the general Newmark path (explicit
+    inverse of K + a0 M + a1 C and the structured M u + C w load), PEM blocks of both sources
+    plus the self-weight column, with a run-in: every output to round-off. A wrong sign or
+    block in s, p, Z or the contact-force rows fails this."""
+    from vbipem.response.first_passage import self_weight_block
+
+    case = system.case.with_overrides(
+        {
+            "analysis.t_end_s": 0.15,
+            "analysis.run_in_s": 0.05,
+            "analysis.seismic_formulation": formulation,
+            "analysis.seismic_damping_term": damping_term,
+        }
+    )
+    sys_ = build_system(case)
+    wheel, ground = pem_blocks(case, sys_)
+    blocks = [*wheel, *ground, self_weight_block(case, sys_)]
+    fast, ref = _runs(sys_, blocks, time_grid(sys_))
+    assert fast.shape == ref.shape and np.abs(ref).max() > 0
+    scale = np.abs(ref).max(axis=(0, 2), keepdims=True)
+    np.testing.assert_allclose(fast / scale, ref / scale, rtol=0, atol=1e-9)
+
+
+def test_trapezoid_run_equals_general_newmark_mcm(system):
+    """The same on real MCM sample blocks (track profiles and ground histories)."""
+    from vbipem.solvers.mcm import sample_block
+
+    case = system.case.with_overrides({"analysis.t_end_s": 0.15, "analysis.run_in_s": 0.05})
+    sys_ = dataclasses.replace(system, case=case)
+    times = time_grid(sys_)
+    rngs = [np.random.default_rng(s) for s in range(5)]
+    blk = sample_block(case, sys_, times, rngs, n_terms=64)
+    fast, ref = _runs(sys_, [blk], times)
+    assert not np.iscomplexobj(fast) and np.abs(ref).max() > 0
+    scale = np.abs(ref).max(axis=(0, 2), keepdims=True)
+    np.testing.assert_allclose(fast / scale, ref / scale, rtol=0, atol=1e-9)

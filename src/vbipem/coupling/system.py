@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from vbipem.config import Case
@@ -86,6 +87,42 @@ def gamma_matrix(gauge: float) -> Array:
     )
 
 
+@dataclass(frozen=True)
+class TrapezoidOperator:
+    """One trapezoidal step's operator (CoupledSystem.trapezoid_operator), r = 3 N_w:
+    W (r × n_q); s_rows = [G; H] and p_rows = M_w W, the wheel-local rows that act on s_q
+    and p_q; B, B_v, the contact force per unit y_q, y_v; T, the
+    ((n + r + n_o) × (n + r)) map from [b; Z] to [y; F_c; O y_q]."""
+
+    W: Array
+    s_rows: Array
+    p_rows: Array
+    B: Array
+    Bv: Array
+    T: Array
+
+    @property
+    def inv(self) -> Array:
+        """A⁻¹ (n × n), a view into T."""
+        n = self.T.shape[1] - self.W.shape[0]
+        return self.T[:n, :n]
+
+
+@dataclass(frozen=True)
+class _TrapezoidConstants:
+    """What the trapezoidal step keeps from one Δt to the next: B_v = K_wv + c1 C_wv,
+    A_vv = K_vv + c2 M_v + c1 C_vv, P = (c2 I + c1 C_q + K_q)⁻¹, the basis [Φ, Φ P] whose
+    contact rows give W and W P together, and the coefficients of the wheel-local rows."""
+
+    dt: float
+    Bv: Array
+    Avv: Array
+    P: Array
+    basis: Array
+    row_coef: Any
+    prow_coef: Any
+
+
 @dataclass
 class CoupledSystem:
     """The coupled train–track–bridge operator of Eq. 32 and the data to evaluate outputs."""
@@ -112,6 +149,7 @@ class CoupledSystem:
     fres_x: Array | None = None
     fres: Array | None = None
     _gamma: Array = field(init=False, repr=False)
+    _trap_cache: _TrapezoidConstants | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
@@ -200,21 +238,28 @@ class CoupledSystem:
 
         With B = Φ these are W, Ẇ, Ẅ; with B = R (ground columns) W_g, Ẇ_g, Ẅ_g.
         """
+        w = self.contact_rows_stacked(t, basis)
+        r = w.shape[0] // 3
+        return w[:r], w[r : 2 * r], w[2 * r :]
+
+    def contact_rows_stacked(self, t: float, basis: Array) -> Array:
+        """[Γ N B; V Γ N_x B; V² Γ N_xx B] as one (9 N_w, p) array (see contact_rows)."""
         nw = self.n_wheelsets
         p = basis.shape[1]
         if nw == 0:
-            z = np.zeros((0, p))
-            return z, z, z
+            return np.zeros((0, p))
         it = self.structure.rail_interpolation(self.wheel_positions(t))
-        dofs = it.dofs.reshape(nw, 4, 4)  # (wheelset, contact [yL zL yR zR], shape fn)
+        dofs = it.dofs.reshape(nw, 16)  # (wheelset, contact [yL zL yR zR] × shape fn)
         valid = dofs >= 0
-        rows = basis[np.where(valid, dofs, 0)] * valid[..., None]  # (nw, 4, 4, p)
-        out = []
-        for shp, fac in ((it.N, 1.0), (it.N_x, self.speed), (it.N_xx, self.speed**2)):
-            a = np.einsum("lck,lckp->lcp", shp.reshape(nw, 4, 4), rows)  # (nw, 4, p)
-            w = np.einsum("dc,lcp->ldp", self._gamma, a) * fac  # (nw, 3, p)
-            out.append(w.reshape(3 * nw, p))
-        return out[0], out[1], out[2]
+        # coefficients of the 16 rail DOFs of each wheelset in its rows (y, z, φ) of W, Ẇ, Ẅ:
+        # fac Γ[d, c] N[c, k], one batched (nw, 9, 16) @ (nw, 16, p) product
+        shp = np.stack([it.N, it.N_x, it.N_xx], axis=1).reshape(nw, 3, 4, 4)
+        fac = np.array([1.0, self.speed, self.speed**2])[None, :, None, None, None]
+        coef = fac * np.einsum("dc,lsck->lsdck", self._gamma, shp)  # (nw, 3, 3, 4, 4)
+        coef = coef.reshape(nw, 9, 16) * valid[:, None, :]
+        rows = basis[np.where(valid, dofs, 0)]  # (nw, 16, p)
+        out = np.matmul(coef, rows).reshape(nw, 3, 3, p)  # (wheelset, shape, d, p)
+        return np.ascontiguousarray(out.transpose(1, 0, 2, 3)).reshape(9 * nw, p)
 
     # ---- operator ---------------------------------------------------------------------------
     def matrices_at(
@@ -305,6 +350,120 @@ class CoupledSystem:
         bottom += uq
         bottom += W.T @ g
         out[nv:] = bottom
+        return out
+
+    def trapezoid_operator(
+        self, t: float, dt: float, out_rows: Array | None = None
+    ) -> TrapezoidOperator:
+        """The per-step operator of the damping-free trapezoidal step (perfect contact).
+
+        With γ = 1/2, β = 1/4, c1 = 2/Δt, c2 = 4/Δt² and the state carried as s = x + Δt/2 ẋ,
+        p = c1 ẋ + ẍ, the Newmark step at t is x = s + y with
+
+            A y = F + M p − K s,      A = K + c2 M + c1 C,
+
+        exactly (C w = (A w − K w − c2 M w)/c1 eliminates the damping product of the
+        usual effective load; docs/decisions.md D-30). Its parts are wheel-local:
+        A = A₀ + [0, A_vq; Wᵀ B_v, Wᵀ B] with A₀ = diag(A_vv, c2 I + c1 C_q + K_q),
+        B = G + c1 (2 M_w Ẇ + C_ww W) + c2 M_w W, G = M_w Ẅ + C_ww Ẇ + K_ww W,
+        B_v = K_wv + c1 C_wv, A_vq = H + c1 C_vw W, H = K_vw W + C_vw Ẇ. The inverse is formed
+        by Woodbury on the constant A₀⁻¹ (rank 3 N_w) and a Schur complement on the vehicle
+        block: about half the n³ flops of a general inverse, all in matrix products.
+
+        The load is F + M p − K s = b − [0; Wᵀ Z] with b = [M_v p_v − K_vv s_v − H s_q − C_vw ṙ
+        − K_vw r; p_q − ω² s_q + f_q] and Z = G s_q − M_w W p_q + K_wv s_v + e (e = M_w r̈ +
+        C_ww ṙ + K_ww r plus carried loads): Z is the predicted contact force, and the total
+        one is F_c = Z + B y_q + B_v y_v. One product T [b; Z] gives y, F_c and the output
+        rows O y_q at once: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...]
+        with B̂ = [B_v, B].
+        """
+        if self.contact != "perfect":
+            raise NotImplementedError("the trapezoidal operator is the perfect-contact one")
+        nv, n, nq = self.n_v, self.n, self.n_q
+        k = self._trapezoid_constants(dt)
+        O = np.zeros((0, nq)) if out_rows is None else out_rows
+        no = O.shape[0]
+        # [W; Ẇ; Ẅ] of Φ and of Φ P in one gather (P symmetric: W P = (P Wᵀ)ᵀ)
+        w3 = self.contact_rows_stacked(t, k.basis)  # (3 r, 2 n_q)
+        r = w3.shape[0] // 3
+        W = w3[:r]
+        rows = np.asarray(k.row_coef @ w3[:, :nq])  # [M_w W; G; H; B; A_vq]
+        prow = np.asarray(k.prow_coef @ w3[:, nq:])  # [B P; A_vq P]
+        MwW, G, H = rows[:r], rows[r : 2 * r], rows[2 * r : 2 * r + nv]
+        B, Avq = rows[2 * r + nv : 3 * r + nv], rows[3 * r + nv :]
+        BP, AvqP = prow[:r], prow[r:]
+        Bv, Avv, P = k.Bv, k.Avv, k.P
+        # Woodbury on A_qq = A0 + Wᵀ B: A_qq⁻¹ = P − U cap⁻¹ B P with U = P Wᵀ and
+        # cap = I + B U; A_qq⁻¹ Wᵀ = U cap⁻¹ =: Uc and B A_qq⁻¹ = cap⁻¹ B P
+        U = w3[:r, nq:].T
+        cap = B @ U
+        cap[np.diag_indices(r)] += 1.0
+        ci = np.linalg.inv(cap)
+        Uc = U @ ci
+        # the vehicle block by its Schur complement S = A_vv − A_vq A_qq⁻¹ A_qv, A_qv = Wᵀ B_v,
+        # with A_qq⁻¹ A_qv = Uc B_v
+        AvqUc = Avq @ Uc
+        S_inv = np.linalg.inv(Avv - AvqUc @ Bv)
+        SY = S_inv @ (AvqP - AvqUc @ BP)  # S⁻¹ A_vq A_qq⁻¹
+        V = S_inv @ AvqUc  # S⁻¹ A_vq A_qq⁻¹ Wᵀ
+        # block inverse: A⁻¹ = [S⁻¹, −SY; −Uc B_v S⁻¹, A_qq⁻¹ + Uc B_v SY], and the columns
+        # −A⁻¹ [0; Wᵀ] = [V; −Uc (I + B_v V)]. Every q row is [0, P, 0] − Uc Q and every
+        # contact-force row B̂ (·) + [0, 0, I] is cap⁻¹ Q, with
+        # Q = [B_v S⁻¹, B P − B_v SY, I + B_v V] (B U cap⁻¹ = I − cap⁻¹)
+        Q = np.empty((r, n + r))
+        np.matmul(Bv, S_inv, out=Q[:, :nv])
+        np.subtract(BP, Bv @ SY, out=Q[:, nv:n])
+        np.matmul(Bv, V, out=Q[:, n:])
+        Q[:, n:][np.diag_indices(r)] += 1.0
+        T = np.empty((n + r + no, n + r))
+        T[:nv, :nv] = S_inv
+        np.negative(SY, out=T[:nv, nv:n])
+        T[:nv, n:] = V
+        np.matmul(-Uc, Q, out=T[nv:n])
+        T[nv:n, nv:n] += P
+        np.matmul(ci, Q, out=T[n : n + r])
+        if no:  # O y_q: O [0, P, 0] − (O Uc) Q
+            oq = T[n + r :]
+            np.matmul(-(O @ Uc), Q, out=oq)
+            oq[:, nv:n] += O @ P
+        return TrapezoidOperator(
+            W=W[:, :nq],
+            s_rows=np.vstack([G, H]),
+            p_rows=MwW,
+            B=B,
+            Bv=Bv,
+            T=T,
+        )
+
+    def _trapezoid_constants(self, dt: float) -> _TrapezoidConstants:
+        """The step's constant parts for Δt (cached: they do not change along the run)."""
+        cached = self._trap_cache
+        if cached is not None and cached.dt == dt:
+            return cached
+        tr = self.train
+        c1, c2 = 2.0 / dt, 4.0 / (dt * dt)
+        A0 = self.Kq + c1 * self.Cq
+        A0[np.diag_indices(self.n_q)] += c2
+        P = np.linalg.inv(A0)
+        P = 0.5 * (P + P.T)
+        Mw, Cw, Kw, Cvw, Kvw = tr.M_w, tr.C_ww, tr.K_ww, tr.C_vw, tr.K_vw
+        zw, zv = np.zeros_like(Mw), np.zeros_like(Kvw)
+        # rows acting on [W; Ẇ; Ẅ]: M_w W, G, H, B, A_vq; and on the Φ P rows: B P, A_vq P
+        b_coef = [Kw + c1 * Cw + c2 * Mw, Cw + 2.0 * c1 * Mw, Mw]
+        a_coef = [Kvw + c1 * Cvw, Cvw, zv]
+        row_coef = np.block([[Mw, zw, zw], [Kw, Cw, Mw], [Kvw, Cvw, zv], b_coef, a_coef])
+        prow_coef = np.block([b_coef, a_coef])
+        out = _TrapezoidConstants(
+            dt=dt,
+            Bv=np.asarray(tr.K_wv + c1 * tr.C_wv),
+            Avv=np.asarray(tr.K_vv + c2 * tr.M_v + c1 * tr.C_vv),
+            P=np.asarray(P),
+            basis=np.hstack([self.modes.phi, self.modes.phi @ P]),
+            # sparse: M_w is diagonal and the suspension couples only neighbours
+            row_coef=sp.csr_matrix(row_coef),
+            prow_coef=sp.csr_matrix(prow_coef),
+        )
+        self._trap_cache = out
         return out
 
     def forcing_from(

@@ -13,7 +13,10 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
+from scipy.linalg import blas
+from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
@@ -69,7 +72,10 @@ class Engine:
     the self-weight, 3 N_w × m); ``complex = False`` marks real blocks (MCM).
     """
 
-    def __init__(self, system: CoupledSystem, blocks: Sequence[Any]) -> None:
+    def __init__(self, system: CoupledSystem, blocks: Sequence[Any], fast: bool = True) -> None:
+        #: use the damping-free trapezoidal step where it applies (perfect contact, a train
+        #: on the structure, no raw state wanted); False forces the general Newmark path
+        self.fast = fast
         self.sys = system
         self.blocks = list(blocks)
         self.m = sum(b.m for b in self.blocks)
@@ -89,6 +95,8 @@ class Engine:
         #: formed there only, not on the track columns where they are zero (a slice: all)
         sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
         self.seismic_idx: Any = slice(None) if sc.size == self.m else sc
+        if sc.size and sc.size < self.m and np.all(np.diff(sc) == 1):
+            self.seismic_idx = slice(int(sc[0]), int(sc[-1]) + 1)  # one block: a view
         case = system.case
         st = system.structure
         phi = system.modes.phi
@@ -137,27 +145,20 @@ class Engine:
         self._constant: tuple[Any, ...] | None = None
 
     # ---- per-step evaluation ---------------------------------------------------------------
-    def _inputs(self, k: int, t: float) -> dict[str, Any]:
-        if k == self._cache_k:
-            return self._cache
+    def _excitation(self, t: float) -> dict[str, Any]:
+        """The blocks' inputs at time t: effective irregularities r_e, ṙ_e, r̈_e at the
+        wheelsets (3 N_w × m: track input plus, in the decomposition, the quasi-static rail
+        motion W_g u_g; also stacked as ``r3``, 3 × 3 N_w × m), support motions u_g, u̇_g, ü_g,
+        the modal seismic load on the seismic columns ``fg`` (n_q × their number; ``fq`` is
+        it on all m columns when every column is seismic, else None) and the carried wheel
+        loads (3 N_w × m or None)."""
         sys_ = self.sys
-        kres = (
-            sys_.residual_stiffness(t)
-            if sys_.contact == "static_correction" and sys_.n_wheelsets
-            else None
-        )
-        if sys_.n_wheelsets or self._constant is None:
-            M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t, kres)
-            if not sys_.n_wheelsets:  # no train: the operator is constant, build it once
-                self._constant = (M, C, K, (W, Wd, Wdd))
-        else:
-            M, C, K, (W, Wd, Wdd) = self._constant
         nw3 = 3 * sys_.n_wheelsets
         n_g = self.ground_cols.size
         dtype = complex if self.complex else float
-        r = np.zeros((nw3, self.m), dtype)
-        rd = np.zeros_like(r)
-        rdd = np.zeros_like(r)
+        # r, ṙ, r̈ stacked in one array: the trapezoidal step applies them in one product
+        r3 = np.zeros((3, nw3, self.m), dtype)
+        r, rd, rdd = r3[0], r3[1], r3[2]
         ug = np.zeros((n_g, self.m), dtype)
         ugd = np.zeros_like(ug)
         ugdd = np.zeros_like(ug)
@@ -172,7 +173,7 @@ class Engine:
             if loads is not None and hasattr(b, "wheel_loads"):
                 loads[:, sl] = b.wheel_loads(t)
             col += b.m
-        fq = None
+        fq = fg = None
         if self.has_ground:
             gi = self.seismic_idx
             g0, g1, g2 = ug[:, gi], ugd[:, gi], ugdd[:, gi]
@@ -188,9 +189,31 @@ class Engine:
                 fg = rmatmul(self.Lk, g0) + rmatmul(self.Lc, g1) + rmatmul(self.Lm, g2)
             if fg.shape[1] == self.m:
                 fq = fg
-            else:
-                fq = np.zeros((fg.shape[0], self.m), dtype=np.result_type(fg, ug))
-                fq[:, gi] = fg
+        return dict(
+            r=r, rd=rd, rdd=rdd, r3=r3, ug=ug, ugd=ugd, ugdd=ugdd, fq=fq, fg=fg, loads=loads
+        )
+
+    def _inputs(self, k: int, t: float) -> dict[str, Any]:
+        if k == self._cache_k:
+            return self._cache
+        sys_ = self.sys
+        kres = (
+            sys_.residual_stiffness(t)
+            if sys_.contact == "static_correction" and sys_.n_wheelsets
+            else None
+        )
+        if sys_.n_wheelsets or self._constant is None:
+            M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t, kres)
+            if not sys_.n_wheelsets:  # no train: the operator is constant, build it once
+                self._constant = (M, C, K, (W, Wd, Wdd))
+        else:
+            M, C, K, (W, Wd, Wdd) = self._constant
+        ex = self._excitation(t)
+        r, rd, rdd, fq, loads = ex["r"], ex["rd"], ex["rdd"], ex["fq"], ex["loads"]
+        if fq is None and ex["fg"] is not None:  # f_g on the seismic columns only
+            fq = np.zeros((ex["fg"].shape[0], self.m), dtype=np.result_type(ex["fg"], r))
+            fq[:, self.seismic_idx] = ex["fg"]
+        dtype = complex if self.complex else float
         static_corr = sys_.contact == "static_correction"
         if loads is not None and not static_corr:
             # moving loads: the rails feel −Wᵀ F (virtual work, Eq. 26), only in the columns
@@ -204,23 +227,7 @@ class Engine:
             # the static contact loads push the wheelsets onto the rails' residual springs
             F[sys_.n_v : sys_.q_offset] -= loads
         self._cache_k = k
-        self._cache = dict(
-            M=M,
-            C=C,
-            K=K,
-            W=W,
-            Wd=Wd,
-            Wdd=Wdd,
-            F=F,
-            r=r,
-            rd=rd,
-            rdd=rdd,
-            ug=ug,
-            ugd=ugd,
-            ugdd=ugdd,
-            loads=loads,
-            kres=kres,
-        )
+        self._cache = dict(ex, M=M, C=C, K=K, W=W, Wd=Wd, Wdd=Wdd, F=F, kres=kres)
         return self._cache
 
     def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any:
@@ -228,11 +235,25 @@ class Engine:
         c = self._inputs(k, t)
         sys_ = self.sys
         o = sys_.q_offset
-        q, qdd = x[o:], a[o:]
-        Y = np.zeros((self.layout.size, x.shape[1]), dtype=x.dtype)
+        d_yz, a_yz = rmatmul(self.Oyz, x[o:]), rmatmul(self.Oyz, a[o:])
+        Fc = None
+        if sys_.n_wheelsets:
+            Fc = sys_.contact_force(
+                c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"], c["kres"]
+            )
+            if c["loads"] is not None and sys_.contact == "perfect":
+                Fc = Fc + c["loads"]  # under the static correction Fc already is the total
+        return self._stack(c, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+
+    def _stack(
+        self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
+    ) -> Any:
+        """The output block from the bridge rows Oyz q, Oyz q̈ (modal part), the car-body
+        accelerations and the total contact forces (3 N_w × m); adds the quasi-static
+        (ground) part of the bridge motion in the decomposition."""
+        Y = np.zeros((self.layout.size, d_yz.shape[1]), dtype=d_yz.dtype)
         L = self.layout.slices
         ny = self.n_out_y
-        d_yz, a_yz = rmatmul(self.Oyz, q), rmatmul(self.Oyz, qdd)
         dy, dz = d_yz[:ny], d_yz[ny:]
         ay, az = a_yz[:ny], a_yz[ny:]
         if self.has_ground and self.formulation == "decomposition":
@@ -246,20 +267,116 @@ class Engine:
         Y[L["bridge_vertical_displacement"]] = dz
         Y[L["bridge_lateral_acceleration"]] = ay
         Y[L["bridge_vertical_acceleration"]] = az
-        if sys_.n_wheelsets:
-            Y[L["car_lateral_acceleration"]] = a[self.body_y]
-            Y[L["car_vertical_acceleration"]] = a[self.body_z]
-            Fc = sys_.contact_force(
-                c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"], c["kres"]
-            )
-            if c["loads"] is not None and sys_.contact == "perfect":
-                Fc = Fc + c["loads"]  # under the static correction Fc already is the total
+        if Fc is not None:
+            Y[L["car_lateral_acceleration"]] = car_y
+            Y[L["car_vertical_acceleration"]] = car_z
             fy, fz, mx = Fc[0::3], Fc[1::3], Fc[2::3]
             Y[L["wheel_lateral_force"]] = fy
             Y[L["wheel_vertical_force"]] = fz
-            Y[L["wheel_left_load"]] = 0.5 * fz + mx / sys_.gauge
-            Y[L["wheel_right_load"]] = 0.5 * fz - mx / sys_.gauge
+            Y[L["wheel_left_load"]] = 0.5 * fz + mx / self.sys.gauge
+            Y[L["wheel_right_load"]] = 0.5 * fz - mx / self.sys.gauge
         return Y
+
+    def _run_trapezoid(
+        self,
+        n_steps: int,
+        k0: int,
+        dt: float,
+        reduce: Callable[[int, Any], None],
+        tick: Callable[[int], None],
+    ) -> None:
+        """The average-acceleration Newmark run in the damping-free form (perfect contact,
+        a train on the structure; CoupledSystem.trapezoid_operator, decisions.md D-30).
+
+        The state is carried as s = x + Δt/2 ẋ and p = 2/Δt ẋ + ẍ. Each step solves
+        A y = F + M p − K s (M p and K s are diagonal plus wheel-local products: no dense
+        damping product), after which x = s + y, ẋ = 2/Δt y, ẍ = 4/Δt² y − p, and
+        s ← s + 2 y, p ← 8/Δt² y − p. The contact forces reuse the load's wheel-local rows:
+        F_c = Z + B y_q + B_v y_v with Z = G s_q − M_w W p_q + K_wv s_v + excitation, which
+        is also what the rails feel (−Wᵀ Z). Exactly the textbook step, in fewer flops.
+        """
+        sys_ = self.sys
+        tr = sys_.train
+        nv = sys_.n_v
+        r3 = 3 * sys_.n_wheelsets
+        c2 = 4.0 / (dt * dt)
+        cplx = self.complex
+
+        def real(z: Any) -> Any:
+            return np.ascontiguousarray(z).view(np.float64) if cplx else z
+
+        def back(z: Any) -> Any:
+            return z.view(np.complex128) if cplx else z
+
+        # t_0: at rest, ẍ from M ẍ = F (as newmark.integrate)
+        c = self._inputs(0, -k0 * dt)
+        F0 = real(c["F"])
+        s = np.zeros_like(F0)
+        p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        if k0 == 0:
+            reduce(0, self.outputs(0, 0.0, back(s), back(s), back(p)))
+        omega2 = (sys_.modes.omega**2)[:, None]
+        n, no = sys_.n, self.Oyz.shape[0]
+        w = s.shape[1]
+        R = np.empty((n + r3, w))  # [b; Z]
+        out = np.empty((n + r3 + no, w))  # [y; F_c; O y_q]
+        rt, rb, Z = R[:nv], R[nv:n], R[n:]
+        y, Fc, oy = out[:n], out[n : n + r3], out[n + r3 :]
+        # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
+        exc = sp.csr_matrix(
+            np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
+        )
+        gi = self.seismic_idx
+        if isinstance(gi, slice) and cplx:  # complex column j is real columns 2j, 2j + 1
+            start, stop, _ = gi.indices(self.m)
+            gcols: Any = slice(2 * start, 2 * stop)
+        elif cplx:
+            gcols = np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
+        else:
+            gcols = gi
+        # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
+        os_ = np.zeros((no, w))
+        op_ = self.Oyz @ p[nv:]
+        s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
+        for k in range(1, n_steps + 1):
+            t = (k - k0) * dt
+            op = sys_.trapezoid_operator(t, dt, self.Oyz)
+            ex = self._excitation(t)
+            ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * r3, w))
+            e, top = ev[:r3], ev[r3:]
+            if ex["loads"] is not None:
+                e += real(ex["loads"])
+            sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]
+            so = op.s_rows @ sq  # [G s_q; H s_q]
+            np.matmul(op.p_rows, pq, out=Z)  # M_w W p_q
+            np.subtract(so[:r3], Z, out=Z)
+            Z += tr.K_wv @ sv
+            Z += e
+            np.matmul(tr.M_v, pv, out=rt)
+            rt -= tr.K_vv @ sv
+            rt -= so[r3:]
+            rt += top
+            np.multiply(omega2, sq, out=rb)
+            np.subtract(pq, rb, out=rb)
+            if ex["fg"] is not None:
+                rb[:, gcols] += real(ex["fg"])
+            np.matmul(op.T, R, out=out)
+            if k >= k0:
+                d_yz = os_ + oy
+                a_yz = c2 * oy
+                a_yz -= op_
+                car_y = c2 * y[self.body_y] - p[self.body_y]
+                car_z = c2 * y[self.body_z] - p[self.body_z]
+                Y = self._stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(Fc))
+                reduce(k - k0, Y)
+            # s ← s + 2 y, p ← 2 c2 y − p (and the same for O s_q, O p_q)
+            blas.daxpy(y1, s1, a=2.0)
+            blas.dscal(-1.0, p1)
+            blas.daxpy(y1, p1, a=2.0 * c2)
+            os_ += 2.0 * oy
+            op_ *= -1.0
+            op_ += 2.0 * c2 * oy
+            tick(k)
 
     # ---- run ------------------------------------------------------------------------------
     def run(
@@ -310,6 +427,10 @@ class Engine:
                 progress(k - k0)
 
         constant = self.sys.n_wheelsets == 0
+        if self.fast and not constant and self.sys.contact == "perfect" and state is None:
+            with threadpool_limits(limits=1, user_api="blas"):
+                self._run_trapezoid(n_steps, k0, dt, reduce, tick)
+            return
         # the structured M u + C w pays when the operator changes (a train on the bridge)
         step = _Step() if constant or self.sys.contact != "perfect" else _StructuredStep()
         integrate(step, n_steps, dt, observe, constant_operator=constant, progress=tick)

@@ -141,14 +141,16 @@ def accumulate(
     src = np.concatenate([np.full(b.m, sources[i]) for i, b in enumerate(blocks)])
     ind = np.zeros((om.size, n_src))
     ind[np.arange(om.size), src] = 1.0
-    weights = np.stack([ind, ind * om[:, None], ind * (om**2)[:, None]])  # (3, m, n_src)
+    # (m, 3 n_src): λ_c of source s at column c n_src + s; one product per step
+    weights = np.stack([ind, ind * om[:, None], ind * (om**2)[:, None]], axis=1)
+    weights = weights.reshape(om.size, 3 * n_src)
 
     def reduce(k: int, Y: Any) -> None:
         if mean is not None:
             mean[k] = Y[:, -1].real
             Y = Y[:, :-1]
         p = (Y.real**2 + Y.imag**2) if np.iscomplexobj(Y) else Y**2
-        lam[:, :, k, :] = np.einsum("om,cms->cso", p, weights)
+        lam[:, :, k, :] = (p @ weights).reshape(-1, 3, n_src).transpose(1, 2, 0)
 
     total = times.size - 1
     t_loop = _time.perf_counter()
