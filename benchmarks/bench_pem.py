@@ -55,21 +55,22 @@ def matvec_time(n: int, repeats: int = 200) -> float:
 
 
 def step_flops(system: Any, n_real_cols: int) -> float:
-    """Flops of one integrator step as implemented (newmark + engine): the explicit inverse
-    (getrf + getri, 2 n³), its product with the load block, the structured M u + C w
-    (CoupledSystem.mc_apply: products with W, Ẇ and the dense Φᵀ C Φ), the contact forces
-    (five wheel-local products) and the bridge outputs."""
+    """Flops of one integrator step as implemented: the damping-free trapezoidal step of
+    perfect contact (engine.Engine._run_trapezoid, CoupledSystem.trapezoid_operator).
+
+    Per step: the operator T (n + r + n_o) × (n + r) from the Woodbury and Schur pieces (the
+    rank-r products −U_c Q and the vehicle Schur complement), r = 3 N_w contact rows. Per
+    real column: T [b; Z] (one product: y, the contact forces and the bridge rows), the
+    wheel-local rows [G; H] s_q and M_w W p_q, and the excitation [e; top] (sparse, ≈ 0).
+    """
     n, nq, nv = system.n, system.n_q, system.n_v
     r = 3 * system.n_wheelsets
     m = n_real_cols
-    ns = system.case.bridge.n_spans
-    inverse = 2.0 * n**3
-    apply = 2.0 * n * n * m
-    mc = 2.0 * m * (4 * r * nq + nq * nq + 2 * nv * nv + nv * r)
-    contact = 2.0 * m * r * (3 * nq + 2 * nv)
-    forcing = 2.0 * m * r * nq
-    outputs = 2.0 * m * 4 * ns * nq
-    return inverse + apply + mc + contact + forcing + outputs
+    no = 2 * system.case.bridge.n_spans
+    operator = 2.0 * ((nq + r) * r * (n + r) + 3 * nv * nq * r + nv * nv * nq)
+    apply = 2.0 * m * (n + r + no) * (n + r)
+    rows = 2.0 * m * nq * (2 * r + nv)
+    return operator + apply + rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,18 +95,30 @@ def main(argv: list[str] | None = None) -> int:
     n_steps = n_out_steps + run_in_steps(
         case, [*wheel, *ground, *([sw] if sw is not None else [])], case.analysis.dt_s
     )
+    n = system.n
+    # the product rate before and after the run: the best of both is the reference (a
+    # slower phase of a shared machine during one of them must not flatter the ratio)
+    rate_before = gemm_rate(n, 2 * m_complex)
+    stamps: dict[int, float] = {}
+
+    def progress(done: int, total: int) -> None:
+        stamps[done] = time.perf_counter()
+
     t1 = time.perf_counter()
-    ds = run_pem(case, system=system)
+    ds = run_pem(case, system=system, progress=progress)
     t_pem = time.perf_counter() - t1
+    # the output steps alone (from the first to the last): no run-in, set-up or write-up
+    k_lo, k_hi = min(stamps), max(stamps)
+    step_out = (stamps[k_hi] - stamps[k_lo]) / max(k_hi - k_lo, 1)
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     # forked workers (analysis.workers > 1): the largest child
     peak_child_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
-    n = system.n
-    rate = gemm_rate(n, 2 * m_complex)
+    rate_after = gemm_rate(n, 2 * m_complex)
+    rate = max(rate_before, rate_after)
     rate_all = gemm_rate(n, 2 * m_complex, threads=None)
     flops_step = step_flops(system, 2 * m_complex)
-    achieved = flops_step * n_steps / t_pem
-    per_col_step = t_pem / (n_steps * m_complex)
+    achieved = flops_step / step_out
+    per_col_step = step_out / m_complex
     gemm_col_step = 2.0 * n * n * 2 / rate  # one real n×n product on the 2 real columns
     matvec_col = matvec_time(n)  # the same product for one complex vector on its own
     res = {
@@ -122,8 +135,10 @@ def main(argv: list[str] | None = None) -> int:
         "peak_rss_mib": peak_mib,
         "peak_rss_largest_worker_mib": peak_child_mib,
         "gemm_gflops_1_thread": rate / 1e9,
+        "gemm_gflops_1_thread_before_after": [rate_before / 1e9, rate_after / 1e9],
         "gemm_gflops_all_threads": rate_all / 1e9,
         "s_per_step": t_pem / n_steps,
+        "s_per_output_step": step_out,
         "workers": case.analysis.workers,
         "model_gflop_per_step": flops_step / 1e9,
         "model_gflops_achieved": achieved / 1e9,

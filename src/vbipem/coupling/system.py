@@ -90,12 +90,13 @@ def gamma_matrix(gauge: float) -> Array:
 @dataclass(frozen=True)
 class TrapezoidOperator:
     """One trapezoidal step's operator (CoupledSystem.trapezoid_operator), r = 3 N_w:
-    W (r × n_q); s_rows = [G; H] and p_rows = M_w W, the wheel-local rows that act on s_q
-    and p_q; B, B_v, the contact force per unit y_q, y_v; T, the
+    W (r × n_q); s_rows = [G; H] (H on the vehicle DOFs ``hv`` only) and p_rows = M_w W, the
+    wheel-local rows that act on s_q and p_q; B, B_v, the contact force per unit y_q, y_v; T, the
     ((n + r + n_o) × (n + r)) map from [b; Z] to [y; F_c; O y_q]."""
 
     W: Array
     s_rows: Array
+    hv: NDArray[np.intp]
     p_rows: Array
     B: Array
     Bv: Array
@@ -114,13 +115,27 @@ class _TrapezoidConstants:
     A_vv = K_vv + c2 M_v + c1 C_vv, P = (c2 I + c1 C_q + K_q)⁻¹, the basis [Φ, Φ P] whose
     contact rows give W and W P together, and the coefficients of the wheel-local rows."""
 
-    dt: float
+    #: (Δt, and the identities of the modes, train, C_q and K_q they were built from)
+    key: tuple[float, int, int, int, int]
+    #: the vehicle DOFs with suspension terms to the wheelsets (rows of H)
+    hv: NDArray[np.intp]
     Bv: Array
     Avv: Array
     P: Array
     basis: Array
     row_coef: Any
     prow_coef: Any
+    #: O P for the output rows O passed to the operator (the last O, kept with it)
+    out_rows_p: list[tuple[Array, Array]] = field(default_factory=list)
+
+    def rows_p(self, O: Array) -> Array:
+        """O P, computed once per output-row matrix O."""
+        for o, op in self.out_rows_p:
+            if o is O:
+                return op
+        op = np.asarray(O @ self.P)
+        self.out_rows_p[:] = [(O, op)]
+        return op
 
 
 @dataclass
@@ -149,7 +164,10 @@ class CoupledSystem:
     fres_x: Array | None = None
     fres: Array | None = None
     _gamma: Array = field(init=False, repr=False)
-    _trap_cache: _TrapezoidConstants | None = field(default=None, init=False, repr=False)
+    #: the trapezoidal step's constants for one Δt (built with the system for perfect
+    #: contact; kept by dataclasses.replace, rebuilt when Δt or the parts they come from
+    #: differ)
+    _trap_cache: _TrapezoidConstants | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
@@ -389,8 +407,9 @@ class CoupledSystem:
         W = w3[:r]
         rows = np.asarray(k.row_coef @ w3[:, :nq])  # [M_w W; G; H; B; A_vq]
         prow = np.asarray(k.prow_coef @ w3[:, nq:])  # [B P; A_vq P]
-        MwW, G, H = rows[:r], rows[r : 2 * r], rows[2 * r : 2 * r + nv]
-        B, Avq = rows[2 * r + nv : 3 * r + nv], rows[3 * r + nv :]
+        nh = k.hv.size
+        MwW, G, H = rows[:r], rows[r : 2 * r], rows[2 * r : 2 * r + nh]
+        B, Avq = rows[2 * r + nh : 3 * r + nh], rows[3 * r + nh :]
         BP, AvqP = prow[:r], prow[r:]
         Bv, Avv, P = k.Bv, k.Avv, k.P
         # Woodbury on A_qq = A0 + Wᵀ B: A_qq⁻¹ = P − U cap⁻¹ B P with U = P Wᵀ and
@@ -425,10 +444,11 @@ class CoupledSystem:
         if no:  # O y_q: O [0, P, 0] − (O Uc) Q
             oq = T[n + r :]
             np.matmul(-(O @ Uc), Q, out=oq)
-            oq[:, nv:n] += O @ P
+            oq[:, nv:n] += k.rows_p(O)
         return TrapezoidOperator(
             W=W[:, :nq],
             s_rows=np.vstack([G, H]),
+            hv=k.hv,
             p_rows=MwW,
             B=B,
             Bv=Bv,
@@ -437,8 +457,9 @@ class CoupledSystem:
 
     def _trapezoid_constants(self, dt: float) -> _TrapezoidConstants:
         """The step's constant parts for Δt (cached: they do not change along the run)."""
+        key = (dt, id(self.modes), id(self.train), id(self.Cq), id(self.Kq))
         cached = self._trap_cache
-        if cached is not None and cached.dt == dt:
+        if cached is not None and cached.key == key:
             return cached
         tr = self.train
         c1, c2 = 2.0 / dt, 4.0 / (dt * dt)
@@ -451,10 +472,15 @@ class CoupledSystem:
         # rows acting on [W; Ẇ; Ẅ]: M_w W, G, H, B, A_vq; and on the Φ P rows: B P, A_vq P
         b_coef = [Kw + c1 * Cw + c2 * Mw, Cw + 2.0 * c1 * Mw, Mw]
         a_coef = [Kvw + c1 * Cvw, Cvw, zv]
-        row_coef = np.block([[Mw, zw, zw], [Kw, Cw, Mw], [Kvw, Cvw, zv], b_coef, a_coef])
+        # H only on the vehicle DOFs the wheelsets act on (the bogies; car bodies: 0 rows)
+        hv = np.flatnonzero(np.abs(Kvw).sum(axis=1) + np.abs(Cvw).sum(axis=1))
+        row_coef = np.block(
+            [[Mw, zw, zw], [Kw, Cw, Mw], [Kvw[hv], Cvw[hv], zv[hv]], b_coef, a_coef]
+        )
         prow_coef = np.block([b_coef, a_coef])
         out = _TrapezoidConstants(
-            dt=dt,
+            key=key,
+            hv=hv,
             Bv=np.asarray(tr.K_wv + c1 * tr.C_wv),
             Avv=np.asarray(tr.K_vv + c2 * tr.M_v + c1 * tr.C_vv),
             P=np.asarray(P),
@@ -562,14 +588,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     fres_x = fres = None
     if contact == "static_correction" and train.x_w0.size:
         fres_x, fres = residual_table(case, structure, modes, train.x_w0)
-    log.info(
-        "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets",
-        train.M_v.shape[0],
-        phi.shape[1],
-        structure.n_free,
-        train.x_w0.shape[0],
-    )
-    return CoupledSystem(
+    system = CoupledSystem(
         case=case,
         structure=structure,
         modes=modes,
@@ -585,6 +604,16 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         fres_x=fres_x,
         fres=fres,
     )
+    if contact == "perfect" and train.x_w0.size:
+        system._trapezoid_constants(case.analysis.dt_s)  # part of the build, not the steps
+    log.info(
+        "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets",
+        train.M_v.shape[0],
+        phi.shape[1],
+        structure.n_free,
+        train.x_w0.shape[0],
+    )
+    return system
 
 
 #: table points per fastener spacing for the residual contact flexibility

@@ -2,7 +2,9 @@
 
 PEM and MCM differ only by their blocks (pseudo-excitations vs samples) and by how the
 per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else — the operator of
-Eq. 32, the integrator, the output definitions — is this module.
+Eq. 32, the integrator, the output definitions — is this module. Under perfect contact with
+a train the run uses the damping-free trapezoidal step (D-30); otherwise the general
+Newmark integrator of :mod:`vbipem.solvers.newmark`.
 """
 
 from __future__ import annotations
@@ -326,6 +328,7 @@ class Engine:
         exc = sp.csr_matrix(
             np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
         )
+        Mv, Kvv, Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
         gi = self.seismic_idx
         if isinstance(gi, slice) and cplx:  # complex column j is real columns 2j, 2j + 1
             start, stop, _ = gi.indices(self.m)
@@ -335,8 +338,7 @@ class Engine:
         else:
             gcols = gi
         # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
-        os_ = np.zeros((no, w))
-        op_ = self.Oyz @ p[nv:]
+        os_, op_ = np.zeros((no, w)), self.Oyz @ p[nv:]
         s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
         for k in range(1, n_steps + 1):
             t = (k - k0) * dt
@@ -350,18 +352,22 @@ class Engine:
             so = op.s_rows @ sq  # [G s_q; H s_q]
             np.matmul(op.p_rows, pq, out=Z)  # M_w W p_q
             np.subtract(so[:r3], Z, out=Z)
-            Z += tr.K_wv @ sv
+            Z += Kwv @ sv
             Z += e
-            np.matmul(tr.M_v, pv, out=rt)
-            rt -= tr.K_vv @ sv
-            rt -= so[r3:]
+            rt[...] = Mv @ pv
+            rt -= Kvv @ sv
+            rt[op.hv] -= so[r3:]
             rt += top
             np.multiply(omega2, sq, out=rb)
             np.subtract(pq, rb, out=rb)
             if ex["fg"] is not None:
                 rb[:, gcols] += real(ex["fg"])
-            np.matmul(op.T, R, out=out)
-            if k >= k0:
+            if k < k0:  # run-in: the state only, no contact-force or output rows
+                np.matmul(op.T[:n], R, out=y)
+            else:
+                if k == k0:  # the output rows of the state at the end of the run-in
+                    os_, op_ = self.Oyz @ sq, self.Oyz @ pq
+                np.matmul(op.T, R, out=out)
                 d_yz = os_ + oy
                 a_yz = c2 * oy
                 a_yz -= op_
@@ -373,9 +379,10 @@ class Engine:
             blas.daxpy(y1, s1, a=2.0)
             blas.dscal(-1.0, p1)
             blas.daxpy(y1, p1, a=2.0 * c2)
-            os_ += 2.0 * oy
-            op_ *= -1.0
-            op_ += 2.0 * c2 * oy
+            if k >= k0:
+                os_ += 2.0 * oy
+                op_ *= -1.0
+                op_ += 2.0 * c2 * oy
             tick(k)
 
     # ---- run ------------------------------------------------------------------------------

@@ -16,6 +16,10 @@ about a third of its matrix-product rate, so inverse + product is 1.8× faster t
 for the paper case (n = 590, 1,600 real columns; docs/performance.md). A system may also
 provide ``mc_product(k, u, w) = M u + C w`` exploiting its structure (the coupled system's M
 and C are a constant part plus wheel-local terms), which replaces two dense products.
+
+This is the general path. For perfect contact with a train on the structure the engine runs
+the same average-acceleration step in a damping-free form instead (``Engine._run_trapezoid``,
+decisions.md D-30), which needs no product with the dense damping matrix.
 """
 
 from __future__ import annotations
