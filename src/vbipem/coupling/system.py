@@ -371,7 +371,7 @@ class CoupledSystem:
         return out
 
     def trapezoid_operator(
-        self, t: float, dt: float, out_rows: Array | None = None
+        self, t: float, dt: float, out_rows: Array | None = None, out: Array | None = None
     ) -> TrapezoidOperator:
         """The per-step operator of the damping-free trapezoidal step (perfect contact).
 
@@ -393,7 +393,7 @@ class CoupledSystem:
         C_ww ṙ + K_ww r plus carried loads): Z is the predicted contact force, and the total
         one is F_c = Z + B y_q + B_v y_v. One product T [b; Z] gives y, F_c and the output
         rows O y_q at once: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...]
-        with B̂ = [B_v, B].
+        with B̂ = [B_v, B]. ``out`` (optional) is a buffer of T's shape to write T into.
         """
         if self.contact != "perfect":
             raise NotImplementedError("the trapezoidal operator is the perfect-contact one")
@@ -434,7 +434,8 @@ class CoupledSystem:
         np.subtract(BP, Bv @ SY, out=Q[:, nv:n])
         np.matmul(Bv, V, out=Q[:, n:])
         Q[:, n:][np.diag_indices(r)] += 1.0
-        T = np.empty((n + r + no, n + r))
+        shape = (n + r + no, n + r)
+        T = out if out is not None and out.shape == shape else np.empty(shape)
         T[:nv, :nv] = S_inv
         np.negative(SY, out=T[:nv, nv:n])
         T[:nv, n:] = V

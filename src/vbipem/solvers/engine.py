@@ -340,9 +340,11 @@ class Engine:
         # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
         os_, op_ = np.zeros((no, w)), self.Oyz @ p[nv:]
         s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
+        T_buf: Any = None  # the step operator's buffer, rewritten every step
         for k in range(1, n_steps + 1):
             t = (k - k0) * dt
-            op = sys_.trapezoid_operator(t, dt, self.Oyz)
+            op = sys_.trapezoid_operator(t, dt, self.Oyz, out=T_buf)
+            T_buf = op.T
             ex = self._excitation(t)
             ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * r3, w))
             e, top = ev[:r3], ev[r3:]

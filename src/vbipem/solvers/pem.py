@@ -141,16 +141,22 @@ def accumulate(
     src = np.concatenate([np.full(b.m, sources[i]) for i, b in enumerate(blocks)])
     ind = np.zeros((om.size, n_src))
     ind[np.arange(om.size), src] = 1.0
-    # (m, 3 n_src): λ_c of source s at column c n_src + s; one product per step
+    # (m, 3 n_src): λ_c of source s at column c n_src + s; one product per step. Complex
+    # outputs are squared as real views (re, im interleaved), so each weight row is doubled.
     weights = np.stack([ind, ind * om[:, None], ind * (om**2)[:, None]], axis=1)
     weights = weights.reshape(om.size, 3 * n_src)
+    w2 = np.repeat(weights, 2, axis=0)
+    m = om.size
 
     def reduce(k: int, Y: Any) -> None:
         if mean is not None:
             mean[k] = Y[:, -1].real
-            Y = Y[:, :-1]
-        p = (Y.real**2 + Y.imag**2) if np.iscomplexobj(Y) else Y**2
-        lam[:, :, k, :] = (p @ weights).reshape(-1, 3, n_src).transpose(1, 2, 0)
+        if np.iscomplexobj(Y):
+            yr = np.ascontiguousarray(Y).view(np.float64)[:, : 2 * m]
+            lam_k = np.square(yr) @ w2
+        else:
+            lam_k = np.square(Y[:, :m]) @ weights
+        lam[:, :, k, :] = lam_k.reshape(-1, 3, n_src).transpose(1, 2, 0)
 
     total = times.size - 1
     t_loop = _time.perf_counter()
