@@ -100,16 +100,53 @@ def main(argv: list[str] | None = None) -> int:
     # slower phase of a shared machine during one of them must not flatter the ratio)
     rate_before = gemm_rate(n, 2 * m_complex)
     stamps: dict[int, float] = {}
+    # the reference product is also timed along the run, every tenth of it, so that each
+    # stretch of steps is compared with the product under the same machine conditions (the
+    # machine is shared: its speed drifts within one run); the checks are left out of the
+    # stretches' times
+    rng = np.random.default_rng(1)
+    ref_a, ref_b = rng.standard_normal((n, n)), rng.standard_normal((n, 2 * m_complex))
+    ref_c = np.empty((n, 2 * m_complex))
+    stretches: list[dict[str, float]] = []
+    last: dict[str, float] = {}
+
+    def ref_product() -> float:
+        best = np.inf
+        with threadpool_limits(limits=1, user_api="blas"):
+            for _ in range(3):
+                t0 = time.perf_counter()
+                np.matmul(ref_a, ref_b, out=ref_c)
+                best = min(best, time.perf_counter() - t0)
+        return float(best)
 
     def progress(done: int, total: int) -> None:
-        stamps[done] = time.perf_counter()
+        now = time.perf_counter()
+        stamps[done] = now
+        every = max(total // 10, 1)
+        if done % every and done != total:
+            return
+        ref = ref_product()
+        if last:
+            steps = done - last["k"]
+            stretches.append(
+                {
+                    "steps": steps,
+                    "s_per_step": (now - last["t"]) / steps,
+                    "product_s": min(ref, last["ref"]),
+                }
+            )
+        last.update(k=done, t=time.perf_counter(), ref=ref)
 
     t1 = time.perf_counter()
     ds = run_pem(case, system=system, progress=progress)
     t_pem = time.perf_counter() - t1
-    # the output steps alone (from the first to the last): no run-in, set-up or write-up
-    k_lo, k_hi = min(stamps), max(stamps)
-    step_out = (stamps[k_hi] - stamps[k_lo]) / max(k_hi - k_lo, 1)
+    # the output steps alone: the stretches between the reference checks (no run-in, set-up
+    # or write-up, and not the checks themselves)
+    n_str = sum(x["steps"] for x in stretches)
+    step_out = sum(x["steps"] * x["s_per_step"] for x in stretches) / max(n_str, 1)
+    # per stretch: the step time over that of the (n × n)(n × 2m) product, i.e. per complex
+    # column the step over one n × n product with it
+    str_ratios = [x["s_per_step"] / x["product_s"] for x in stretches]
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     # forked workers (analysis.workers > 1): the largest child
     peak_child_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
@@ -145,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
         "roofline_fraction": achieved / rate,
         "s_per_step_per_complex_column": per_col_step,
         "ratio_to_one_gemm_per_column": per_col_step / gemm_col_step,
+        "ratio_per_stretch_same_conditions": str_ratios,
+        "ratio_per_stretch_median": float(np.median(str_ratios)) if str_ratios else None,
         "matvec_s_one_complex_vector": matvec_col,
         "ratio_to_one_matvec_per_column": per_col_step / matvec_col,
         "blas": [
