@@ -168,6 +168,10 @@ class CoupledSystem:
     #: contact; kept by dataclasses.replace, rebuilt when Δt or the parts they come from
     #: differ)
     _trap_cache: _TrapezoidConstants | None = field(default=None, repr=False, compare=False)
+    #: the last rows gathered from each basis (contact_rows_stacked)
+    _rows_cache: dict[int, tuple[Array, NDArray[np.intp], Array]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
@@ -275,9 +279,27 @@ class CoupledSystem:
         fac = np.array([1.0, self.speed, self.speed**2])[None, :, None, None, None]
         coef = fac * np.einsum("dc,lsck->lsdck", self._gamma, shp)  # (nw, 3, 3, 4, 4)
         coef = coef.reshape(nw, 9, 16) * valid[:, None, :]
-        rows = basis[np.where(valid, dofs, 0)]  # (nw, 16, p)
+        rows = self._gathered_rows(basis, np.where(valid, dofs, 0))  # (nw, 16, p)
         out = np.matmul(coef, rows).reshape(nw, 3, 3, p)  # (wheelset, shape, d, p)
         return np.ascontiguousarray(out.transpose(1, 0, 2, 3)).reshape(9 * nw, p)
+
+    def _gathered_rows(self, basis: Array, idx: NDArray[np.intp]) -> Array:
+        """basis[idx] for the wheelsets' rail DOFs idx (nw, 16). A wheelset stays on one rail
+        element for several steps, so the rows of the last call are kept per basis and only
+        the wheelsets that moved to another element are fetched again."""
+        key = id(basis)
+        hit = self._rows_cache.get(key)
+        if hit is None or hit[0] is not basis or hit[1].shape != idx.shape:
+            rows = basis[idx]
+        else:
+            rows = hit[2]
+            moved = np.flatnonzero(np.any(hit[1] != idx, axis=1))
+            if moved.size:
+                rows[moved] = basis[idx[moved]]
+        self._rows_cache[key] = (basis, idx, rows)
+        if len(self._rows_cache) > 4:  # a few bases at a time (Φ, [Φ, Φ P], R_g)
+            self._rows_cache.pop(next(iter(self._rows_cache)))
+        return rows
 
     # ---- operator ---------------------------------------------------------------------------
     def matrices_at(
