@@ -168,6 +168,10 @@ class CoupledSystem:
     #: contact; kept by dataclasses.replace, rebuilt when Δt or the parts they come from
     #: differ)
     _trap_cache: _TrapezoidConstants | None = field(default=None, repr=False, compare=False)
+    #: the interpolation coefficients of the last time asked (contact_rows_stacked)
+    _coef_cache: tuple[tuple[float, float], Array, NDArray[np.intp]] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
     #: the last rows gathered from each basis (contact_rows_stacked)
     _rows_cache: dict[int, tuple[Array, NDArray[np.intp], Array]] = field(
         default_factory=dict, init=False, repr=False, compare=False
@@ -270,16 +274,22 @@ class CoupledSystem:
         p = basis.shape[1]
         if nw == 0:
             return np.zeros((0, p))
-        it = self.structure.rail_interpolation(self.wheel_positions(t))
-        dofs = it.dofs.reshape(nw, 16)  # (wheelset, contact [yL zL yR zR] × shape fn)
-        valid = dofs >= 0
-        # coefficients of the 16 rail DOFs of each wheelset in its rows (y, z, φ) of W, Ẇ, Ẅ:
-        # fac Γ[d, c] N[c, k], one batched (nw, 9, 16) @ (nw, 16, p) product
-        shp = np.stack([it.N, it.N_x, it.N_xx], axis=1).reshape(nw, 3, 4, 4)
-        fac = np.array([1.0, self.speed, self.speed**2])[None, :, None, None, None]
-        coef = fac * np.einsum("dc,lsck->lsdck", self._gamma, shp)  # (nw, 3, 3, 4, 4)
-        coef = coef.reshape(nw, 9, 16) * valid[:, None, :]
-        rows = self._gathered_rows(basis, np.where(valid, dofs, 0))  # (nw, 16, p)
+        hit = self._coef_cache
+        if hit is not None and hit[0] == (t, self.speed):
+            coef, idx = hit[1], hit[2]
+        else:
+            it = self.structure.rail_interpolation(self.wheel_positions(t))
+            dofs = it.dofs.reshape(nw, 16)  # (wheelset, contact [yL zL yR zR] × shape fn)
+            valid = dofs >= 0
+            # coefficients of the 16 rail DOFs of each wheelset in its rows (y, z, φ) of W,
+            # Ẇ, Ẅ: fac Γ[d, c] N[c, k], one batched (nw, 9, 16) @ (nw, 16, p) product
+            shp = np.stack([it.N, it.N_x, it.N_xx], axis=1).reshape(nw, 3, 4, 4)
+            fac = np.array([1.0, self.speed, self.speed**2])[None, :, None, None, None]
+            coef = fac * np.einsum("dc,lsck->lsdck", self._gamma, shp)  # (nw, 3, 3, 4, 4)
+            coef = coef.reshape(nw, 9, 16) * valid[:, None, :]
+            idx = np.where(valid, dofs, 0)
+            self._coef_cache = ((t, self.speed), coef, idx)  # the step's other bases
+        rows = self._gathered_rows(basis, idx)  # (nw, 16, p)
         out = np.matmul(coef, rows).reshape(nw, 3, 3, p)  # (wheelset, shape, d, p)
         return np.ascontiguousarray(out.transpose(1, 0, 2, 3)).reshape(9 * nw, p)
 

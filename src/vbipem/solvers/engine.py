@@ -339,6 +339,11 @@ class Engine:
             gcols = gi
         # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
         os_, op_ = np.zeros((no, w)), self.Oyz @ p[nv:]
+        # p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one
+        # pass (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one
+        # product gives g y, g F_c, g O y_q (only small arrays take the sign)
+        g = 1.0
+        om2 = {1.0: omega2, -1.0: -omega2}
         s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
         T_buf: Any = None  # the step operator's buffer, rewritten every step
         for k in range(1, n_steps + 1):
@@ -350,41 +355,50 @@ class Engine:
             e, top = ev[:r3], ev[r3:]
             if ex["loads"] is not None:
                 e += real(ex["loads"])
-            sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]
+            sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]  # pv, pq hold g p
             so = op.s_rows @ sq  # [G s_q; H s_q]
-            np.matmul(op.p_rows, pq, out=Z)  # M_w W p_q
-            np.subtract(so[:r3], Z, out=Z)
-            Z += Kwv @ sv
-            Z += e
+            # g Z = g (G s_q + K_wv s_v + e) − M_w W (g p_q)
+            np.matmul(op.p_rows, pq, out=Z)
+            zs = so[:r3] + Kwv @ sv
+            zs += e
+            if g < 0:
+                zs *= -1.0
+            np.subtract(zs, Z, out=Z)
+            # g b_v = M_v (g p_v) − g (K_vv s_v + H s_q − top)
+            bv = Kvv @ sv
+            bv[op.hv] += so[r3:]
+            bv -= top
             rt[...] = Mv @ pv
-            rt -= Kvv @ sv
-            rt[op.hv] -= so[r3:]
-            rt += top
-            np.multiply(omega2, sq, out=rb)
+            if g < 0:
+                rt += bv
+            else:
+                rt -= bv
+            # g b_q = g p_q − g ω² s_q + g f_g
+            np.multiply(om2[g], sq, out=rb)
             np.subtract(pq, rb, out=rb)
             if ex["fg"] is not None:
-                rb[:, gcols] += real(ex["fg"])
+                rb[:, gcols] += g * real(ex["fg"])
             if k < k0:  # run-in: the state only, no contact-force or output rows
                 np.matmul(op.T[:n], R, out=y)
             else:
                 if k == k0:  # the output rows of the state at the end of the run-in
-                    os_, op_ = self.Oyz @ sq, self.Oyz @ pq
-                np.matmul(op.T, R, out=out)
-                d_yz = os_ + oy
-                a_yz = c2 * oy
+                    os_, op_ = self.Oyz @ sq, g * (self.Oyz @ pq)
+                np.matmul(op.T, R, out=out)  # g [y; F_c; O y_q]
+                oy_ = g * oy
+                d_yz = os_ + oy_
+                a_yz = c2 * oy_
                 a_yz -= op_
-                car_y = c2 * y[self.body_y] - p[self.body_y]
-                car_z = c2 * y[self.body_z] - p[self.body_z]
-                Y = self._stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(Fc))
+                car_y = g * (c2 * y[self.body_y] - p[self.body_y])
+                car_z = g * (c2 * y[self.body_z] - p[self.body_z])
+                Y = self._stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * Fc))
                 reduce(k - k0, Y)
-            # s ← s + 2 y, p ← 2 c2 y − p (and the same for O s_q, O p_q)
-            blas.daxpy(y1, s1, a=2.0)
-            blas.dscal(-1.0, p1)
-            blas.daxpy(y1, p1, a=2.0 * c2)
-            if k >= k0:
-                os_ += 2.0 * oy
+                os_ += 2.0 * oy_  # O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q
                 op_ *= -1.0
-                op_ += 2.0 * c2 * oy
+                op_ += 2.0 * c2 * oy_
+            # s ← s + 2 y = s + 2 g (g y); g p ← −g (2 c2 y − p) = g p − 2 c2 (g y), g ← −g
+            blas.daxpy(y1, s1, a=2.0 * g)
+            blas.daxpy(y1, p1, a=-2.0 * c2)
+            g = -g
             tick(k)
 
     # ---- run ------------------------------------------------------------------------------
