@@ -145,30 +145,44 @@ class Engine:
         self._cache_k = -1
         self._cache: dict[str, Any] = {}
         self._constant: tuple[Any, ...] | None = None
+        self._ex_buf: tuple[Any, Any, Any] | None = None
 
     # ---- per-step evaluation ---------------------------------------------------------------
-    def _excitation(self, t: float) -> dict[str, Any]:
+    def _excitation(self, t: float, reuse: bool = False) -> dict[str, Any]:
         """The blocks' inputs at time t: effective irregularities r_e, ṙ_e, r̈_e at the
         wheelsets (3 N_w × m: track input plus, in the decomposition, the quasi-static rail
         motion W_g u_g; also stacked as ``r3``, 3 × 3 N_w × m), support motions u_g, u̇_g, ü_g,
         the modal seismic load on the seismic columns ``fg`` (n_q × their number; ``fq`` is
         it on all m columns when every column is seismic, else None) and the carried wheel
-        loads (3 N_w × m or None)."""
+        loads (3 N_w × m or None).
+
+        With ``reuse`` the arrays are the engine's own buffers, overwritten by the next call
+        (the trapezoidal step uses them within its step only): every block rewrites its
+        columns, blocks with ``wheel_inputs_into`` only their nonzero rows."""
         sys_ = self.sys
         nw3 = 3 * sys_.n_wheelsets
         n_g = self.ground_cols.size
         dtype = complex if self.complex else float
-        # r, ṙ, r̈ stacked in one array: the trapezoidal step applies them in one product
-        r3 = np.zeros((3, nw3, self.m), dtype)
+        buf = self._ex_buf if reuse else None
+        if buf is None:
+            # r, ṙ, r̈ stacked in one array: the trapezoidal step applies them in one product
+            r3 = np.zeros((3, nw3, self.m), dtype)
+            ug3 = np.zeros((3, n_g, self.m), dtype)
+            loads = np.zeros((nw3, self.m), dtype) if self.has_loads else None
+            if reuse:
+                self._ex_buf = buf = (r3, ug3, loads)
+        else:
+            r3, ug3, loads = buf
+            if self.has_ground:  # the quasi-static rail motion is added there below
+                r3[:, :, self.seismic_idx] = 0.0
         r, rd, rdd = r3[0], r3[1], r3[2]
-        ug = np.zeros((n_g, self.m), dtype)
-        ugd = np.zeros_like(ug)
-        ugdd = np.zeros_like(ug)
-        loads = np.zeros_like(r) if self.has_loads else None
+        ug, ugd, ugdd = ug3[0], ug3[1], ug3[2]
         col = 0
         for b in self.blocks:
             sl = slice(col, col + b.m)
-            if hasattr(b, "wheel_inputs"):
+            if hasattr(b, "wheel_inputs_into"):
+                b.wheel_inputs_into(t, r[:, sl], rd[:, sl], rdd[:, sl])
+            elif hasattr(b, "wheel_inputs"):
                 r[:, sl], rd[:, sl], rdd[:, sl] = b.wheel_inputs(t)
             if hasattr(b, "ground_inputs"):
                 ug[:, sl], ugd[:, sl], ugdd[:, sl] = b.ground_inputs(t)
@@ -350,7 +364,7 @@ class Engine:
             t = (k - k0) * dt
             op = sys_.trapezoid_operator(t, dt, self.Oyz, out=T_buf)
             T_buf = op.T
-            ex = self._excitation(t)
+            ex = self._excitation(t, reuse=True)
             ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * r3, w))
             e, top = ev[:r3], ev[r3:]
             if ex["loads"] is not None:

@@ -224,17 +224,27 @@ class TrackPseudoBlock:
         """The same source on a subset of its columns (for splitting a run over workers)."""
         return dataclasses.replace(self, omega=self.omega[idx], amp=self.amp[idx])
 
-    def wheel_inputs(self, t: float) -> tuple[Any, Any, Any]:
+    def _phase(self, t: float) -> Any:
         nw = self.x_w0.size
         tau = (self.x_w0[0] - self.x_w0) / self.speed if nw else self.x_w0
-        ph = np.exp(1j * self.omega[None, :] * (t - tau[:, None])) * self.amp[None, :]
-        r = np.zeros((3 * nw, self.m), dtype=complex)
-        r[self.dof :: 3] = ph
-        rd, rdd = 1j * self.omega * r, -(self.omega**2) * r
+        return np.exp(1j * self.omega[None, :] * (t - tau[:, None])) * self.amp[None, :]
+
+    def wheel_inputs(self, t: float) -> tuple[Any, Any, Any]:
+        r = np.zeros((3 * self.x_w0.size, self.m), dtype=complex)
+        rd, rdd = np.zeros_like(r), np.zeros_like(r)
+        self.wheel_inputs_into(t, r, rd, rdd)
+        return r, rd, rdd
+
+    def wheel_inputs_into(self, t: float, r: Any, rd: Any, rdd: Any) -> None:
+        """Write r̃, ṙ, r̈ into the rows of the driven DOF of r, rd, rdd (3 N_w × m views, the
+        other rows left as they are: zero)."""
+        ph = self._phase(t)
+        d = self.dof
+        ph1, ph2 = 1j * self.omega * ph, -(self.omega**2) * ph
         if t < 0.0:
             w, w1, w2 = run_in_taper(t, self.run_in)
-            return w * r, w * rd + w1 * r, w * rdd + 2.0 * w1 * rd + w2 * r
-        return r, rd, rdd
+            ph, ph1, ph2 = w * ph, w * ph1 + w1 * ph, w * ph2 + 2.0 * w1 * ph1 + w2 * ph
+        r[d::3], rd[d::3], rdd[d::3] = ph, ph1, ph2
 
 
 def run_in_taper(t: float, run_in: float) -> tuple[float, float, float]:
