@@ -89,13 +89,15 @@ def test_trapezoid_operator_inverse_equals_dense_inverse(system, t):
     np.testing.assert_allclose(q, q.T, atol=1e-9 * np.abs(A).max())  # A0 is symmetric
 
 
+def _outputs(sys_, blocks, times, fast):
+    got: list[np.ndarray] = []
+    Engine(sys_, blocks, fast=fast).run(times, lambda k, Y: got.append(np.array(Y)))
+    return np.array(got)
+
+
 def _runs(sys_, blocks, times):
-    out = {}
-    for fast in (True, False):
-        got: list[np.ndarray] = []
-        Engine(sys_, blocks, fast=fast).run(times, lambda k, Y: got.append(np.array(Y)))
-        out[fast] = np.array(got)
-    return out[True], out[False]
+    """Every output of every step on the fast (trapezoidal) and the general path."""
+    return _outputs(sys_, blocks, times, True), _outputs(sys_, blocks, times, False)
 
 
 @pytest.mark.parametrize(

@@ -115,8 +115,9 @@ class _TrapezoidConstants:
     A_vv = K_vv + c2 M_v + c1 C_vv, P = (c2 I + c1 C_q + K_q)⁻¹, the basis [Φ, Φ P] whose
     contact rows give W and W P together, and the coefficients of the wheel-local rows."""
 
-    #: (Δt, and the identities of the modes, train, C_q and K_q they were built from)
-    key: tuple[float, int, int, int, int]
+    dt: float
+    #: the modes, train, C_q and K_q they were built from (compared by identity)
+    parts: tuple[Any, ...]
     #: the vehicle DOFs with suspension terms to the wheelsets (rows of H)
     hv: NDArray[np.intp]
     Bv: Array
@@ -490,9 +491,13 @@ class CoupledSystem:
 
     def _trapezoid_constants(self, dt: float) -> _TrapezoidConstants:
         """The step's constant parts for Δt (cached: they do not change along the run)."""
-        key = (dt, id(self.modes), id(self.train), id(self.Cq), id(self.Kq))
+        parts = (self.modes, self.train, self.Cq, self.Kq)
         cached = self._trap_cache
-        if cached is not None and cached.key == key:
+        if (
+            cached is not None
+            and cached.dt == dt
+            and all(a is b for a, b in zip(cached.parts, parts, strict=True))
+        ):
             return cached
         tr = self.train
         c1, c2 = 2.0 / dt, 4.0 / (dt * dt)
@@ -512,7 +517,8 @@ class CoupledSystem:
         )
         prow_coef = np.block([b_coef, a_coef])
         out = _TrapezoidConstants(
-            key=key,
+            dt=dt,
+            parts=parts,
             hv=hv,
             Bv=np.asarray(tr.K_wv + c1 * tr.C_wv),
             Avv=np.asarray(tr.K_vv + c2 * tr.M_v + c1 * tr.C_vv),
