@@ -145,3 +145,28 @@ def test_bad_arguments(call: object, fragment: str) -> None:
     with pytest.raises(ValueError) as info:
         call()  # type: ignore[operator]
     assert fragment in str(info.value)
+
+
+@pytest.mark.parametrize("t", [-0.31, 0.0, 0.42])
+def test_track_pseudo_excitation_lags_and_derivatives(t: float) -> None:
+    """The PEM track input of wheelset l is √(S Δω) e^{iω(t − τ_l)} on its DOF only, with
+    τ_l = (x_1 − x_l)/V (Eqs. 50–51); ṙ and r̈ are its time derivatives, taper included during
+    the run-in (checked by central differences)."""
+    from vbipem.solvers.excitation_blocks import TrackPseudoBlock
+
+    x_w0 = np.array([0.0, -2.5, -17.5, -20.0])
+    omega = np.array([3.0, 11.0, 40.0])
+    blk = TrackPseudoBlock(
+        "track_vertical", omega, np.array([1e-3, 4e-4, 1e-4]), 1, x_w0, 50.0, run_in=0.5
+    )
+    r, rd, rdd = blk.wheel_inputs(t)
+    assert np.all(r[0::3] == 0) and np.all(r[2::3] == 0)  # only the vertical DOF is driven
+    if t >= 0:
+        tau = (x_w0[0] - x_w0) / 50.0
+        ref = blk.amp * np.exp(1j * omega[None, :] * (t - tau[:, None]))
+        np.testing.assert_allclose(r[1::3], ref, rtol=1e-12)
+    h = 1e-5
+    rp, rm = blk.wheel_inputs(t + h)[0], blk.wheel_inputs(t - h)[0]
+    scale = np.abs(r).max()
+    np.testing.assert_allclose(rd, (rp - rm) / (2 * h), atol=1e-6 * scale * omega.max())
+    np.testing.assert_allclose(rdd, (rp - 2 * r + rm) / h**2, atol=1e-3 * scale * omega.max() ** 2)
