@@ -99,11 +99,12 @@ def main(argv: list[str] | None = None) -> int:
     # the product rate before and after the run: the best of both is the reference (a
     # slower phase of a shared machine during one of them must not flatter the ratio)
     rate_before = gemm_rate(n, 2 * m_complex)
-    stamps: dict[int, float] = {}
     # the reference product is also timed along the run, every tenth of it, so that each
     # stretch of steps is compared with the product under the same machine conditions (the
     # machine is shared: its speed drifts within one run); the checks are left out of the
-    # stretches' times
+    # stretches' times. With forked workers the checks would compete with them: stretches
+    # are then timed without checks.
+    checks = case.analysis.workers == 1
     rng = np.random.default_rng(1)
     ref_a, ref_b = rng.standard_normal((n, n)), rng.standard_normal((n, 2 * m_complex))
     ref_c = np.empty((n, 2 * m_complex))
@@ -121,11 +122,11 @@ def main(argv: list[str] | None = None) -> int:
 
     def progress(done: int, total: int) -> None:
         now = time.perf_counter()
-        stamps[done] = now
         every = max(total // 10, 1)
-        if done % every and done != total:
+        # a stretch ends every tenth of the run (forked workers report progress in jumps)
+        if last and done < last["k"] + every and done != total:
             return
-        ref = ref_product()
+        ref = ref_product() if checks else np.nan
         if last:
             steps = done - last["k"]
             stretches.append(
@@ -146,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     step_out = sum(x["steps"] * x["s_per_step"] for x in stretches) / max(n_str, 1)
     # per stretch: the step time over that of the (n × n)(n × 2m) product, i.e. per complex
     # column the step over one n × n product with it
-    str_ratios = [x["s_per_step"] / x["product_s"] for x in stretches]
+    str_ratios = [x["s_per_step"] / x["product_s"] for x in stretches] if checks else []
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     # forked workers (analysis.workers > 1): the largest child
     peak_child_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
