@@ -314,7 +314,7 @@ class Engine:
         sys_ = self.sys
         tr = sys_.train
         nv = sys_.n_v
-        r3 = 3 * sys_.n_wheelsets
+        nr = 3 * sys_.n_wheelsets
         c2 = 4.0 / (dt * dt)
         cplx = self.complex
 
@@ -334,10 +334,10 @@ class Engine:
         omega2 = (sys_.modes.omega**2)[:, None]
         n, no = sys_.n, self.Oyz.shape[0]
         w = s.shape[1]
-        R = np.empty((n + r3, w))  # [b; Z]
-        out = np.empty((n + r3 + no, w))  # [y; F_c; O y_q]
+        R = np.empty((n + nr, w))  # [b; Z]
+        out = np.empty((n + nr + no, w))  # [y; F_c; O y_q]
         rt, rb, Z = R[:nv], R[nv:n], R[n:]
-        y, Fc, oy = out[:n], out[n : n + r3], out[n + r3 :]
+        y, Fc, oy = out[:n], out[n : n + nr], out[n + nr :]
         # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
         exc = sp.csr_matrix(
             np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
@@ -352,7 +352,7 @@ class Engine:
         else:
             gcols = gi
         # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
-        os_, op_ = np.zeros((no, w)), self.Oyz @ p[nv:]
+        o_s, o_p = np.zeros((no, w)), self.Oyz @ p[nv:]
         # p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one
         # pass (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one
         # product gives g y, g F_c, g O y_q (only small arrays take the sign)
@@ -365,22 +365,22 @@ class Engine:
             op = sys_.trapezoid_operator(t, dt, self.Oyz, out=T_buf)
             T_buf = op.T
             ex = self._excitation(t, reuse=True)
-            ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * r3, w))
-            e, top = ev[:r3], ev[r3:]
+            ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * nr, w))
+            e, top = ev[:nr], ev[nr:]
             if ex["loads"] is not None:
                 e += real(ex["loads"])
             sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]  # pv, pq hold g p
             so = op.s_rows @ sq  # [G s_q; H s_q]
             # g Z = g (G s_q + K_wv s_v + e) − M_w W (g p_q)
             np.matmul(op.p_rows, pq, out=Z)
-            zs = so[:r3] + Kwv @ sv
+            zs = so[:nr] + Kwv @ sv
             zs += e
             if g < 0:
                 zs *= -1.0
             np.subtract(zs, Z, out=Z)
             # g b_v = M_v (g p_v) − g (K_vv s_v + H s_q − top)
             bv = Kvv @ sv
-            bv[op.hv] += so[r3:]
+            bv[op.hv] += so[nr:]
             bv -= top
             rt[...] = Mv @ pv
             if g < 0:
@@ -396,19 +396,19 @@ class Engine:
                 np.matmul(op.T[:n], R, out=y)
             else:
                 if k == k0:  # the output rows of the state at the end of the run-in
-                    os_, op_ = self.Oyz @ sq, g * (self.Oyz @ pq)
+                    o_s, o_p = self.Oyz @ sq, g * (self.Oyz @ pq)
                 np.matmul(op.T, R, out=out)  # g [y; F_c; O y_q]
                 oy_ = g * oy
-                d_yz = os_ + oy_
+                d_yz = o_s + oy_
                 a_yz = c2 * oy_
-                a_yz -= op_
+                a_yz -= o_p
                 car_y = g * (c2 * y[self.body_y] - p[self.body_y])
                 car_z = g * (c2 * y[self.body_z] - p[self.body_z])
                 Y = self._stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * Fc))
                 reduce(k - k0, Y)
-                os_ += 2.0 * oy_  # O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q
-                op_ *= -1.0
-                op_ += 2.0 * c2 * oy_
+                o_s += 2.0 * oy_  # O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q
+                o_p *= -1.0
+                o_p += 2.0 * c2 * oy_
             # s ← s + 2 y = s + 2 g (g y); g p ← −g (2 c2 y − p) = g p − 2 c2 (g y), g ← −g
             blas.daxpy(y1, s1, a=2.0 * g)
             blas.daxpy(y1, p1, a=-2.0 * c2)
