@@ -6,13 +6,20 @@ import csv
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
 
 from vbipem.response.outputs import SD_VARIABLES
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 log = logging.getLogger(__name__)
+
+#: why a compare figure shows its element (see :func:`differences`)
+LARGEST_DIFFERENCE = "largest difference"
 
 
 @dataclass(frozen=True)
@@ -86,3 +93,25 @@ def write_csv(diffs: list[Difference], path: Path) -> None:
         w.writerow(["variable", "element", "max_rel", "peak_rel", "peak_time_s", "peak_b"])
         for d in diffs:
             w.writerow([d.variable, d.element, d.max_rel, d.peak_rel, d.peak_time_s, d.peak_b])
+
+
+def figures(
+    a: xr.Dataset, b: xr.Dataset, diffs: list[Difference], name_a: str, name_b: str
+) -> dict[str, Figure]:
+    """Per difference, the SD curves of A and B for its element, keyed by variable.
+
+    Titled with what A and B share (:func:`vbipem.plots.case_title`); the curves are
+    labelled ``"A: <name_a>"`` and ``"B: <name_b>, reference"``, followed by the case fields
+    in which A and B differ; each panel says that its element is the one of largest
+    difference."""
+    from vbipem.plots import case_title, sd_curves
+
+    _, (diff_a, diff_b) = case_title([a, b])
+    labels = [
+        f"A: {name_a}" + (f" ({diff_a})" if diff_a else ""),
+        f"B: {name_b}, reference" + (f" ({diff_b})" if diff_b else ""),
+    ]
+    return {
+        d.variable: sd_curves([a, b], labels, d.variable, d.element, reason=LARGEST_DIFFERENCE)
+        for d in diffs
+    }

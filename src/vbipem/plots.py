@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +12,10 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
+from numpy.typing import NDArray
 
 from vbipem.compare import SD_VARIABLES
+from vbipem.errors import CaseError
 
 log = logging.getLogger(__name__)
 
@@ -59,32 +62,160 @@ def _ylabel(v: str) -> str:
     return f"{name} ({unit})"
 
 
+# --- what a figure shows: the case, and the element of a time curve ---------------------
+
+#: the case fields of a figure title, in order (see :func:`case_fields`)
+CASE_FIELDS = ("method", "speed", "intensity", "v_app", "sources")
+
+
+def case_fields(ds: xr.Dataset) -> dict[str, str]:
+    """The case of a result in words, from its global attributes (INTERFACE.md "Result
+    files"): ``method`` ("PEM", "MCM (1000 samples)"), ``speed`` ("210 km/h"), ``intensity``
+    ("intensity VI"), ``v_app`` ("V_app = 1000 m/s" or "V_app = ∞") and ``sources``
+    ("sources seismic + track"); an attribute the dataset lacks gives no field."""
+    a = ds.attrs
+    out: dict[str, str] = {}
+    if "method" in a:
+        method = str(a["method"]).upper()
+        if "n_samples" in a:
+            method += f" ({int(a['n_samples'])} samples)"
+        out["method"] = method
+    if "speed_kmh" in a:
+        out["speed"] = f"{float(a['speed_kmh']):g} km/h"
+    if "intensity" in a:
+        out["intensity"] = f"intensity {a['intensity']}"
+    if "v_app_m_s" in a:
+        v = float(a["v_app_m_s"])
+        out["v_app"] = "V_app = ∞" if math.isinf(v) else f"V_app = {v:g} m/s"
+    if "sources" in a:
+        names = [x.strip() for x in str(a["sources"]).split(",") if x.strip()]
+        out["sources"] = "sources " + (" + ".join(names) if names else "none")
+    return out
+
+
+def case_title(datasets: Sequence[xr.Dataset]) -> tuple[str, list[str]]:
+    """``(title, per_dataset)``: the case fields that all ``datasets`` share, joined for a
+    figure title, and for each dataset the fields in which they differ (for curve labels)."""
+    fields = [case_fields(ds) for ds in datasets]
+    present = [k for k in CASE_FIELDS if any(k in f for f in fields)]
+    common = [k for k in present if len({f.get(k) for f in fields}) == 1]
+    differ = [k for k in present if k not in common]
+    title = ", ".join(fields[0][k] for k in common) if fields else ""
+    return title, [", ".join(f[k] for k in differ if k in f) for f in fields]
+
+
+def _curve_labels(datasets: Sequence[xr.Dataset], labels: Sequence[str] | None) -> list[str]:
+    """``labels`` as given; without them, what differs between the datasets' cases."""
+    if labels is not None:
+        return list(labels)
+    _, per = case_title(datasets)
+    return [lab or f"result {i}" for i, lab in enumerate(per, start=1)]
+
+
+def _suptitle(fig: Figure, datasets: Sequence[xr.Dataset]) -> None:
+    title, _ = case_title(datasets)
+    if title:
+        fig.suptitle(title)
+
+
+#: the element of each time-curve panel: ``None`` (the element of largest SD), one element
+#: number (that element of every dimension that has it), or a number per dimension
+#: (``{"span": 7, "wheelset": 18}``; dimensions not named: the largest)
+ElementChoice = int | Mapping[str, int] | None
+
+#: the elements of the paper's V_app-study time curves (10th span, 5th car, 18th wheelset)
+PAPER_ELEMENTS: dict[str, int] = {"span": 10, "car": 5, "wheelset": 18}
+
+#: reasons shown after the element in a panel title
+LARGEST, SELECTED = "largest SD", "selected"
+
+
+def pick_element(
+    datasets: Sequence[xr.Dataset],
+    variable: str,
+    element: ElementChoice = None,
+    strict: bool = True,
+) -> tuple[str, int, str]:
+    """``(dim, number, reason)``: the element of ``variable`` whose time curve a figure
+    shows, and why (:data:`LARGEST` or :data:`SELECTED`).
+
+    By default the element whose SD is largest over time and over all ``datasets``. A chosen
+    element (``element`` as in :data:`ElementChoice`) that no dataset has raises
+    :class:`~vbipem.errors.CaseError` (key ``"element"``) when it was named for this
+    dimension (a mapping) or ``strict``; a plain number with ``strict=False`` falls back to
+    the largest then (``"largest SD; no car 7"``).
+    """
+    das = [ds[variable] for ds in datasets if variable in ds and ds[variable].size > 0]
+    if not das:
+        raise ValueError(f"no dataset has data for {variable!r}")
+    dim = str(next(d for d in das[0].dims if d != "time"))
+    numbers = sorted({int(n) for da in das for n in da[dim].values})
+    if isinstance(element, Mapping):
+        want, strict = element.get(dim), True
+    else:
+        want = element
+    note = ""
+    if want is not None:
+        if int(want) in numbers:
+            return dim, int(want), SELECTED
+        if strict:
+            raise CaseError(
+                f"element {dim} {want} does not exist: {dim}s are {numbers[0]}…{numbers[-1]}",
+                key="element",
+            )
+        note = f"; no {dim} {want}"
+    best: dict[int, float] = {}
+    for da in das:
+        peak = da.max("time", skipna=True)
+        for n, v in zip(peak[dim].values, peak.values, strict=True):
+            if np.isfinite(v):
+                best[int(n)] = max(best.get(int(n), -np.inf), float(v))
+    number = max(best, key=lambda n: (best[n], -n)) if best else numbers[0]
+    return dim, number, LARGEST + note
+
+
+def _element_title(variable: str, dim: str, number: int, reason: str) -> str:
+    return f"{variable.replace('_', ' ')}, {dim} {number} ({reason})"
+
+
 def sd_curves(
     datasets: Sequence[xr.Dataset],
-    labels: Sequence[str],
+    labels: Sequence[str] | None,
     variable: str,
-    element: int,
+    element: ElementChoice = None,
+    *,
+    reason: str | None = None,
 ) -> Figure:
-    """SD time curves of one output element (e.g. span 6) for several results."""
-    fig = Figure(figsize=(6.4, 3.6), layout="constrained")
+    """SD time curves of one output element (e.g. span 6) for several results.
+
+    ``element``: the element number (or a number per dimension, see :data:`ElementChoice`);
+    by default the element of largest SD over time and over the results. The panel title
+    names the element and why it is shown: ``reason`` when given (e.g. "largest difference"),
+    else "largest SD" or "selected". ``labels``: one per result; ``None`` labels the curves
+    by what differs between the results' cases. The figure title is the case they share."""
+    dim, number, why = pick_element(datasets, variable, element, strict=True)
+    labels = _curve_labels(datasets, labels)
+    fig = Figure(figsize=(6.4, 3.8), layout="constrained")
     ax = fig.subplots()
-    for ds, lab in zip(datasets, labels, strict=True):
-        da = ds[variable]
-        dim = next(d for d in da.dims if d != "time")
-        ax.plot(ds["time"].values, da.sel({dim: element}).values, label=lab)
-    dim = next(d for d in datasets[0][variable].dims if d != "time")
+    for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
+        if variable not in ds or number not in ds[dim].values:
+            continue
+        ax.plot(ds["time"].values, ds[variable].sel({dim: number}).values, label=lab, color=color)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(_ylabel(variable))
-    ax.set_title(f"{variable.replace('_', ' ')}, {DIM_LABEL[str(dim)].split()[0]} {element}")
+    ax.set_title(_element_title(variable, dim, number, reason or why), fontsize="medium")
     ax.grid(alpha=0.3)
-    ax.legend()
+    _legend(fig, ax, len(labels))
+    _suptitle(fig, datasets)
     return fig
 
 
-def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figure:
+def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str] | None = None) -> Figure:
     """The paper's Fig. 4–6 layout: max over time of the SD of (a) lateral and (b) vertical
     span-midpoint acceleration, (c, d) car-body accelerations, (e) lateral wheel–rail force,
-    (f) offload factor, one curve per result."""
+    (f) offload factor, one curve per result. The figure title is the case the results share;
+    ``labels=None`` labels the curves by what differs."""
+    labels = _curve_labels(datasets, labels)
     panels = [
         "bridge_lateral_acceleration",
         "bridge_vertical_acceleration",
@@ -107,32 +238,53 @@ def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figur
         ax.set_title(f"({letter}) {v.replace('_', ' ')}")
         ax.grid(alpha=0.3)
     _legend(fig, axes[0, 0], len(labels))
+    _suptitle(fig, datasets)
     return fig
 
 
-def study_time_curves(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figure:
-    """The paper's V_app-study time curves: SD of the 10th span midpoint lateral acceleration,
-    the 5th car's lateral acceleration, the 18th wheelset's lateral force and offload factor
-    (or the last span/car/wheelset when the case is smaller), one curve per result."""
-    panels = [
-        ("bridge_lateral_acceleration", "span", 10),
-        ("car_lateral_acceleration", "car", 5),
-        ("wheel_lateral_force", "wheelset", 18),
-        ("offload_factor", "wheelset", 18),
-    ]
+#: the outputs of the time-curve panels of :func:`study_time_curves`
+TIME_CURVE_PANELS = (
+    "bridge_lateral_acceleration",
+    "car_lateral_acceleration",
+    "wheel_lateral_force",
+    "offload_factor",
+)
+
+
+def study_time_curves(
+    datasets: Sequence[xr.Dataset],
+    labels: Sequence[str] | None = None,
+    element: ElementChoice = None,
+) -> Figure:
+    """SD time curves of the span-midpoint lateral acceleration, the car-body lateral
+    acceleration, the lateral wheel–rail force and the offload factor, one curve per result
+    (the layout of the paper's V_app study).
+
+    Each panel shows one element, named in its title with the reason: by default the element
+    of largest SD over time and over the results; ``element`` chooses (see
+    :data:`ElementChoice`; :data:`PAPER_ELEMENTS` gives the paper's 10th span, 5th car and
+    18th wheelset). A plain number that a dimension lacks falls back to the largest there; a
+    number named for a dimension must exist. The figure title is the case the results share;
+    ``labels=None`` labels the curves by what differs."""
+    labels = _curve_labels(datasets, labels)
     fig = Figure(figsize=(10, 7), layout="constrained")
     axes = fig.subplots(2, 2)
-    for ax, (v, dim, want) in zip(axes.ravel(), panels, strict=True):
-        for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
-            if v not in ds or ds.sizes.get(dim, 0) == 0:
-                continue
-            el = min(want, int(ds[dim].values[-1]))
-            ax.plot(ds["time"].values, ds[v].sel({dim: el}).values, label=lab, color=color)
-            ax.set_title(f"{v.replace('_', ' ')}, {dim} {el}")
+    for ax, v in zip(axes.ravel(), TIME_CURVE_PANELS, strict=True):
+        have = [ds for ds in datasets if v in ds and ds[v].size > 0]
+        if have:
+            dim, number, why = pick_element(have, v, element, strict=False)
+            for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
+                if v not in ds or number not in ds[dim].values:
+                    continue
+                ax.plot(ds["time"].values, ds[v].sel({dim: number}).values, label=lab, color=color)
+            ax.set_title(_element_title(v, dim, number, why), fontsize="medium")
+        else:
+            ax.set_title(f"{v.replace('_', ' ')} (no data)", fontsize="medium")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(_ylabel(v))
         ax.grid(alpha=0.3)
     _legend(fig, axes[0, 0], len(labels))
+    _suptitle(fig, datasets)
     return fig
 
 
@@ -143,16 +295,49 @@ SAFETY_CHECKS = {
     "lateral_force": "wheelset lateral force H",
 }
 
-#: probabilities below this are drawn at it on the logarithmic axis
+#: probabilities below this count as this on the logarithmic axis
 PROBABILITY_FLOOR = 1e-12
 
+#: the probabilities of a panel go on a logarithmic axis when the largest is at least this
+#: many times the smallest positive one (two decades)
+LOG_RATIO = 100.0
 
-def exceedance_probabilities(datasets: Sequence[xr.Dataset], labels: Sequence[str]) -> Figure:
+#: margin of the probability axis beyond the data: this fraction of the data range (of its
+#: decades on the logarithmic axis)
+PROBABILITY_MARGIN = 0.05
+
+
+def probability_axis(values: NDArray[np.float64]) -> tuple[str, float, float]:
+    """``(scale, bottom, top)`` of an axis of exceedance probabilities ``values``: scaled to
+    the data with a margin of ``PROBABILITY_MARGIN``; ``"log"`` when the positive values span
+    ``LOG_RATIO`` or more (values below ``PROBABILITY_FLOOR`` counting as it), else
+    ``"linear"``; no finite value or all zero: linear 0–1 (nothing to scale to)."""
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if v.size == 0 or not np.any(v > 0):
+        return "linear", -PROBABILITY_MARGIN, 1.0 + PROBABILITY_MARGIN
+    pos = np.maximum(v[v > 0], PROBABILITY_FLOOR)
+    lo, hi = float(pos.min()), float(pos.max())
+    if hi / lo >= LOG_RATIO:
+        pad = 10.0 ** (PROBABILITY_MARGIN * math.log10(hi / lo))
+        return "log", lo / pad, hi * pad
+    lo, hi = float(v.min()), float(v.max())
+    pad = PROBABILITY_MARGIN * (hi - lo if hi > lo else hi)
+    return "linear", lo - pad, hi + pad
+
+
+def exceedance_probabilities(
+    datasets: Sequence[xr.Dataset], labels: Sequence[str] | None = None
+) -> Figure:
     """Running safety by first passage: (top) probability that each check fails at least once
-    during the analysis, per wheelset, one marker line per result (log axis; values below
-    ``PROBABILITY_FLOOR`` drawn at it); (bottom) the out-crossing rate (1/s) over time of the
-    wheelset with the largest probability. With more than ``MANY_CURVES`` results the curves
-    follow a colormap, the limit goes into the panel title and one legend names the results."""
+    during the analysis, per wheelset, one marker line per result, on an axis scaled to the
+    data (:func:`probability_axis`: logarithmic when the probabilities span two decades or
+    more, zeros then drawn on its lower edge); (bottom) the out-crossing rate (1/s) over time
+    of the wheelset with the largest probability. With more than ``MANY_CURVES`` results the
+    curves follow a colormap, the limit goes into the panel title and one legend names the
+    results. The figure title is the case the results share; ``labels=None`` labels the
+    curves by what differs."""
+    labels = _curve_labels(datasets, labels)
     n = len(labels)
     many = n > MANY_CURVES
     fig = Figure(figsize=(14 if many else 12, 6.5), layout="constrained")
@@ -161,26 +346,35 @@ def exceedance_probabilities(datasets: Sequence[xr.Dataset], labels: Sequence[st
         top, bottom = axes[0, col], axes[1, col]
         pvar, rvar = f"{key}_exceedance_probability", f"{key}_upcrossing_rate"
         limit = "?"
-        for ds, lab, color in zip(datasets, labels, _colors(n), strict=True):
-            if pvar not in ds or ds[pvar].size == 0:
-                continue
+        have = [
+            (ds, lab, color)
+            for ds, lab, color in zip(datasets, labels, _colors(n), strict=True)
+            if pvar in ds and ds[pvar].size > 0
+        ]
+        values = [np.asarray(ds[pvar].values, dtype=float) for ds, _, _ in have]
+        scale, y0, y1 = probability_axis(np.concatenate(values) if values else np.zeros(0))
+        for (ds, lab, color), pf_values in zip(have, values, strict=True):
             pf = ds[pvar]
             limit = pf.attrs.get("limit", "?")
+            drawn = np.maximum(pf_values, y0) if scale == "log" else pf_values
             top.plot(
                 ds["wheelset"].values,
-                np.maximum(pf.values, PROBABILITY_FLOOR),
+                drawn,
                 marker="o",
                 ms=3,
                 color=color,
                 label=lab if many else f"{lab} (limit {limit})",
+                clip_on=scale != "log",
             )
             worst = int(pf.idxmax("wheelset").values)
             rate = ds[rvar].sel(wheelset=worst)
             bottom.plot(
                 ds["time"].values, rate.values, color=color, label=f"{lab}, wheelset {worst}"
             )
-        top.set_yscale("log")
-        top.set_ylim(PROBABILITY_FLOOR / 2, 2.0)
+        top.set_yscale(scale)
+        top.set_ylim(y0, y1)
+        if have and not any(np.any(v > 0) for v in values):
+            top.text(0.5, 0.5, "no exceedance: P = 0", transform=top.transAxes, ha="center")
         top.set_xlabel(DIM_LABEL["wheelset"])
         top.xaxis.set_major_locator(MaxNLocator(integer=True))
         top.set_ylabel("exceedance probability (–)")
@@ -195,6 +389,7 @@ def exceedance_probabilities(datasets: Sequence[xr.Dataset], labels: Sequence[st
             bottom.legend(fontsize="small")
     if many and axes[0, 0].get_lines():
         _legend(fig, axes[0, 0], n)
+    _suptitle(fig, datasets)
     return fig
 
 
@@ -209,21 +404,26 @@ def save(fig: Figure, stem: Path) -> list[Path]:
     return out
 
 
-def plot_result(ds: xr.Dataset, out: Path, label: str = "") -> list[Path]:
-    """All standard figures of one result: SD curves of the most-loaded element of every
-    output, and the max-SD profiles."""
+def plot_result(
+    ds: xr.Dataset, out: Path, label: str = "", element: ElementChoice = None
+) -> list[Path]:
+    """All standard figures of one result into folder ``out``: the SD time curve of one
+    element of every output (``<variable>.png``/``.pdf``), the max-SD profiles
+    (``max_sd``) and, when the result has first-passage checks, their probabilities
+    (``exceedance_probability``).
+
+    ``element`` chooses the element of the time curves (see :data:`ElementChoice`): by
+    default each output's element of largest SD; a plain number is used for every output
+    whose dimension has it (the largest elsewhere); a number named for a dimension must
+    exist (else :class:`~vbipem.errors.CaseError`, key ``"element"``)."""
     written: list[Path] = []
+    name = label or ds.attrs.get("method", "")
     for v in SD_VARIABLES:
         if v not in ds or ds[v].size == 0 or not np.any(ds[v].values > 0):
             continue
-        da = ds[v]
-        dim = next(d for d in da.dims if d != "time")
-        element = int(da.max("time").idxmax(dim).values)
-        written += save(
-            sd_curves([ds], [label or ds.attrs.get("method", "")], v, element), out / f"{v}"
-        )
-    written += save(max_profiles([ds], [label or ds.attrs.get("method", "")]), out / "max_sd")
+        _, number, why = pick_element([ds], v, element, strict=False)
+        written += save(sd_curves([ds], [name], v, number, reason=why), out / f"{v}")
+    written += save(max_profiles([ds], [name]), out / "max_sd")
     if "offload_exceedance_probability" in ds and ds.sizes.get("wheelset", 0):
-        fig = exceedance_probabilities([ds], [label or ds.attrs.get("method", "")])
-        written += save(fig, out / "exceedance_probability")
+        written += save(exceedance_probabilities([ds], [name]), out / "exceedance_probability")
     return written

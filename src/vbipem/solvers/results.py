@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,66 @@ from vbipem.coupling.system import CoupledSystem
 from vbipem.response.outputs import DIRECT_SD, OUTPUTS, OutputLayout, output_layout
 
 Array = NDArray[np.float64]
+
+#: global attribute ``coordinate_system``: units and axes of every result
+COORDINATE_SYSTEM = "SI units; x along track, y lateral (left), z up"
+
+_FACTOR = re.compile(r"([A-Za-z_]+)(?:\^|\*\*)?([+-]?\d+)?")
+
+
+def unit_power(unit: str, exponent: int) -> str:
+    """``unit`` raised to an integer power, as a UDUNITS-2 product of symbols.
+
+    ``unit`` is a space-separated product of symbols with optional integer exponents
+    (``"m s-2"``, ``"N"``, ``"rad s-1"``) or ``"1"``; equal symbols are merged, the first
+    occurrence fixing the order, and a dimensionless result is ``"1"``::
+
+        unit_power("m s-2", 2) == "m2 s-4"
+        unit_power("N", 2) == "N2"
+        unit_power("1", 2) == "1"
+    """
+    powers: dict[str, int] = {}
+    for token in unit.split():
+        if token == "1":
+            continue
+        m = _FACTOR.fullmatch(token)
+        if m is None:
+            raise ValueError(f"unit {unit!r}: {token!r} is not a symbol with an integer exponent")
+        sym, exp = m.group(1), int(m.group(2) or 1)
+        powers[sym] = powers.get(sym, 0) + exp * exponent
+    parts = [sym if e == 1 else f"{sym}{e}" for sym, e in powers.items() if e != 0]
+    return " ".join(parts) or "1"
+
+
+def unit_product(*units: str) -> str:
+    """The product of several units, each normalised by :func:`unit_power`; the factors keep
+    their own symbols (``unit_product("m2 s-4", "rad s-1") == "m2 s-4 rad s-1"``, a variance
+    times an angular frequency) and ``"1"`` factors drop out."""
+    parts = [u for u in (unit_power(x, 1) for x in units) if u != "1"]
+    return " ".join(parts) or "1"
+
+
+def variance_units(units: str) -> str:
+    """Units of the variance of a quantity in ``units``."""
+    return unit_power(units, 2)
+
+
+def moment_units(units: str, order: int) -> str:
+    """Units of the spectral moment λ_order = ∫ ω^order S(ω) dω of a quantity in ``units``
+    (ω in rad s-1): ``moment_units("m s-2", 2) == "m2 s-4 rad2 s-2"``."""
+    return unit_product(variance_units(units), unit_power("rad s-1", order))
+
+
+def sd_long_name(name: str) -> str:
+    """``long_name`` of the SD variable of output ``name`` (``OUTPUTS``): "standard deviation
+    of bridge lateral acceleration at span midpoint"."""
+    return f"standard deviation of {quantity_name(name)}"
+
+
+def quantity_name(name: str) -> str:
+    """What output ``name`` of ``OUTPUTS`` is, in words (bridge outputs say so)."""
+    long = OUTPUTS[name][2]
+    return f"bridge {long}" if name.startswith("bridge_") else long
 
 
 def build_dataset(
@@ -55,11 +116,11 @@ def build_dataset(
     }
     data: dict[str, Any] = {}
     for name in DIRECT_SD:
-        _, units, long = OUTPUTS[name]
+        units = OUTPUTS[name][1]
         data[name] = (
             ("time", dims_of[name]),
             sd[:, lay.slices[name]],
-            {"units": units, "long_name": long, "statistic": "standard deviation"},
+            {"units": units, "long_name": sd_long_name(name), "statistic": "standard deviation"},
         )
     pbar = system.train.P_bar if nw else np.zeros(0)
     sl, sr = sd[:, lay.slices["wheel_left_load"]], sd[:, lay.slices["wheel_right_load"]]
@@ -68,7 +129,7 @@ def build_dataset(
         np.maximum(sl, sr) / pbar[None, :] if nw else np.zeros((times.size, 0)),
         {
             "units": "1",
-            "long_name": "offload factor (Eq. 61, larger of the two wheels)",
+            "long_name": "standard deviation of offload factor (Eq. 61, larger of the two wheels)",
             "statistic": "standard deviation",
         },
     )
@@ -78,12 +139,12 @@ def build_dataset(
         {"units": "N", "long_name": "mean static wheel load P̄ of the wheelset"},
     )
     for name in (*DIRECT_SD, "wheel_left_load", "wheel_right_load"):
-        _, units, long = OUTPUTS[name]
+        units, long = OUTPUTS[name][1], quantity_name(name)
         d = dims_of[name]
         data[f"{name}_variance"] = (
             ("source", "time", d),
             variance[:, :, lay.slices[name]],
-            {"units": f"({units})2", "long_name": f"variance of {long}, per source"},
+            {"units": variance_units(units), "long_name": f"variance of {long}, per source"},
         )
         if moments is not None:
             for order in (1, 2):
@@ -91,7 +152,7 @@ def build_dataset(
                     ("source", "time", d),
                     moments[order][:, :, lay.slices[name]],
                     {
-                        "units": f"({units})2 (rad/s){order}",
+                        "units": moment_units(units, order),
                         "long_name": f"spectral moment lambda{order} of {long}, per source",
                     },
                 )
@@ -108,7 +169,8 @@ def build_dataset(
         "case_toml": case.to_toml(),
         "seismic_formulation": case.analysis.seismic_formulation,
         "title": f"vbipem {method.upper()} standard deviations: {case.name}",
-        "conventions": "CF-1.8; SI units; x along track, y lateral (left), z up",
+        "Conventions": "CF-1.8",
+        "coordinate_system": COORDINATE_SYSTEM,
     }
     attrs.update(extra_attrs)
     return xr.Dataset(data, coords=coords, attrs=attrs)
