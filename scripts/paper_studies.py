@@ -24,7 +24,13 @@ from pathlib import Path
 
 import xarray as xr
 
-from vbipem.plots import exceedance_probabilities, max_profiles, save, study_time_curves
+from vbipem.plots import (
+    PAPER_ELEMENTS,
+    exceedance_probabilities,
+    max_profiles,
+    save,
+    study_time_curves,
+)
 from vbipem.studies.combine import combine_sources, intensity_scale
 
 KEY = [
@@ -158,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         vlabels.append("V_app = ∞")
         save(max_profiles(vapp, vlabels), out / "vapp_max_sd")
         save(max_profiles(steady(vapp), vlabels), out / "vapp_max_sd_steady")
-        save(study_time_curves(vapp, vlabels), out / "vapp_sd_time_curves")
+        save(study_time_curves(vapp, vlabels, element=PAPER_ELEMENTS), out / "vapp_sd_time_curves")
         summary["vapp_steady"] = [
             {"value": lab.split("= ")[1], **maxima(ds, STEADY_FROM_S)}
             for lab, ds in zip(vlabels, vapp, strict=True)

@@ -460,13 +460,15 @@ def test_safety_settings_round_trip(paper_case, tmp_path):
 
 
 def test_exceedance_figure(small_case, tmp_path):
-    from vbipem.plots import exceedance_probabilities, plot_result
+    from vbipem.plots import exceedance_probabilities, plot_result, probability_axis
 
     case = small_case.with_overrides({"analysis.n_frequencies": 6, "analysis.n_modes": 20})
     ds = run_pem(case)
     fig = exceedance_probabilities([ds], ["pem"])
     ax = fig.axes[0]
-    assert ax.get_yscale() == "log" and ax.get_xlabel() == "wheelset number"
+    scale, lo, hi = probability_axis(ds["offload_exceedance_probability"].values)
+    assert ax.get_yscale() == scale and ax.get_ylim() == pytest.approx((lo, hi))
+    assert ax.get_xlabel() == "wheelset number"
     assert "probability" in ax.get_ylabel() and "(s$^{-1}$)" in fig.axes[3].get_ylabel()
     keep = [v for v in ds.data_vars if "exceedance" in v or "upcrossing" in v]
     written = plot_result(ds[[*keep, "bridge_lateral_acceleration"]], tmp_path)

@@ -1,4 +1,4 @@
-"""Sweeps (issue 7, first increment): the same numbers in-process and in a process pool;
+"""Sweeps: the same numbers in-process and in a process pool;
 --resume skips finished points; bad --vary specs exit 2."""
 
 from __future__ import annotations
@@ -91,11 +91,11 @@ def test_sigkill_then_resume(tiny, tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([*args, "--out", str(out)])
     t0 = time.time()
-    while not list(out.glob("p*.nc")) and time.time() - t0 < 120:
+    while not list(out.glob("*=*.nc")) and time.time() - t0 < 120:
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    assert len(list(out.glob("p*.nc"))) < 4
+    assert len(list(out.glob("*=*.nc"))) < 4
     subprocess.run([*args, "--out", str(out), "--resume"], check=True)
     ref = tmp_path / "ref"
     subprocess.run([*args, "--out", str(ref)], check=True)

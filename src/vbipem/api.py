@@ -1,65 +1,81 @@
-"""The Python entry points behind the CLI: run a case by PEM or MCM."""
+"""The Python entry points behind the CLI: run a case by PEM or MCM.
+
+``progress``: ``None`` (the default) shows a progress bar when a person is watching (stderr
+is a terminal, or Jupyter), ``True``/``False`` force it on/off, and a callable
+``progress(done, total)`` receives the time steps itself.
+"""
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-
-import xarray as xr
+from typing import TYPE_CHECKING
 
 from vbipem.config import Case
 
+if TYPE_CHECKING:
+    import xarray as xr
+
 log = logging.getLogger(__name__)
+
+Progress = bool | None | Callable[[int, int], None]
+
+
+def case_label(case: Case) -> str:
+    """What a progress line says about a case: method, speed, intensity, V_app, sources."""
+    vapp = case.seismic.v_app_m_s
+    v = "inf" if vapp == float("inf") else f"{vapp:g} m/s"
+    return (
+        f"{case.analysis.method.upper()} {case.name}: {case.train.speed_kmh:g} km/h, "
+        f"intensity {case.seismic.intensity}, V_app {v}, {'+'.join(case.analysis.sources)}"
+    )
 
 
 @contextmanager
-def _progress_bar(enabled: bool, label: str) -> Iterator[Callable[[int, int], None] | None]:
-    if not enabled:
-        yield None
+def _progress(progress: Progress, case: Case) -> Iterator[Callable[[int, int], None] | None]:
+    if callable(progress):
+        yield progress
         return
-    from rich.progress import BarColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+    from vbipem import progress as bars
 
-    with Progress(
-        "[progress.description]{task.description}",
-        BarColumn(),
-        "{task.completed}/{task.total} steps",
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    ) as bar:
-        task = bar.add_task(label, total=None)
-
-        def update(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
-
-        yield update
+    enabled = bars.interactive() if progress is None else bool(progress)
+    with bars.bar(case_label(case), "steps", enabled) as cb:
+        yield cb
 
 
-def run_pem(case: Case, progress: bool = False) -> xr.Dataset:
+def run_pem(case: Case, progress: Progress = None) -> xr.Dataset:
     """Standard deviations of every output by the pseudo-excitation method (paper §3)."""
+    from vbipem.config import log_plausibility_warnings
     from vbipem.solvers.pem import run_pem as _run
 
-    with _progress_bar(progress, f"PEM {case.name}") as cb:
+    log.info("PEM run: %s", case_label(case))
+    log_plausibility_warnings(case)
+    with _progress(progress, case) as cb:
         return _run(case, progress=cb)
 
 
 def run_mcm(
-    case: Case, samples: int | None = None, seed: int | None = None, progress: bool = False
+    case: Case, samples: int | None = None, seed: int | None = None, progress: Progress = None
 ) -> xr.Dataset:
     """Ensemble standard deviations by Monte Carlo (same model and integrator as PEM)."""
     from vbipem.solvers.mcm import run_mcm as _run
 
-    over = {}
+    over: dict[str, int] = {}
     if samples is not None:
         over["analysis.samples"] = samples
     if seed is not None:
         over["analysis.seed"] = seed
-    c = case.with_overrides(over) if over else case
-    with _progress_bar(progress, f"MCM {case.name}") as cb:
+    c = case.with_overrides({"analysis.method": "mcm", **over})
+    from vbipem.config import log_plausibility_warnings
+
+    log.info("MCM run: %s", case_label(c))
+    log_plausibility_warnings(c)
+    with _progress(progress, c) as cb:
         return _run(c, progress=cb)
 
 
-def run_case(case: Case, progress: bool = False) -> xr.Dataset:
+def run_case(case: Case, progress: Progress = None) -> xr.Dataset:
     """Run ``case`` by its ``analysis.method``."""
     if case.analysis.method == "mcm":
         return run_mcm(case, progress=progress)

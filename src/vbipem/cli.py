@@ -1,10 +1,17 @@
-"""The ``vbipem`` command line: parse, call the library, write. No physics here."""
+"""The ``vbipem`` command line: parse, check, call the library, write. No physics here.
+
+Exit codes: 0 success; 2 bad input or a usage error (one line naming the key or option,
+nothing written); 1 an internal failure; 130 interrupted (Ctrl-C), 143 terminated (SIGTERM),
+both leaving no partial output. Logging goes to stderr: ``-v`` (INFO) / ``-vv`` (DEBUG) or
+the environment variable ``VBIPEM_LOG`` (a level name) set it; ``-q`` drops the progress.
+"""
 
 from __future__ import annotations
 
 import json
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import Annotated, Any
@@ -17,10 +24,15 @@ from vbipem.errors import CaseError, NotAvailableError
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
-    help="Random vibration of train-track-bridge systems by the pseudo-excitation method.",
+    help=(
+        "Random vibration of train-track-bridge systems by the pseudo-excitation method.\n\n"
+        "Logging: -v / -vv, or VBIPEM_LOG=INFO|DEBUG. Exit codes: 0 ok, 2 bad input, "
+        "1 internal failure, 130 interrupted."
+    ),
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
-case_app = typer.Typer(help="Inspect cases.", no_args_is_help=True)
+case_app = typer.Typer(help="Inspect cases and their keys.", no_args_is_help=True)
 app.add_typer(case_app, name="case")
 
 log = logging.getLogger("vbipem")
@@ -31,10 +43,64 @@ SetOpt = Annotated[
     typer.Option("--set", help="override a case key: --set analysis.dt_s=0.002 (TOML literal)"),
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress output")]
+VerboseOpt = Annotated[
+    int, typer.Option("--verbose", "-v", count=True, help="log INFO (-v) or DEBUG (-vv)")
+]
+MethodOpt = Annotated[str | None, typer.Option(help="pem or mcm (analysis.method)")]
+# numbers are parsed here (not by the option parser) so that a bad one is named with its key
+SamplesOpt = Annotated[
+    str | None, typer.Option(metavar="N", help="MCM sample count (analysis.samples)")
+]
+SeedOpt = Annotated[str | None, typer.Option(metavar="S", help="MCM random seed (analysis.seed)")]
+SpeedOpt = Annotated[
+    str | None, typer.Option(metavar="KMH", help="train speed, km/h (train.speed_kmh)")
+]
+IntensityOpt = Annotated[
+    str | None, typer.Option(help="seismic intensity 0, VI, VII, VIII or IX (seismic.intensity)")
+]
+VappOpt = Annotated[
+    str | None, typer.Option(help="apparent wave velocity, m/s, or inf (seismic.v_app_m_s)")
+]
+SourcesOpt = Annotated[
+    str | None, typer.Option(help="random sources, e.g. seismic,track (analysis.sources)")
+]
+OverwriteOpt = Annotated[bool, typer.Option(help="replace existing results")]
 
 
 def _err(msg: str) -> None:
     typer.echo(f"vbipem: error: {msg}", err=True)
+
+
+# ---- logging and progress ------------------------------------------------------------------
+
+
+_GLOBAL = {"verbose": 0}
+
+
+def configure_logging(verbose: int = 0) -> None:
+    """One stderr handler for vbipem and the libraries it drives (Dask). ``VBIPEM_LOG``
+    gives the level unless ``-v`` (of the command or before it) says otherwise.
+    (no progress) keeps warnings."""
+    verbose = max(verbose, _GLOBAL["verbose"])
+    env = os.environ.get("VBIPEM_LOG", "WARNING").upper()
+    level = getattr(logging, env, logging.WARNING)
+    if not isinstance(level, int):
+        level = logging.WARNING
+    if verbose:
+        level = logging.INFO if verbose == 1 else logging.DEBUG
+    root = logging.getLogger()
+    if not any(getattr(h, "_vbipem", False) for h in root.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+        handler._vbipem = True  # type: ignore[attr-defined]
+        root.addHandler(handler)
+    root.setLevel(level)
+    # Dask sets up its own loggers; keep them at our level (no INFO flood under -q)
+    for name in ("distributed", "dask", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(max(level, logging.WARNING) if not verbose else level)
+
+
+# ---- case resolution -----------------------------------------------------------------------
 
 
 def resolve_case(
@@ -64,93 +130,168 @@ def _parse_vapp(text: str | None) -> float | None:
         ) from None
 
 
-@app.command()
-def run(
-    case: CaseOpt = "paper",
-    method: Annotated[str | None, typer.Option(help="pem or mcm")] = None,
-    samples: Annotated[int | None, typer.Option(help="MCM sample count")] = None,
-    seed: Annotated[int | None, typer.Option(help="MCM random seed")] = None,
-    speed: Annotated[float | None, typer.Option(help="train speed, km/h")] = None,
-    intensity: Annotated[str | None, typer.Option(help="0, VI, VII, VIII or IX")] = None,
-    vapp: Annotated[str | None, typer.Option(help="apparent wave velocity, m/s, or inf")] = None,
-    sources: Annotated[str | None, typer.Option(help="seismic,track")] = None,
-    set_: SetOpt = None,
-    out: Annotated[Path | None, typer.Option(help="result netCDF file")] = None,
-    overwrite: Annotated[bool, typer.Option(help="replace an existing result file")] = False,
-    quiet: QuietOpt = False,
-) -> None:
-    """Run one case (default: the paper case by PEM) and write a netCDF result file."""
-    shorthands: dict[str, Any] = {
+def _number(text: str | None, option: str, key: str, integer: bool = False) -> Any:
+    """A number given on the command line, or a :class:`CaseError` naming option and key."""
+    if text is None:
+        return None
+    try:
+        return int(text) if integer else float(text)
+    except ValueError:
+        kind = "an integer" if integer else "a number"
+        raise CaseError(f"{option} {text!r}: expected {kind} ({key})", key=key) from None
+
+
+def _run_shorthands(
+    method: str | None,
+    samples: str | None,
+    seed: str | None,
+    speed: str | None,
+    intensity: str | None,
+    vapp: str | None,
+    sources: str | None,
+) -> dict[str, Any]:
+    return {
         "analysis.method": method,
-        "analysis.samples": samples,
-        "analysis.seed": seed,
-        "train.speed_kmh": speed,
+        "analysis.samples": _number(samples, "--samples", "analysis.samples", integer=True),
+        "analysis.seed": _number(seed, "--seed", "analysis.seed", integer=True),
+        "train.speed_kmh": _number(speed, "--speed", "train.speed_kmh"),
         "seismic.intensity": intensity,
         "seismic.v_app_m_s": _parse_vapp(vapp),
         "analysis.sources": [s.strip() for s in sources.split(",")] if sources else None,
     }
-    c = resolve_case(case, set_, shorthands)
+
+
+def _warn_plausibility(case: Case) -> list[str]:
+    """Log the case's plausibility warnings (values that defeat the model) and return them."""
+    from vbipem.config import log_plausibility_warnings
+
+    return log_plausibility_warnings(case)
+
+
+# ---- commands ------------------------------------------------------------------------------
+
+
+@app.callback()
+def _global(verbose: VerboseOpt = 0) -> None:
+    """Random vibration of train-track-bridge systems by the pseudo-excitation method."""
+    _GLOBAL["verbose"] = verbose
+    configure_logging(verbose=verbose)
+
+
+@app.command()
+def run(
+    case: CaseOpt = "paper",
+    method: MethodOpt = None,
+    samples: SamplesOpt = None,
+    seed: SeedOpt = None,
+    speed: SpeedOpt = None,
+    intensity: IntensityOpt = None,
+    vapp: VappOpt = None,
+    sources: SourcesOpt = None,
+    set_: SetOpt = None,
+    out: Annotated[
+        Path | None, typer.Option(help="result netCDF file (default results/<name>.nc)")
+    ] = None,
+    overwrite: OverwriteOpt = False,
+    quiet: QuietOpt = False,
+    verbose: VerboseOpt = 0,
+) -> None:
+    """Run one case (default: the paper case by PEM) and write a netCDF result file."""
+    configure_logging(verbose)
+    c = resolve_case(
+        case, set_, _run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
+    )
     target = out if out is not None else Path("results") / f"{c.name}.nc"
-    if target.exists() and not overwrite:
-        raise CaseError(f"--out {str(target)!r} exists; pass --overwrite to replace it", "out")
-    from vbipem.api import run_case
+    from vbipem.io import check_writable, write_dataset
 
-    ds = run_case(c, progress=not quiet and sys.stdout.isatty())
-    from vbipem.io import write_dataset
+    check_writable(target, overwrite)  # before any computing
+    from vbipem.api import case_label, run_case
+    from vbipem.progress import bar
 
+    with bar(case_label(c), "steps", enabled=not quiet) as cb:
+        ds = run_case(c, progress=cb if cb is not None else False)
     write_dataset(ds, target)
     typer.echo(f"wrote {target}")
 
 
 @app.command()
 def sweep(
-    vary: Annotated[list[str], typer.Option(help="key=START:STOP:STEP or key=v1,v2,...")],
+    vary: Annotated[
+        list[str] | None,
+        typer.Option(help="key=START:STOP:STEP or key=v1,v2,... (repeat for a product)"),
+    ] = None,
     case: CaseOpt = "paper",
-    method: Annotated[str | None, typer.Option(help="pem or mcm")] = None,
-    samples: Annotated[int | None, typer.Option(help="MCM sample count")] = None,
-    seed: Annotated[int | None, typer.Option(help="MCM random seed")] = None,
+    method: MethodOpt = None,
+    samples: SamplesOpt = None,
+    seed: SeedOpt = None,
+    speed: SpeedOpt = None,
+    intensity: IntensityOpt = None,
+    vapp: VappOpt = None,
+    sources: SourcesOpt = None,
     set_: SetOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
     scheduler: Annotated[
-        str | None, typer.Option(help="pool:N (processes), local:N (Dask) or tcp://HOST:PORT")
+        str | None,
+        typer.Option(help="inprocess (default), pool:N, local:N (Dask) or tcp://HOST:PORT"),
     ] = None,
-    resume: Annotated[bool, typer.Option(help="skip points whose file exists")] = False,
+    resume: Annotated[
+        bool, typer.Option(help="keep the points already computed with the same case")
+    ] = False,
+    recompute: Annotated[
+        bool, typer.Option(help="with --resume: recompute points computed with another case")
+    ] = False,
+    overwrite: OverwriteOpt = False,
     quiet: QuietOpt = False,
+    verbose: VerboseOpt = 0,
 ) -> None:
     """Run a case for every combination of the varied keys (one file per point + index)."""
-    from vbipem.studies.sweep import run_sweep
+    configure_logging(verbose)
+    if not vary:
+        raise CaseError(
+            "--vary is required: key=START:STOP:STEP or key=v1,v2,... "
+            "(e.g. --vary train.speed_kmh=110:420:10)",
+            "vary",
+        )
+    if recompute and not resume:
+        raise CaseError("--recompute applies only with --resume", "recompute")
+    from vbipem.io import check_writable_dir
+    from vbipem.studies.sweep import parse_scheduler, run_sweep, sweep_points
 
     c = resolve_case(
-        case,
-        set_,
-        {"analysis.method": method, "analysis.samples": samples, "analysis.seed": seed},
+        case, set_, _run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
-    if not quiet and sys.stdout.isatty():
-        from rich.progress import Progress
+    points = sweep_points(c, vary)  # every point validated before any work
+    parse_scheduler(scheduler)
+    check_writable_dir(out, overwrite=True)  # existing results: run_sweep decides
+    for p in points:
+        _warn_plausibility(c.with_overrides(p.overrides))
+    from vbipem.progress import bars
 
-        with Progress() as bar:
-            task = bar.add_task("sweep points", total=None)
-            steps = bar.add_task("time steps of the point", total=None, visible=False)
-
-            def update(done: int, total: int) -> None:
-                bar.update(task, completed=done, total=total)
-
-            def update_steps(done: int, total: int) -> None:
-                # in-process sweeps only: pool and Dask workers report whole points
-                bar.update(steps, completed=done, total=total, visible=done < total)
-
-            files = run_sweep(
-                c,
-                vary,
-                out,
-                scheduler=scheduler,
-                resume=resume,
-                progress=update,
-                step_progress=update_steps,
-            )
-    else:
-        files = run_sweep(c, vary, out, scheduler=scheduler, resume=resume)
+    labels = [(f"sweep {out}", "points"), ("time steps of the point", "steps")]
+    with bars(labels, enabled=not quiet) as (pts, steps):
+        files = run_sweep(
+            c,
+            vary,
+            out,
+            scheduler=scheduler,
+            resume=resume,
+            overwrite=overwrite,
+            recompute=recompute,
+            progress=pts,
+            step_progress=steps,
+        )
     typer.echo(f"wrote {len(files)} points, {out / 'sweep.csv'} and {out / 'sweep.nc'}")
+
+
+def _check_comparable(a: Any, b: Any, name_a: str, name_b: str) -> None:
+    for dim in ("span", "car", "wheelset"):
+        na, nb = a.sizes.get(dim, 0), b.sizes.get(dim, 0)
+        if na != nb:
+            raise CaseError(
+                f"{name_a} has {na} {dim}(s) and {name_b} has {nb}: results of different "
+                "models cannot be compared element by element",
+                key=dim,
+            )
 
 
 @app.command()
@@ -162,16 +303,21 @@ def compare(
     """Relative differences of the SD curves of two result files (B is the reference)."""
     from vbipem.compare import differences, report, write_csv
 
+    if out is not None:
+        from vbipem.io import check_writable_dir
+
+        check_writable_dir(out, overwrite=True)
     dsa, dsb = _open(a, "A"), _open(b, "B")
+    _check_comparable(dsa, dsb, str(a), str(b))
     diffs = differences(dsa, dsb)
     typer.echo(report(diffs, str(a), str(b)))
     if out is not None:
-        from vbipem.plots import save, sd_curves
+        from vbipem.compare import figures
+        from vbipem.plots import save
 
         write_csv(diffs, out / "compare.csv")
-        for d in diffs:
-            fig = sd_curves([dsa, dsb], [f"A: {a.name}", f"B: {b.name}"], d.variable, d.element)
-            save(fig, out / f"compare_{d.variable}")
+        for v, fig in figures(dsa, dsb, diffs, a.name, b.name).items():
+            save(fig, out / f"compare_{v}")
         typer.echo(f"wrote {out / 'compare.csv'} and figures")
 
 
@@ -181,11 +327,20 @@ def _open(path: Path, label: str) -> Any:
     if not path.is_file():
         raise CaseError(f"{label} = {str(path)!r}: no such result file", key=label)
     try:
-        return read_dataset(path)
+        ds = read_dataset(path)
     except (OSError, ValueError) as exc:
         raise CaseError(
             f"{label} = {str(path)!r} is not a vbipem result file: {exc}", key=label
         ) from None
+    if "point" in ds.dims:
+        raise CaseError(
+            f"{label} = {str(path)!r} is a sweep index, not a result file; give its folder "
+            "to 'vbipem plot', or one point's file",
+            key=label,
+        )
+    if "time" not in ds.dims:
+        raise CaseError(f"{label} = {str(path)!r} is not a vbipem result file", key=label)
+    return ds
 
 
 def _sweep_files(path: Path) -> list[Path]:
@@ -204,14 +359,48 @@ def _sweep_files(path: Path) -> list[Path]:
     return files
 
 
+def _parse_element(items: list[str] | None) -> int | dict[str, int] | None:
+    """``--element 7`` → 7; ``--element span=7 --element wheelset=18`` → a mapping."""
+    if not items:
+        return None
+    if len(items) == 1 and "=" not in items[0]:
+        if not items[0].strip().isdigit() or int(items[0]) < 1:
+            raise CaseError(f"--element {items[0]!r}: expected a number >= 1", key="element")
+        return int(items[0])
+    out: dict[str, int] = {}
+    for item in items:
+        dim, _, num = item.partition("=")
+        dim = dim.strip()
+        if dim not in ("span", "car", "wheelset") or not num.strip().isdigit():
+            raise CaseError(
+                f"--element {item!r}: expected span=N, car=N or wheelset=N", key="element"
+            )
+        out[dim] = int(num)
+    return out
+
+
 @app.command()
 def plot(
     path: Annotated[Path, typer.Argument(help="result file, or a folder of result files")],
     out: Annotated[Path | None, typer.Option(help="figure folder")] = None,
+    element: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="element of the time curves: N for every dimension that has it, or "
+            "span=N / car=N / wheelset=N (repeat); default: the one of largest SD"
+        ),
+    ] = None,
 ) -> None:
-    """Figures of SD curves and max-SD profiles (PNG and PDF)."""
+    """Figures of SD curves and max-SD profiles (PNG and PDF).
+
+    Time curves show, per output, the span, car or wheelset of largest SD unless --element
+    chooses one; each panel says which it shows and why."""
+    chosen = _parse_element(element)
+    from vbipem.io import check_writable_dir
     from vbipem.plots import max_profiles, plot_result, save, study_time_curves
 
+    if not path.exists():
+        raise CaseError(f"path = {str(path)!r}: no such result file or folder", key="path")
     target = (
         out if out is not None else (path.with_suffix("") if path.is_file() else path) / "figures"
     )
@@ -220,11 +409,14 @@ def plot(
         if not files:
             raise CaseError(f"{str(path)!r} holds no .nc result files", key="path")
         dss = [_open(f, f.name) for f in files]
+        check_writable_dir(target, overwrite=True)
         labels = [f.stem for f in files]
         written = save(max_profiles(dss, labels), target / "max_sd")
-        written += save(study_time_curves(dss, labels), target / "sd_time_curves")
+        written += save(study_time_curves(dss, labels, element=chosen), target / "sd_time_curves")
     else:
-        written = plot_result(_open(path, "path"), target, label=path.stem)
+        ds = _open(path, "path")
+        check_writable_dir(target, overwrite=True)
+        written = plot_result(ds, target, label=path.stem, element=chosen)
     typer.echo(f"wrote {len(written)} figure files to {target}")
 
 
@@ -233,18 +425,19 @@ def modes(
     case: CaseOpt = "paper",
     set_: SetOpt = None,
     part: Annotated[str, typer.Option(help="bridge, track or structure")] = "bridge",
-    n: Annotated[int, typer.Option(help="number of modes")] = 20,
+    n: Annotated[str, typer.Option(metavar="N", help="number of modes")] = "20",
     as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
 ) -> None:
     """Natural frequencies (Hz) and character of the structure's modes."""
     if part not in ("bridge", "track", "structure"):
         raise CaseError(f"--part {part!r}: must be bridge, track or structure", key="part")
-    if n < 1:
+    count = _number(n, "--n", "n", integer=True)
+    if count < 1:
         raise CaseError(f"--n {n}: must be at least 1", key="n")
     c = resolve_case(case, set_)
     from vbipem.structure import modes_table
 
-    rows = modes_table(c, part, n)
+    rows = modes_table(c, part, count)
     if as_json:
         typer.echo(json.dumps(rows, indent=1))
         return
@@ -262,14 +455,62 @@ def case_show(
     typer.echo(resolve_case(name, set_).to_toml(), nl=False)
 
 
+@case_app.command("keys")
+def case_keys_cmd(
+    case: CaseOpt = "paper",
+    fmt: Annotated[str, typer.Option("--format", help="text, markdown or json")] = "text",
+) -> None:
+    """Every case key with its unit, default (the case's value), allowed range and meaning."""
+    from vbipem.config import case_keys, format_case_keys
+
+    if fmt not in ("text", "markdown", "json"):
+        raise CaseError(f"--format {fmt!r}: must be text, markdown or json", key="format")
+    typer.echo(format_case_keys(case_keys(load_case(case)), fmt=fmt))
+
+
+# ---- entry point ---------------------------------------------------------------------------
+
+
+def _is_usage_error(exc: BaseException) -> bool:
+    # typer's vendored click and click itself name the class alike; match on the name so that
+    # neither needs importing (click is not a dependency)
+    return any(c.__name__ == "UsageError" for c in type(exc).__mro__)
+
+
+def _show_usage_error(exc: Any) -> None:
+    ctx = getattr(exc, "ctx", None)
+    if type(exc).__name__ == "NoArgsIsHelpError":
+        if ctx is not None:
+            typer.echo(ctx.get_help(), err=True)
+        return
+    hint = ""
+    if ctx is not None:
+        typer.echo(ctx.get_usage(), err=True)
+        hint = f" (see '{ctx.command_path} --help')"
+    message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+    _err(" ".join(str(message).split()) + hint)
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks clean up."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: maps errors to exit codes (2 bad input, 1 internal failure)."""
-    level = os.environ.get("VBIPEM_LOG", "WARNING").upper()
-    logging.basicConfig(
-        level=getattr(logging, level, logging.WARNING), format="%(levelname)s %(name)s: %(message)s"
-    )
+    """Entry point: maps errors to exit codes (2 bad input, 1 internal failure, 130/143
+    interrupted/terminated)."""
+    _GLOBAL["verbose"] = 0
+    configure_logging()
+    previous = signal.getsignal(signal.SIGTERM)
     try:
-        app(args=argv, standalone_mode=False)
+        signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (an embedding program): leave signals alone
+        previous = None
+    try:
+        rv = app(args=argv, standalone_mode=False, prog_name="vbipem")
     except CaseError as exc:
         _err(str(exc))
         return 2
@@ -277,23 +518,33 @@ def main(argv: list[str] | None = None) -> int:
         _err(str(exc))
         return 1
     except typer.Exit as exc:
-        return int(exc.exit_code or 0)
+        rv = int(exc.exit_code or 0)
     except (typer.Abort, KeyboardInterrupt):
-        _err("aborted")
+        rv = 130
+    except _Terminated:
+        _err("terminated; no partial output was kept")
+        return 143
+    except MemoryError:
+        _err("out of memory: reduce the case (spans, modes, frequencies, time steps)")
         return 1
     except Exception as exc:
-        import click
-
-        if isinstance(exc, click.exceptions.UsageError):
-            exc.show()
+        if _is_usage_error(exc):
+            _show_usage_error(exc)
             return 2
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
-            return exc.exit_code
+        code = getattr(exc, "exit_code", None)
+        if isinstance(code, int) and hasattr(exc, "format_message"):
+            _err(exc.format_message())
+            return code
         log.debug("internal failure", exc_info=True)
-        _err(f"internal failure: {type(exc).__name__}: {exc} (set VBIPEM_LOG=DEBUG for details)")
+        _err(f"internal failure: {type(exc).__name__}: {exc} (run with VBIPEM_LOG=DEBUG or -vv)")
         return 1
-    return 0
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    code = rv if isinstance(rv, int) else 0
+    if code == 130:
+        _err("interrupted; no partial output was kept")
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -25,6 +25,56 @@ def shared_counter() -> Any:
     return mp.get_context("fork").Value("i", 0)
 
 
+def die_with_parent() -> None:
+    """Make the calling (child) process end when its parent ends, however the parent ends
+    (SIGKILL included): Linux's ``PR_SET_PDEATHSIG``, and elsewhere a daemon thread that
+    watches the parent's pid."""
+    import ctypes
+    import os
+    import signal
+    import sys
+    import threading
+    import time
+
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(1, signal.SIGTERM, 0, 0, 0) == 0:  # 1 = PR_SET_PDEATHSIG
+                if os.getppid() != parent:  # the parent died before prctl took effect
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):  # pragma: no cover - no prctl
+            pass
+
+    def watch() -> None:  # pragma: no cover - non-Linux fallback
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()  # pragma: no cover
+
+
+def _child_init() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's cleanup handler
+    die_with_parent()
+
+
+def stop_pool(ex: cf.ProcessPoolExecutor) -> None:
+    """Cancel what is queued and terminate the pool's worker processes now (a plain
+    ``shutdown`` would let them finish the work they hold)."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(timeout=5)
+
+
 def map_forked(
     fn: Callable[[int], T],
     workers: int,
@@ -33,12 +83,23 @@ def map_forked(
     progress: Callable[[int, int], None] | None = None,
 ) -> list[T]:
     """``[fn(0), …, fn(workers − 1)]``, each in its own forked process; while they run,
-    ``progress(counter.value, total)`` every 0.5 s."""
+    ``progress(counter.value, total)`` every 0.5 s.
+
+    The workers end with the caller: if it is interrupted (Ctrl-C, SIGTERM) or one worker
+    fails, the others are terminated at once; if it is killed, they receive SIGTERM."""
     ctx = mp.get_context("fork")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_child_init)
+    try:
         futures = [ex.submit(fn, j) for j in range(workers)]
         while not all(f.done() for f in futures):
-            cf.wait(futures, timeout=0.5)
+            done, _ = cf.wait(futures, timeout=0.5, return_when=cf.FIRST_EXCEPTION)
+            if any(f.exception() is not None for f in done):
+                break
             if progress is not None and counter is not None:
                 progress(int(counter.value), total)
-        return [f.result() for f in futures]
+        results = [f.result() for f in futures]
+    except BaseException:
+        stop_pool(ex)
+        raise
+    ex.shutdown(wait=True)
+    return results

@@ -11,7 +11,7 @@ import xarray as xr
 from numpy.typing import NDArray
 
 import vbipem
-from vbipem.config import Case
+from vbipem.config import Case, effective_sources, plausibility_warnings
 from vbipem.coupling.system import CoupledSystem
 from vbipem.response.outputs import DIRECT_SD, OUTPUTS, OutputLayout, output_layout
 
@@ -159,7 +159,8 @@ def build_dataset(
     v_app = case.seismic.v_app_m_s
     attrs: dict[str, Any] = {
         "method": method,
-        "sources": ",".join(case.analysis.sources),
+        # the sources that act (a track source without a train excites nothing)
+        "sources": ",".join(effective_sources(case)),
         "speed_kmh": case.train.speed_kmh,
         "intensity": case.seismic.intensity,
         "v_app_m_s": v_app if not math.isinf(v_app) else np.inf,
@@ -172,5 +173,8 @@ def build_dataset(
         "Conventions": "CF-1.8",
         "coordinate_system": COORDINATE_SYSTEM,
     }
+    warnings = plausibility_warnings(case)
+    if warnings:  # values that run but defeat the model (also logged by the command line)
+        attrs["warnings"] = "; ".join(warnings)
     attrs.update(extra_attrs)
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import logging
 import math
+import re
 import tomllib
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -24,6 +26,7 @@ import numpy as np
 from vbipem.compare import SD_VARIABLES
 from vbipem.config import Case
 from vbipem.errors import CaseError
+from vbipem.solvers.forked import die_with_parent, stop_pool
 
 log = logging.getLogger(__name__)
 
@@ -40,13 +43,47 @@ class Point:
         """File stem from the point's values only (``speed_kmh=210``), not its index: a
         sweep over a finer list with ``--resume`` reuses the points a coarser one made."""
         parts = [f"{k.split('.')[-1]}={_fmt(v)}" for k, v in self.overrides.items()]
-        return "_".join(parts).replace("/", "-").replace('"', "")
+        return _safe_stem("_".join(parts))
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._=+,-]")
+
+
+def _safe_stem(text: str) -> str:
+    return _UNSAFE.sub("-", text).lstrip(".") or "point"
 
 
 def _fmt(v: Any) -> str:
+    """A value as it appears in a point's file name: exact (shortest round-trip repr for
+    floats, so two different values never share a name), lists joined by ``+``."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
     if isinstance(v, float):
-        return "inf" if math.isinf(v) else f"{v:g}"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
+    if isinstance(v, (list, tuple)):
+        return "+".join(_fmt(x) for x in v) or "none"
+    if isinstance(v, dict):
+        return "+".join(f"{k}-{_fmt(x)}" for k, x in v.items()) or "none"
     return str(v)
+
+
+def _literal(v: Any) -> str:
+    """A value as a one-line TOML literal (the index's text column for non-numbers)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float) and math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)  # a JSON string is a TOML basic string
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_literal(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_literal(x)}" for k, x in v.items()) + "}"
+    return json.dumps(str(v))
 
 
 def parse_vary(spec: str) -> tuple[str, list[Any]]:
@@ -67,20 +104,25 @@ def parse_vary(spec: str) -> tuple[str, list[Any]]:
         if all(float(v).is_integer() for v in (a, b, c)):
             vals = [round(v) for v in vals]
         return key, vals
-    out = []
-    for item in raw.split(","):
-        item = item.strip()
-        try:
-            out.append(tomllib.loads(f"v = {item}")["v"])
-        except tomllib.TOMLDecodeError:
-            out.append(item)
-    if not out:
+    try:  # TOML literals separated by commas, lists and tables included
+        out: list[Any] = tomllib.loads(f"v = [{raw}]")["v"]
+    except tomllib.TOMLDecodeError:  # bare words: --vary track.irregularity.spectrum=FRA,x
+        out = []
+        for item in raw.split(","):
+            item = item.strip()
+            try:
+                out.append(tomllib.loads(f"v = {item}")["v"])
+            except tomllib.TOMLDecodeError:
+                out.append(item)
+    if not out or any(isinstance(v, str) and not v for v in out):
         raise CaseError(f"--vary {spec!r}: no values", key)
     return key, out
 
 
 def sweep_points(case: Case, vary: list[str]) -> list[Point]:
     """All points of the Cartesian product, each validated against the case."""
+    if not vary:
+        raise CaseError("--vary: give at least one key=START:STOP:STEP or key=v1,v2,...", "vary")
     specs = [parse_vary(v) for v in vary]
     keys = [k for k, _ in specs]
     if len(set(keys)) != len(keys):
@@ -90,7 +132,41 @@ def sweep_points(case: Case, vary: list[str]) -> list[Point]:
         over = dict(zip(keys, combo, strict=True))
         case.with_overrides(over)  # validate now: bad values fail before any work
         points.append(Point(i, over))
+    seen: dict[str, Point] = {}
+    for p in points:
+        if p.stem in seen:
+            raise CaseError(
+                f"--vary: points {seen[p.stem].overrides} and {p.overrides} would share the "
+                f"file name {p.stem!r}.nc; use values that differ in letters or digits",
+                "vary",
+            )
+        seen[p.stem] = p
     return points
+
+
+def parse_scheduler(scheduler: str | None) -> tuple[str, int | str]:
+    """``None``/``"inprocess"``, ``"pool:N"``, ``"local:N"`` or ``"tcp://HOST:PORT"`` →
+    (kind, workers or address); anything else is a :class:`CaseError` naming ``scheduler``."""
+    if scheduler is None or scheduler == "inprocess":
+        return "inprocess", 1
+    if scheduler.startswith("tcp://"):
+        host, _, port = scheduler.removeprefix("tcp://").rpartition(":")
+        if not host or not port.isdigit():
+            raise CaseError(f"--scheduler {scheduler!r}: expected tcp://HOST:PORT", "scheduler")
+        return "tcp", scheduler
+    kind, sep, num = scheduler.partition(":")
+    if kind in ("pool", "local"):
+        if not sep:
+            return kind, 2
+        if num.isdigit() and 1 <= int(num) <= 256:
+            return kind, int(num)
+        raise CaseError(
+            f"--scheduler {scheduler!r}: the worker count must be an integer 1 … 256", "scheduler"
+        )
+    raise CaseError(
+        f"--scheduler {scheduler!r}: expected inprocess, pool:N, local:N or tcp://HOST:PORT",
+        "scheduler",
+    )
 
 
 def _run_point(
@@ -118,6 +194,120 @@ def _run_point(
     return path
 
 
+def _pool_initializer() -> None:
+    """Pool workers end with the sweep: they die with their parent and leave Ctrl-C to it."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's cleanup handler
+    die_with_parent()
+
+
+LOCK_NAME = ".sweep.lock"
+
+
+class SweepLock:
+    """An exclusive lock on a sweep folder (``flock`` on ``DIR/.sweep.lock``), held for the
+    whole sweep; the kernel releases it when the process ends, however it ends."""
+
+    def __init__(self, folder: Path) -> None:
+        self.path = folder / LOCK_NAME
+        self._fh: Any = None
+
+    def __enter__(self) -> SweepLock:
+        import os
+
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not POSIX: no lock
+            return self
+        fh = self.path.open("a+")
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another process"
+            fh.close()
+            raise CaseError(
+                f"--out {str(self.path.parent)!r}: another sweep (pid {holder}) is writing to "
+                "this folder; wait for it or choose another --out",
+                "out",
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        self._fh = fh
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fh is not None:
+            self._fh.close()  # closing releases the flock
+            self._fh = None
+
+
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def case_differences(stored: Case, wanted: Case) -> list[str]:
+    """Dotted keys whose values differ between two cases (``name`` and ``description``
+    excluded: they do not change a result)."""
+    a = _flatten(stored.model_dump(mode="json"))
+    b = _flatten(wanted.model_dump(mode="json"))
+    skip = {"name", "description"}
+    return sorted(k for k in a.keys() | b.keys() if k not in skip and a.get(k) != b.get(k))
+
+
+def _stored_case(path: Path) -> Case | None:
+    """The case a result file was computed with (its ``case_toml``), None if unreadable."""
+    import xarray as xr
+
+    from vbipem.config import case_from_dict
+
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            text = ds.attrs.get("case_toml")
+        return case_from_dict(tomllib.loads(str(text))) if text else None
+    except (OSError, ValueError, CaseError, tomllib.TOMLDecodeError):
+        return None
+
+
+def check_resume(case: Case, points: list[Point], out: Path) -> list[Point]:
+    """The points whose file in ``out`` was computed with a different case than the sweep
+    would use now (or cannot be read), with the first difference logged."""
+    bad = []
+    for p in points:
+        f = out / f"{p.stem}.nc"
+        if not f.is_file():
+            continue
+        stored = _stored_case(f)
+        diff = (
+            ["(unreadable file)"]
+            if stored is None
+            else case_differences(stored, case.with_overrides(p.overrides))
+        )
+        if diff:
+            log.warning("%s: computed with a different case (%s)", f.name, ", ".join(diff[:5]))
+            bad.append(p)
+    return bad
+
+
+def existing_results(out: Path) -> list[Path]:
+    """Result files (and the index) a sweep folder already holds."""
+    if not out.is_dir():
+        return []
+    return sorted(
+        f for f in out.iterdir() if f.suffix in (".nc", ".csv") and not f.name.startswith(".")
+    )
+
+
 def run_sweep(
     case: Case,
     vary: list[str],
@@ -127,6 +317,8 @@ def run_sweep(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     step_progress: Callable[[int, int], None] | None = None,
+    overwrite: bool = False,
+    recompute: bool = False,
 ) -> list[Path]:
     """Run every point; write ``out/<point>.nc`` and the index ``out/sweep.csv``.
 
@@ -134,41 +326,86 @@ def run_sweep(
     (a Dask LocalCluster with N workers) or ``"tcp://HOST:PORT"`` (a Dask scheduler).
     ``progress(done, total)`` is called over points, ``step_progress(done, total)`` over the
     time steps of the running point (in-process only: other backends report whole points).
+
+    A folder that already holds results is refused unless ``resume`` (keep the points whose
+    file was computed with the same case; a point computed with another case is refused
+    unless ``recompute``, which recomputes it) or ``overwrite`` (recompute every point).
+    The folder is locked for the sweep: a second sweep into it is refused.
     """
     points = sweep_points(case, vary)
+    kind, arg = parse_scheduler(scheduler)
+    if workers is not None and kind == "pool" and scheduler == "pool":
+        arg = workers
+    if existing_results(out) and not (resume or overwrite):
+        raise CaseError(
+            f"--out {str(out)!r} already holds results; pass --resume to complete that sweep "
+            "or --overwrite to recompute every point",
+            "out",
+        )
     out.mkdir(parents=True, exist_ok=True)
-    for stale in out.glob(".*.part"):  # left by a killed run: never a result
-        stale.unlink()
-    todo = [p for p in points if not (resume and (out / f"{p.stem}.nc").is_file())]
-    toml = case.to_toml()
-    done = len(points) - len(todo)
-    if progress:
-        progress(done, len(points))
-    if scheduler is None or scheduler == "inprocess":
-        for p in todo:
-            _run_point(toml, p.overrides, str(out / f"{p.stem}.nc"), step_progress)
-            done += 1
-            if progress:
-                progress(done, len(points))
-    elif scheduler.startswith("pool"):
-        n = int(scheduler.split(":")[1]) if ":" in scheduler else (workers or 2)
-        with ProcessPoolExecutor(max_workers=n) as ex:
-            futs = [
-                ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc")) for p in todo
-            ]
-            for f in as_completed(futs):
-                f.result()
+    with SweepLock(out):
+        for stale in out.glob(".*.part"):  # left by a killed run: never a result (locked)
+            stale.unlink()
+        if resume and not overwrite:
+            mismatched = check_resume(case, points, out)
+            if mismatched and not recompute:
+                raise CaseError(
+                    f"--resume: {len(mismatched)} point file(s) in {str(out)!r} were computed "
+                    f"with a different case (first: {mismatched[0].stem}.nc; the log names the "
+                    "keys); pass --recompute to recompute them, or choose another --out",
+                    "resume",
+                )
+            redo = {p.index for p in mismatched}
+            todo = [p for p in points if p.index in redo or not (out / f"{p.stem}.nc").is_file()]
+        else:
+            todo = list(points)
+        toml = case.to_toml()
+        done = len(points) - len(todo)
+        log.info("sweep %s: %d points, %d to compute (%s)", out, len(points), len(todo), kind)
+        if progress:
+            progress(done, len(points))
+        if kind == "inprocess":
+            for p in todo:
+                _run_point(toml, p.overrides, str(out / f"{p.stem}.nc"), step_progress)
                 done += 1
                 if progress:
                     progress(done, len(points))
-    else:
-        _run_dask(scheduler, toml, todo, out, progress, done, len(points))
-    write_index(points, out)
+        elif kind == "pool":
+            _run_pool(int(arg), toml, todo, out, progress, done, len(points))
+        else:
+            _run_dask(kind, arg, toml, todo, out, progress, done, len(points))
+        write_index(points, out)
     return [out / f"{p.stem}.nc" for p in points]
 
 
+def _run_pool(
+    n: int,
+    toml: str,
+    todo: list[Point],
+    out: Path,
+    progress: Callable[[int, int], None] | None,
+    done: int,
+    total: int,
+) -> None:
+    ex = ProcessPoolExecutor(max_workers=n, initializer=_pool_initializer)
+    try:
+        futs = [ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc")) for p in todo]
+        for f in as_completed(futs):
+            f.result()
+            done += 1
+            if progress:
+                progress(done, total)
+    except BaseException:
+        # interrupted or a point failed: stop the workers now instead of letting them finish
+        # the queue (their half-written files are removed by the next sweep into the folder)
+        stop_pool(ex)
+        raise
+    ex.shutdown(wait=True)
+
+
 def _run_dask(
-    scheduler: str,
+    kind: str,
+    arg: int | str,
     toml: str,
     todo: list[Point],
     out: Path,
@@ -179,21 +416,28 @@ def _run_dask(
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as d_completed
-    except ImportError:  # pragma: no cover - depends on the environment
+    except ImportError:
         raise CaseError(
             "--scheduler needs dask.distributed: pip install 'vbipem[distributed]'", "scheduler"
         ) from None
-    if scheduler.startswith("local"):
-        n = int(scheduler.split(":")[1]) if ":" in scheduler else 2
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True)
-        client = Client(cluster)
-    elif scheduler.startswith("tcp://"):
-        cluster = None
-        client = Client(scheduler)
-    else:
-        raise CaseError(
-            f"--scheduler {scheduler!r}: expected pool:N, local:N or tcp://HOST:PORT", "scheduler"
+    quiet = logging.getLogger("vbipem").getEffectiveLevel() > logging.INFO
+    if quiet:  # Dask's own logging config (INFO) is applied at import: lower it again
+        for name in list(logging.root.manager.loggerDict):
+            if name.split(".")[0] in ("distributed", "dask", "tornado", "bokeh"):
+                logging.getLogger(name).setLevel(logging.WARNING)
+    if kind == "local":
+        cluster = LocalCluster(
+            n_workers=int(arg),
+            threads_per_worker=1,
+            processes=True,
+            silence_logs=logging.WARNING if quiet else logging.INFO,
+            dashboard_address=None,
         )
+        client = Client(cluster)
+    else:
+        cluster = None
+        client = Client(str(arg))
+    futs: list[Any] = []
     try:
         futs = [
             client.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), pure=False)
@@ -204,6 +448,9 @@ def _run_dask(
             done += 1
             if progress:
                 progress(done, total)
+    except BaseException:
+        client.cancel(futs)
+        raise
     finally:
         client.close()
         if cluster is not None:
@@ -224,7 +471,10 @@ def write_index(points: list[Point], out: Path) -> Path:
             continue
         ds = read_dataset(f)
         done.append(p)
-        row: dict[str, Any] = {"point": p.index, "file": f.name, **p.overrides}
+        row: dict[str, Any] = {"point": p.index, "file": f.name}
+        for k, val in p.overrides.items():
+            plain = isinstance(val, (int, float, str)) and not isinstance(val, bool)
+            row[k] = val if plain else _literal(val)
         for v in SD_VARIABLES:
             if v not in ds:
                 continue
@@ -251,8 +501,14 @@ def write_index(points: list[Point], out: Path) -> Path:
         for key in done[0].overrides:
             vals = [p.overrides[key] for p in done]
             numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals)
-            idx[key] = ("point", np.asarray(vals, dtype=float if numeric else str))
+            if numeric:
+                idx[key] = ("point", np.asarray(vals, dtype=float))
+            else:  # strings as they are; lists, tables and booleans as TOML literals
+                text = [x if isinstance(x, str) else _literal(x) for x in vals]
+                idx[key] = ("point", np.asarray(text, dtype=str))
         for v in maxima:
             idx[v].attrs["statistic"] = "maximum over time of the standard deviation"
+            if "long_name" in idx[v].attrs:
+                idx[v].attrs["long_name"] = "maximum over time of the " + idx[v].attrs["long_name"]
         write_dataset(idx, out / "sweep.nc")
     return path

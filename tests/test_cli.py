@@ -1,0 +1,403 @@
+"""The command line as a user meets it: every test runs the real ``vbipem`` program in a
+subprocess, with the test extras installed (this interpreter) and, where the environment
+variable ``VBIPEM_BARE_PYTHON`` names one, with an interpreter that has only ``pip install
+-e .`` (no click, no Dask: ``.ci/run`` makes it)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from vbipem.io import read_dataset
+
+BARE = os.environ.get("VBIPEM_BARE_PYTHON")
+PYTHONS = [pytest.param(sys.executable, id="extras")]
+if BARE:
+    PYTHONS.append(pytest.param(BARE, id="bare"))
+elif os.environ.get("CI"):
+    raise RuntimeError("CI must set VBIPEM_BARE_PYTHON (an interpreter without the extras)")
+
+#: a reduced case that runs in a few seconds: one span, one motor car, few modes
+TINY = [
+    "--set",
+    "bridge.n_spans=1",
+    "--set",
+    "bridge.elements_per_span=4",
+    "--set",
+    'train.cars=["motor"]',
+    "--set",
+    "analysis.n_modes=20",
+    "--set",
+    "analysis.n_frequencies=6",
+    "--set",
+    "analysis.dt_s=0.004",
+    "--set",
+    "analysis.run_in_s=0",
+]
+
+
+@pytest.fixture(params=PYTHONS)
+def py(request):
+    return request.param
+
+
+def vbipem(py: str, *args: str, cwd: Path | None = None, timeout: float = 300):
+    env = {k: v for k, v in os.environ.items() if k != "VBIPEM_LOG"}
+    return subprocess.run(
+        [py, "-m", "vbipem", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def assert_usage_error(r, *needles: str) -> None:
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "Traceback" not in r.stderr and "internal failure" not in r.stderr
+    errors = [ln for ln in r.stderr.splitlines() if ln.startswith("vbipem: error:")]
+    assert len(errors) == 1, r.stderr
+    for n in needles:
+        assert n in r.stderr, (n, r.stderr)
+
+
+# ---- usage errors --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        (["run", "--bogus"], ["Usage: vbipem run", "--bogus"]),
+        (["run", "--speed", "fast"], ["--speed", "fast", "train.speed_kmh"]),
+        (["sweep"], ["--vary"]),
+        (["frobnicate"], ["Usage: vbipem", "frobnicate"]),
+        (["case", "keys", "--format", "yaml"], ["--format", "yaml"]),
+        (["modes", "--n", "many"], ["--n", "many"]),
+    ],
+)
+def test_usage_errors_exit_2_with_usage_line(py, args, needles):
+    assert_usage_error(vbipem(py, *args), *needles)
+
+
+def test_bare_command_prints_help_and_exits_2(py):
+    r = vbipem(py)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "Usage: vbipem" in r.stdout + r.stderr and "run" in r.stdout + r.stderr
+    assert "vbipem: error" not in r.stderr
+
+
+def test_help_names_logging_and_exit_codes(py):
+    r = vbipem(py, "--help")
+    assert r.returncode == 0
+    assert "VBIPEM_LOG" in r.stdout and "-v" in r.stdout
+
+
+# ---- values and files refused before any work ---------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        (["--set", "train.speed_kmh=true"], ["train.speed_kmh"]),
+        (["--set", 'bridge.n_spans="3"'], ["bridge.n_spans"]),
+        (["--set", 'name="/srv/x"'], ["name", "/srv/x"]),
+        (["--set", 'name=""'], ["name"]),
+        (["--speed", "1e9"], ["train.speed_kmh"]),
+        (["--set", "analysis.dt_s=1e-9"], ["analysis.dt_s"]),
+        (["--set", "bridge.span_m=1e5"], ["bridge.span_m"]),
+    ],
+)
+def test_impossible_values_exit_2(py, args, needles, tmp_path):
+    r = vbipem(py, "run", *args, "--out", str(tmp_path / "r.nc"), "-q")
+    assert_usage_error(r, *needles)
+    assert not list(tmp_path.iterdir())
+
+
+def test_case_file_not_utf8(py, tmp_path):
+    f = tmp_path / "latin1.toml"
+    f.write_bytes('name = "caf\xe9"\n'.encode("latin-1"))
+    assert_usage_error(vbipem(py, "case", "show", str(f)), "UTF-8")
+
+
+@pytest.mark.parametrize("kind", ["parent_is_file", "out_is_dir", "exists"])
+def test_unwritable_output_refused_before_computing(py, tmp_path, kind):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    if kind == "parent_is_file":
+        out, extra = blocker / "r.nc", []
+    elif kind == "out_is_dir":
+        (tmp_path / "d").mkdir()
+        out, extra = tmp_path / "d", ["--overwrite"]
+    else:
+        out, extra = blocker, []
+    t0 = time.monotonic()
+    r = vbipem(py, "run", *TINY, "--out", str(out), *extra)
+    assert_usage_error(r, "out")
+    assert "steps" not in r.stderr  # refused before the first time step
+    assert time.monotonic() - t0 < 60
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["file", *(["d"] if kind == "out_is_dir" else [])]
+    )
+
+
+def test_run_writes_a_readable_file_with_progress_lines(py, tmp_path):
+    out = tmp_path / "r.nc"
+    old = os.umask(0o022)
+    try:
+        r = vbipem(py, "run", *TINY, "--speed", "250", "--out", str(out))
+    finally:
+        os.umask(old)
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_mode & 0o777 == 0o644
+    # no terminal: plain progress lines on stderr, labelled with what the case is
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("vbipem: PEM")]
+    assert 2 <= len(lines) <= 12, r.stderr
+    assert "250 km/h" in lines[0] and "100 %" in lines[-1]
+    ds = read_dataset(out)
+    assert ds.attrs["speed_kmh"] == 250
+
+
+def test_quiet_and_verbose(py, tmp_path):
+    q = vbipem(py, "run", *TINY, "-q", "--out", str(tmp_path / "q.nc"))
+    assert q.returncode == 0 and q.stderr == "", q.stderr
+    v = vbipem(py, "-v", "run", *TINY, "-q", "--out", str(tmp_path / "v.nc"))
+    assert v.returncode == 0 and "INFO vbipem" in v.stderr
+    v2 = vbipem(py, "run", *TINY, "-v", "--out", str(tmp_path / "v2.nc"))
+    assert "INFO vbipem" in v2.stderr
+
+
+def test_warnings_for_values_that_defeat_the_model(py, tmp_path):
+    out = tmp_path / "w.nc"
+    r = vbipem(
+        py,
+        "run",
+        *TINY,
+        "--set",
+        "analysis.dt_s=0.02",
+        "--set",
+        "train.cars=[]",
+        "--set",
+        "bridge.n_spans=2",
+        "-q",
+        "--out",
+        str(out),
+    )
+    assert r.returncode == 0, r.stderr
+    assert "analysis.dt_s" in r.stderr and "train.cars" in r.stderr
+    ds = read_dataset(out)
+    assert "analysis.dt_s" in ds.attrs["warnings"] and "train.cars" in ds.attrs["warnings"]
+    assert ds.attrs["sources"] == "seismic"  # the track source had nothing to excite
+
+
+# ---- interruption ----------------------------------------------------------------------------
+
+
+def _start(py: str, args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    env = {k: v for k, v in os.environ.items() if k != "VBIPEM_LOG"}
+    return subprocess.Popen(
+        [py, "-m", "vbipem", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd,
+        env=env,
+    )
+
+
+def _wait_for_line(proc: subprocess.Popen[str], needle: str, timeout: float = 120) -> None:
+    assert proc.stderr is not None
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        line = proc.stderr.readline()
+        if needle in line:
+            return
+        if not line and proc.poll() is not None:
+            break
+    raise AssertionError(f"no {needle!r} from the program (rc {proc.poll()})")
+
+
+#: a case long enough to interrupt (about a minute of time steps)
+SLOW = [*TINY, "--set", "analysis.dt_s=0.0005", "--set", "analysis.n_frequencies=60"]
+
+
+@pytest.mark.parametrize(
+    ("sig", "code", "workers"),
+    [(signal.SIGINT, 130, 1), (signal.SIGINT, 130, 2), (signal.SIGTERM, 143, 2)],
+)
+def test_interrupt_exits_promptly_and_leaves_nothing(tmp_path, sig, code, workers):
+    out = tmp_path / "r.nc"
+    args = ["run", *SLOW, "--set", f"analysis.workers={workers}", "--out", str(out)]
+    proc = _start(sys.executable, args, tmp_path)
+    _wait_for_line(proc, "vbipem: PEM")
+    time.sleep(1.0)
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert time.monotonic() - t0 < 5, "slow to stop"
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            status = (d / "status").read_text()
+        except OSError:
+            continue
+        ppid = [ln for ln in status.splitlines() if ln.startswith("PPid:")]
+        if ppid and int(ppid[0].split()[1]) == pid:
+            out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "State:\tZ" not in state
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_killed_pool_sweep_takes_its_workers_along(tmp_path):
+    case = tmp_path / "slow.toml"
+    r = vbipem(sys.executable, "case", "show", *SLOW)
+    case.write_text(r.stdout)
+    args = ["sweep", "--case", str(case), "--vary", "train.speed_kmh=150,175,200,225"]
+    proc = _start(sys.executable, [*args, "--scheduler", "pool:2", "--out", "s"], tmp_path)
+    t0 = time.monotonic()
+    workers: list[int] = []
+    while time.monotonic() - t0 < 60 and len(workers) < 2:
+        workers = _children(proc.pid)
+        time.sleep(0.2)
+    assert len(workers) >= 2
+    time.sleep(1.0)
+    proc.kill()
+    proc.wait()
+    t0 = time.monotonic()
+    while any(_alive(w) for w in workers) and time.monotonic() - t0 < 10:
+        time.sleep(0.2)
+    assert not any(_alive(w) for w in workers), "orphaned sweep workers"
+
+
+# ---- sweeps ----------------------------------------------------------------------------------
+
+
+def test_sweep_takes_the_run_options_and_guards_its_folder(py, tmp_path):
+    out = tmp_path / "s"
+    base = ["sweep", *TINY, "--vary", "train.speed_kmh=150,200", "--out", str(out), "-q"]
+    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "VII")
+    assert r.returncode == 0, r.stderr
+    files = sorted(out.glob("*.nc"))
+    assert [f.name for f in files] == ["speed_kmh=150.nc", "speed_kmh=200.nc", "sweep.nc"]
+    ds = read_dataset(files[0])
+    assert ds.attrs["sources"] == "seismic" and ds.attrs["intensity"] == "VII"
+    mtimes = {f: f.stat().st_mtime_ns for f in files[:2]}
+    # an existing folder is not overwritten without being told
+    assert_usage_error(vbipem(py, *base, "--sources", "seismic", "--intensity", "VII"), "--resume")
+    # --resume with another case is refused, naming the way out; nothing recomputed
+    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "IX", "--resume")
+    assert_usage_error(r, "--recompute", "different case")
+    assert {f: f.stat().st_mtime_ns for f in files[:2]} == mtimes
+    # --resume with the same case keeps both points
+    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "VII", "--resume")
+    assert r.returncode == 0, r.stderr
+    assert {f: f.stat().st_mtime_ns for f in files[:2]} == mtimes
+    # --recompute does what it says
+    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "IX", "--resume", "--recompute")
+    assert r.returncode == 0, r.stderr
+    assert read_dataset(files[0]).attrs["intensity"] == "IX"
+    # --overwrite recomputes every point
+    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "VII", "--overwrite")
+    assert r.returncode == 0, r.stderr
+    assert read_dataset(files[1]).attrs["intensity"] == "VII"
+
+
+def test_second_sweep_into_a_locked_folder_is_refused(py, tmp_path):
+    from vbipem.studies.sweep import SweepLock
+
+    out = tmp_path / "s"
+    out.mkdir()
+    with SweepLock(out):
+        r = vbipem(py, "sweep", *TINY, "--vary", "train.speed_kmh=150", "--out", str(out))
+    assert_usage_error(r, "another sweep", str(os.getpid()))
+    assert not list(out.glob("*.nc"))
+
+
+@pytest.mark.parametrize("spec", ["pool:0", "pool:x", "dask", "tcp://host"])
+def test_bad_scheduler_exit_2(py, spec, tmp_path):
+    r = vbipem(
+        py, "sweep", *TINY, "--vary", "train.speed_kmh=150", "--scheduler", spec,
+        "--out", str(tmp_path / "s"),
+    )  # fmt: skip
+    assert_usage_error(r, "--scheduler")
+    assert not (tmp_path / "s").exists()
+
+
+def test_sweep_of_lists_and_close_values(py, tmp_path):
+    out = tmp_path / "s"
+    r = vbipem(
+        py, "sweep", *TINY, "--set", "train.speed_kmh=200",
+        "--vary", 'train.cars=["motor"],["trailer"]',
+        "--vary", "seismic.v_app_m_s=500.0000001,500.0000002",
+        "--sources", "seismic", "--out", str(out), "-q",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    points = sorted(f.name for f in out.glob("*=*.nc"))
+    assert len(points) == 4, points  # no two points share a file
+    idx = read_dataset(out / "sweep.nc")
+    assert sorted(set(idx["train.cars"].values)) == ['["motor"]', '["trailer"]']
+
+
+def test_local_dask_is_quiet_under_q(py, tmp_path):
+    r = vbipem(
+        py, "sweep", *TINY, "--vary", "train.speed_kmh=150,200", "--scheduler", "local:2",
+        "-q", "--out", str(tmp_path / "s"),
+    )  # fmt: skip
+    if py == BARE:  # no Dask without the extras: a clear error, exit 2
+        assert_usage_error(r, "dask")
+        return
+    assert r.returncode == 0, r.stderr
+    assert "INFO" not in r.stderr, r.stderr
+
+
+# ---- compare and plot ------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def two_models(tmp_path_factory):
+    d = tmp_path_factory.mktemp("models")
+    for n in (1, 2):
+        r = vbipem(
+            sys.executable, "run", *TINY, "--set", f"bridge.n_spans={n}", "-q",
+            "--out", str(d / f"n{n}.nc"),
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+    r = vbipem(
+        sys.executable, "sweep", *TINY, "--vary", "train.speed_kmh=150,200", "-q",
+        "--out", str(d / "s"),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def test_compare_refuses_different_models_and_sweep_indexes(py, two_models):
+    d = two_models
+    assert_usage_error(vbipem(py, "compare", str(d / "n1.nc"), str(d / "n2.nc")), "span")
+    r = vbipem(py, "compare", str(d / "s" / "sweep.nc"), str(d / "n1.nc"))
+    assert_usage_error(r, "sweep index")
+    assert_usage_error(vbipem(py, "plot", str(d / "s" / "sweep.nc")), "sweep index")
+    ok = vbipem(py, "compare", str(d / "n1.nc"), str(d / "n1.nc"))
+    assert ok.returncode == 0, ok.stderr
