@@ -53,6 +53,9 @@ nav:
 hooks:
   - docs/hooks/generated.py
 
+extra_css:
+  - stylesheets/extra.css
+
 validation:
   nav:
     omitted_files: warn
@@ -85,6 +88,8 @@ plugins:
       execute: !ENV [VBIPEM_DOCS_EXECUTE, true]
       allow_errors: false
       include_source: true
+      # the nav says "Tutorial"; the notebook's own title stays on the page
+      ignore_h1_titles: true
       kernel_name: python3
       # always execute against the installed code: a cached page could hide a change
       cache: false

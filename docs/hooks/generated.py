@@ -63,7 +63,7 @@ def result_variables_markdown() -> str:
         import vbipem
 
         case = vbipem.load_case("paper").with_overrides(SCHEMA_CASE)
-        ds = vbipem.run_pem(case)
+        ds = vbipem.run_pem(case, progress=False)
         coords = ["| coordinate | dims | units | long_name |", "|---|---|---|---|"]
         for name in ds.coords:
             da = ds.coords[name]
