@@ -1,0 +1,308 @@
+"""The tables of the case that describe the excitation and the analysis: the seismic ground
+motion (Eqs. 1–3 and 11–16, Table 1), the analysis settings and the running-safety limits."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from vbipem.config.limits import (
+    MIN_DT_S,
+    Bool,
+    FiniteFloat,
+    Float,
+    Int,
+    NonNegFloat,
+    PositiveFloat,
+    Source,
+    _all_sources,
+    _Model,
+)
+from vbipem.config.registry import (
+    build_coherency_model,
+    coherency_models,
+    coherency_parameters,
+)
+from vbipem.errors import CaseError
+
+
+class SeismicParams(_Model):
+    intensity: Literal["0", "VI", "VII", "VIII", "IX"] = Field(
+        default="VI",
+        description="Seismic intensity setting the PGA (Table 1: VI 0.05 g, VII 0.10 g, VIII "
+        "0.20 g, IX 0.40 g); 0 = no earthquake.",
+    )
+    # ground-motion components (docs/decisions.md K-1): "lateral" (the
+    # paper), "vertical", or both ("lateral+vertical"), each on its own Clough–Penzien PSD
+    direction: Literal["lateral", "vertical", "lateral+vertical"] = Field(
+        default="lateral",
+        description="Ground-motion components: lateral (the paper), vertical, or both, each "
+        "with its own Clough–Penzien PSD.",
+    )
+    # r = PGA_v / PGA_h, –: the vertical PSD is the Clough–Penzien PSD of PGA r · PGA_h (Eq. 2),
+    # i.e. S_v = r² S_h when the vertical filter keys below are unset (Newmark–Hall ≈ 2/3)
+    vertical_ratio: NonNegFloat = Field(
+        default=0.65, description="PGA ratio r = vertical / horizontal of the vertical component."
+    )
+    # ρ, –: correlation coefficient of the lateral and vertical components (same coherency)
+    component_correlation: Annotated[FiniteFloat, Field(ge=-1, le=1)] = Field(
+        default=0.0, description="Correlation coefficient ρ of the lateral and vertical components."
+    )
+    # Clough–Penzien filter of the vertical component; None = the horizontal value
+    vertical_omega_g_rad_s: PositiveFloat | None = Field(
+        default=None, description="ω_g of the vertical component; unset = omega_g_rad_s."
+    )
+    vertical_zeta_g: PositiveFloat | None = Field(
+        default=None, description="ζ_g of the vertical component; unset = zeta_g."
+    )
+    vertical_omega_f_rad_s: PositiveFloat | None = Field(
+        default=None, description="ω_f of the vertical component; unset = omega_f_rad_s."
+    )
+    vertical_zeta_f: PositiveFloat | None = Field(
+        default=None, description="ζ_f of the vertical component; unset = zeta_f."
+    )
+    v_app_m_s: Annotated[Float, Field(gt=0)] = Field(
+        default=math.inf,
+        description="Apparent wave velocity V_app along the bridge; inf = uniform excitation.",
+    )
+    coherency: str = Field(
+        default="wave_passage",
+        description="Coherency model of the support motions (paper: wave_passage, Eqs. 11–16).",
+    )
+    # constructor parameters of the coherency model other than v_app (which is v_app_m_s),
+    # e.g. {a = 0.736, k = 5210.0} for harichandran_vanmarcke_1986; a list gives one value
+    # per support (der_kiureghian_1996 site_omega / site_zeta). Units: the model's docstring.
+    coherency_params: dict[str, Float | list[Float]] = Field(
+        default_factory=dict,
+        description="Parameters of the coherency model other than v_app, a list = one value "
+        "per support; units as the model documents them.",
+    )
+    # ε of the eigen truncation of S(ω): the dropped variance is <= ε · tr S(ω) at every ω
+    # (= vbipem.excitation.coherency.DEFAULT_EIGEN_TOLERANCE; pure wave passage keeps 1 vector)
+    eigen_tolerance: Annotated[FiniteFloat, Field(ge=0, lt=1)] = Field(
+        default=1e-6,
+        description="ε: the eigen truncation of the coherency matrix drops at most ε · tr S(ω) "
+        "of the variance.",
+    )
+    start_s: FiniteFloat = Field(
+        default=0.0, description="Time the seismic wave reaches support 1."
+    )
+    omega_g_rad_s: PositiveFloat = Field(
+        default=25.13, description="Clough–Penzien ground frequency ω_g (Eq. 1, Table 1)."
+    )
+    zeta_g: PositiveFloat = Field(
+        default=0.64, description="Clough–Penzien ground damping ratio ζ_g (Eq. 1, Table 1)."
+    )
+    omega_f_rad_s: PositiveFloat = Field(
+        default=2.513, description="Clough–Penzien high-pass filter frequency ω_f (Eq. 1, Table 1)."
+    )
+    zeta_f: PositiveFloat = Field(
+        default=0.64,
+        description="Clough–Penzien high-pass filter damping ratio ζ_f (Eq. 1, Table 1).",
+    )
+    peak_factor: PositiveFloat = Field(
+        default=3.45, description="Peak factor γ between the PGA and S0 (Eq. 2, Table 1)."
+    )
+    tb_s: PositiveFloat = Field(
+        default=0.5, description="Modulation g(t): end t_b of the quadratic rise (Eq. 3, Table 1)."
+    )
+    tc_s: PositiveFloat = Field(
+        default=5.5,
+        description="Modulation g(t): start t_c of the exponential decay (Eq. 3, Table 1).",
+    )
+    c: PositiveFloat = Field(
+        default=0.45,
+        description="Modulation g(t): decay rate c of exp[−c (t − t_c)] (Eq. 3, Table 1).",
+    )
+    band_rad_s: tuple[PositiveFloat, PositiveFloat] = Field(
+        default=(0.2 * math.pi, 100 * math.pi),
+        description="Band [low, high] of the seismic frequency integral (paper: 0.2π, 100π).",
+    )
+
+    @field_validator("intensity", mode="before")
+    @classmethod
+    def _intensity_str(cls, v: Any) -> Any:
+        # TOML/CLI may give 0 as an integer
+        if isinstance(v, int) and not isinstance(v, bool) and v == 0:
+            return "0"
+        return v
+
+    @field_validator("v_app_m_s")
+    @classmethod
+    def _vapp(cls, v: float) -> float:
+        if math.isnan(v):
+            raise ValueError("v_app_m_s must be a positive number or inf")
+        return v
+
+    @field_validator("coherency")
+    @classmethod
+    def _known_coherency(cls, v: str) -> str:
+        models = coherency_models()
+        if v not in models:
+            raise ValueError(f"unknown coherency model {v!r}; known: {sorted(models)}")
+        return v
+
+    @model_validator(mode="after")
+    def _times(self) -> SeismicParams:
+        # keys relative to the section: seismic.tc_s, seismic.band_rad_s
+        if not self.tb_s <= self.tc_s:
+            raise CaseError(f"tb_s={self.tb_s} must not exceed tc_s={self.tc_s}", key="tc_s")
+        if not self.band_rad_s[0] < self.band_rad_s[1]:
+            raise CaseError(
+                f"band_rad_s must be [low, high] with low < high, got {list(self.band_rad_s)}",
+                key="band_rad_s",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _coherency_params(self) -> SeismicParams:
+        """Every key must be a parameter of the chosen model; the model must build."""
+        accepted = [p for p in coherency_parameters(self.coherency) if p != "v_app"]
+        for key in self.coherency_params:
+            if key == "v_app":
+                raise CaseError(
+                    "seismic.coherency_params.v_app: the apparent velocity is seismic.v_app_m_s",
+                    key="coherency_params",
+                )
+            if key not in accepted:
+                raise CaseError(
+                    f"seismic.coherency_params.{key}: not a parameter of coherency model "
+                    f"{self.coherency!r}; accepted: {accepted}",
+                    key="coherency_params",
+                )
+        try:
+            build_coherency_model(self.coherency, self.v_app_m_s, self.coherency_params)
+        except ValueError as exc:
+            raise CaseError(
+                f"seismic.coherency_params ({self.coherency}): {exc}", key="coherency_params"
+            ) from None
+        return self
+
+
+class AnalysisParams(_Model):
+    method: Literal["pem", "mcm"] = Field(
+        default="pem",
+        description="pem: pseudo-excitation method; mcm: Monte Carlo samples through the same "
+        "model and integrator.",
+    )
+    sources: list[Source] = Field(
+        default_factory=_all_sources,
+        description="Random sources analysed, each kept apart in the results.",
+    )
+    dt_s: Annotated[Float, Field(ge=MIN_DT_S, le=0.1)] = Field(
+        default=0.002, description="Time step of the average-acceleration Newmark integrator."
+    )
+    n_modes: Annotated[Int, Field(ge=1, le=20000)] = Field(
+        default=500, description="Structure modes kept (paper: 500)."
+    )
+    #: Hz; if set, the structure keeps every mode below it (at most n_modes) instead of the
+    #: lowest n_modes, so the basis does not change with the modelled approach length (D-28)
+    max_mode_frequency_hz: PositiveFloat | None = Field(
+        default=None,
+        description="If set, keep every mode below this frequency (at most n_modes) instead of "
+        "the lowest n_modes.",
+    )
+    n_frequencies: Annotated[Int, Field(ge=2, le=100000)] = Field(
+        default=200, description="Frequency points per source of the PSD integral."
+    )
+    #: frequency grid of the track source: "hybrid" (log below a crossover set by the train
+    #: length, uniform above; docs/validation.md), "log" or "uniform"; seismic is always log
+    track_grid: Literal["hybrid", "log", "uniform"] = Field(
+        default="hybrid",
+        description="Frequency grid of the track source: hybrid (log below a crossover set by "
+        "the train length, uniform above), log or uniform; seismic is always log.",
+    )
+    #: processes one PEM run splits its columns over (1 = in-process); each repeats the
+    #: per-step operator work, so 2 workers on 2 cores give ≈ 1.7× (docs/performance.md)
+    workers: Annotated[Int, Field(ge=1, le=256)] = Field(
+        default=1,
+        description="Processes one PEM run splits its frequency columns over (1 = in-process).",
+    )
+    #: seconds the train runs on the left approach before t = 0 with the track irregularity
+    #: tapered in by a C² smootherstep (the weight acts from −T), so that t = 0 finds it in
+    #: motion instead of at rest; outputs are kept for t ≥ 0 only; the "auto" left approach
+    #: grows by v·T. 0 = start at rest. Default 1 s from the convergence study in
+    #: docs/validation.md "Run-in" (docs/decisions.md D-24).
+    run_in_s: Annotated[FiniteFloat, Field(ge=0, le=60)] = Field(
+        default=1.0,
+        description="Time the train runs before t = 0 with the irregularity tapered in (0 = "
+        "start at rest); outputs are kept for t ≥ 0.",
+    )
+    t_end_s: PositiveFloat | None = Field(
+        default=None,
+        description="End of the analysis; unset = the last wheelset leaves the bridge, or with "
+        "no train the last support's modulation falls below 1 %.",
+    )
+    end_margin_s: NonNegFloat = Field(
+        default=0.0, description="Time added to the default end of the analysis."
+    )
+    seismic_formulation: Literal["decomposition", "absolute"] = Field(
+        default="decomposition",
+        description="decomposition: quasi-static + dynamic parts (Eqs. 34–46); absolute: "
+        "support displacements prescribed (cross-check).",
+    )
+    seismic_damping_term: Bool = Field(
+        default=False, description="Keep the damping term of Eq. 39 that Eq. 40 drops."
+    )
+    contact: Literal["perfect", "static_correction"] = Field(
+        default="perfect",
+        description="Wheel–rail contact: perfect (Eqs. 30–32 on the modal rail) or "
+        "static_correction (adds the rail's static flexibility the modes miss; experimental).",
+    )
+    samples: Annotated[Int, Field(ge=2)] = Field(
+        default=1000, description="MCM: number of samples."
+    )
+    seed: Annotated[Int, Field(ge=0)] = Field(default=1, description="MCM: random seed.")
+
+    @field_validator("sources")
+    @classmethod
+    def _sources(cls, v: list[str]) -> list[str]:
+        if not v:
+            raise ValueError("sources must name at least one of 'seismic', 'track'")
+        if len(set(v)) != len(v):
+            raise ValueError(f"sources repeat: {v}")
+        return v
+
+
+class SafetyParams(_Model):
+    """Running-safety limits and the first-passage method (PEM results; docs/conventions.md
+    "Running safety by first passage", docs/decisions.md FP-n).
+
+    ``offload_limit``: ΔP/P̄ of a wheel (one-sided); ``derailment_limit``: |Q/P| (two-sided);
+    wheelset lateral force |H| ≤ ``lateral_force_a_kn`` + ``lateral_force_b`` · P0/kN (kN, P0
+    the static axle load). ``method``: out-crossing rate ("vanmarcke" or "poisson").
+    ``nonstationary``: Rice's rate with the growth of the variance and the motion of the
+    barrier (off: the stationary formulas). ``self_weight_mean``: barriers measured from the
+    self-weight response (one extra PEM column) instead of the static state.
+    """
+
+    offload_limit: Annotated[FiniteFloat, Field(gt=0, le=1)] = Field(
+        default=0.6, description="Limit of the offload factor ΔP/P̄ of a wheel (one-sided)."
+    )
+    derailment_limit: PositiveFloat = Field(
+        default=0.8, description="Limit of the derailment quotient |Q/P| of a wheel (two-sided)."
+    )
+    lateral_force_a_kn: NonNegFloat = Field(
+        default=10.0,
+        description="Wheelset lateral force limit |H| ≤ a + b · P0/kN: the constant a.",
+    )
+    lateral_force_b: NonNegFloat = Field(
+        default=1.0 / 3.0,
+        description="Wheelset lateral force limit |H| ≤ a + b · P0/kN: the factor b of the "
+        "static axle load P0.",
+    )
+    method: Literal["vanmarcke", "poisson"] = Field(
+        default="vanmarcke", description="Out-crossing rate of the first-passage probability."
+    )
+    nonstationary: Bool = Field(
+        default=True,
+        description="Rice's rate with the growth of the variance and the motion of the barrier "
+        "(false: the stationary formulas).",
+    )
+    self_weight_mean: Bool = Field(
+        default=True,
+        description="Barriers measured from the self-weight response (one extra PEM column) "
+        "instead of the static state.",
+    )

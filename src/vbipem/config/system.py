@@ -1,0 +1,331 @@
+"""The tables of the case that describe the physical system: the cars, the train, the track
+(with its irregularity) and the bridge (girder and piers), from Tables 2 and 3 of the paper."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+
+from vbipem.config.limits import (
+    MAX_SPAN_M,
+    MAX_SPEED_KMH,
+    MIN_SPAN_M,
+    Component,
+    FiniteFloat,
+    Int,
+    NonNegFloat,
+    PositiveFloat,
+    _all_components,
+    _Model,
+)
+from vbipem.config.registry import track_spectra
+from vbipem.errors import CaseError
+
+
+class VehicleParams(_Model):
+    """One car type (Table 2). Suspension values are per spring (docs/conventions.md,
+    "Vehicle")."""
+
+    body_mass_kg: PositiveFloat = Field(description="Car-body mass M_c (Table 2).")
+    bogie_mass_kg: PositiveFloat = Field(description="Mass of one bogie M_t (Table 2).")
+    wheelset_mass_kg: PositiveFloat = Field(description="Mass of one wheelset M_w (Table 2).")
+    body_roll_inertia_kg_m2: PositiveFloat = Field(
+        description="Car-body roll moment of inertia J_θc, about x (Table 2, printed kg m⁴)."
+    )
+    bogie_roll_inertia_kg_m2: PositiveFloat = Field(
+        description="Bogie roll moment of inertia J_θt, about x (Table 2)."
+    )
+    wheelset_roll_inertia_kg_m2: PositiveFloat = Field(
+        description="Wheelset roll moment of inertia J_θw, about x (Table 2)."
+    )
+    body_pitch_inertia_kg_m2: PositiveFloat = Field(
+        description="Car-body pitch moment of inertia J_φc, about y (Table 2, kept as printed)."
+    )
+    bogie_pitch_inertia_kg_m2: PositiveFloat = Field(
+        description="Bogie pitch moment of inertia J_φt, about y (Table 2)."
+    )
+    body_yaw_inertia_kg_m2: PositiveFloat = Field(
+        description="Car-body yaw moment of inertia J_ψc, about z (Table 2, kept as printed)."
+    )
+    bogie_yaw_inertia_kg_m2: PositiveFloat = Field(
+        description="Bogie yaw moment of inertia J_ψt, about z (Table 2)."
+    )
+    primary_lateral_stiffness_n_m: PositiveFloat = Field(
+        description="Primary lateral stiffness k₁ʰ per axle box, two per wheelset (Table 2)."
+    )
+    primary_vertical_stiffness_n_m: PositiveFloat = Field(
+        description="Primary vertical stiffness k₁ᵛ per axle box, two per wheelset (Table 2)."
+    )
+    primary_lateral_damping_ns_m: NonNegFloat = Field(
+        description="Primary lateral damping c₁ʰ per axle box (Table 2)."
+    )
+    primary_vertical_damping_ns_m: NonNegFloat = Field(
+        description="Primary vertical damping c₁ᵛ per axle box (Table 2)."
+    )
+    secondary_lateral_stiffness_n_m: PositiveFloat = Field(
+        description="Secondary lateral stiffness k₂ʰ per side per bogie (Table 2)."
+    )
+    secondary_vertical_stiffness_n_m: PositiveFloat = Field(
+        description="Secondary vertical stiffness k₂ᵛ per side per bogie (Table 2)."
+    )
+    secondary_lateral_damping_ns_m: NonNegFloat = Field(
+        description="Secondary lateral damping c₂ʰ per side per bogie (Table 2)."
+    )
+    secondary_vertical_damping_ns_m: NonNegFloat = Field(
+        description="Secondary vertical damping c₂ᵛ per side per bogie (Table 2)."
+    )
+    half_bogie_spacing_m: PositiveFloat = Field(
+        description="Half distance s between the bogie centres of the car (Table 2)."
+    )
+    half_wheelbase_m: PositiveFloat = Field(
+        description="Half wheelbase d: wheelsets at ±d from their bogie centre (Table 2)."
+    )
+    primary_half_span_m: PositiveFloat = Field(
+        description="Half lateral span a of the primary springs, at y = ±a (Table 2)."
+    )
+    secondary_half_span_m: PositiveFloat = Field(
+        description="Half lateral span b of the secondary springs, at y = ±b (Table 2)."
+    )
+    body_cg_above_secondary_m: NonNegFloat = Field(
+        description="Height h₁ of the car-body centre of gravity above the secondary springs "
+        "(Table 2)."
+    )
+    secondary_above_bogie_cg_m: FiniteFloat = Field(
+        description="Height h₂ of the secondary springs above the bogie centre of gravity "
+        "(Table 2)."
+    )
+    bogie_cg_above_wheelset_m: NonNegFloat = Field(
+        description="Height h₃ of the bogie centre of gravity above the wheelset centre (Table 2)."
+    )
+
+    @model_validator(mode="after")
+    def _geometry(self) -> VehicleParams:
+        if self.half_wheelbase_m >= self.half_bogie_spacing_m:
+            raise CaseError(  # key relative to the vehicle: vehicles.<name>.half_wheelbase_m
+                f"half_wheelbase_m={self.half_wheelbase_m} must be smaller than "
+                f"half_bogie_spacing_m={self.half_bogie_spacing_m}",
+                key="half_wheelbase_m",
+            )
+        return self
+
+    @property
+    def length_over_wheelsets_m(self) -> float:
+        """Distance between the first and last wheelset of the car, m."""
+        return 2.0 * (self.half_bogie_spacing_m + self.half_wheelbase_m)
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Car body + 2 bogies + 4 wheelsets, kg."""
+        return self.body_mass_kg + 2 * self.bogie_mass_kg + 4 * self.wheelset_mass_kg
+
+
+class TrainParams(_Model):
+    cars: list[str] = Field(
+        description="Car types from the front of the train, each a name in [vehicles]; "
+        "[] = the track–bridge structure alone."
+    )
+    speed_kmh: Annotated[PositiveFloat, Field(le=MAX_SPEED_KMH)] = Field(
+        description="Constant train speed V (the paper's speed study: 110–420 km/h)."
+    )
+    front_position_m: FiniteFloat = Field(
+        default=0.0,
+        description="x of the front wheelset at t = 0 from the bridge's left end; negative = "
+        "on the left approach, beyond the bridge = on the right approach.",
+    )
+    car_spacing_m: PositiveFloat = Field(
+        default=25.0,
+        description="Distance between the centres of consecutive cars (not in the paper).",
+    )
+
+    @property
+    def speed_m_s(self) -> float:
+        return self.speed_kmh / 3.6
+
+
+class IrregularityParams(_Model):
+    spectrum: str = Field(
+        default="FRA",
+        description="Track irregularity PSD: FRA (Eqs. 20–22) or another named spectrum.",
+    )
+    grade: Int = Field(
+        default=6,
+        description="FRA track grade, 1 (worst) to 6 (best); ignored by the other spectra.",
+    )
+    k: PositiveFloat = Field(
+        default=0.25, description="FRA factor k of Eqs. 20–22 (paper: 0.25); ignored by the others."
+    )
+    wavelength_m: tuple[PositiveFloat, PositiveFloat] = Field(
+        default=(1.11, 120.0),
+        description="Shortest and longest irregularity wavelength, [min, max] (paper: 1.11, "
+        "120 m); the track source's highest frequency is V / min.",
+    )
+    components: list[Component] = Field(
+        default_factory=_all_components,
+        description="Irregularity components applied: alignment (lateral), vertical profile, "
+        "cross-level (Eq. 18).",
+    )
+
+    @field_validator("spectrum")
+    @classmethod
+    def _known_spectrum(cls, v: str) -> str:
+        spectra = track_spectra()
+        if v not in spectra:
+            raise ValueError(f"unknown spectrum {v!r}; known: {sorted(spectra)}")
+        return v
+
+    @field_validator("wavelength_m")
+    @classmethod
+    def _ordered(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if not v[0] < v[1]:
+            raise ValueError(f"wavelength_m must be [min, max] with min < max, got {list(v)}")
+        return v
+
+    @field_validator("components")
+    @classmethod
+    def _unique(cls, v: list[str]) -> list[str]:
+        if len(set(v)) != len(v):
+            raise ValueError(f"components repeat: {v}")
+        return v
+
+    @field_validator("components")
+    @classmethod
+    def _defined_by_spectrum(cls, v: list[str], info: ValidationInfo) -> list[str]:
+        spectra = track_spectra()
+        name = info.data.get("spectrum")
+        if isinstance(name, str) and name in spectra:
+            known = spectra[name].components
+            missing = [c for c in v if c not in known]
+            if missing:
+                raise ValueError(
+                    f"spectrum {name!r} does not define component(s) {missing}; "
+                    f"it defines {list(known)}"
+                )
+        return v
+
+    @field_validator("grade")
+    @classmethod
+    def _grade(cls, v: int, info: ValidationInfo) -> int:
+        if info.data.get("spectrum") == "FRA" and not 1 <= v <= 6:
+            raise ValueError(f"FRA grade must be 1..6, got {v}")
+        return v
+
+
+class TrackParams(_Model):
+    rail_mass_per_length_kg_m: PositiveFloat = Field(
+        description="Mass per unit length of one rail (Table 3)."
+    )
+    rail_elastic_modulus_pa: PositiveFloat = Field(
+        description="Young's modulus of the rail steel (Table 3)."
+    )
+    rail_vertical_inertia_m4: PositiveFloat = Field(
+        description="Second moment of area of one rail, bending in the vertical plane (Table 3)."
+    )
+    rail_lateral_inertia_m4: PositiveFloat = Field(
+        description="Second moment of area of one rail, bending in the horizontal plane (Table 3)."
+    )
+    fastener_spacing_m: PositiveFloat = Field(
+        description="Distance between fasteners; the rail nodes sit at the fasteners (Table 3)."
+    )
+    fastener_lateral_stiffness_n_m: PositiveFloat = Field(
+        description="Lateral stiffness of one fastener of one rail (Table 3)."
+    )
+    fastener_lateral_damping_ns_m: NonNegFloat = Field(
+        description="Lateral damping of one fastener of one rail (Table 3)."
+    )
+    fastener_vertical_stiffness_n_m: PositiveFloat = Field(
+        description="Vertical stiffness of one fastener of one rail (Table 3)."
+    )
+    fastener_vertical_damping_ns_m: NonNegFloat = Field(
+        description="Vertical damping of one fastener of one rail (Table 3)."
+    )
+    gauge_m: PositiveFloat = Field(
+        description="Distance between the wheel–rail contact points, at y = ±gauge/2 (Table 3)."
+    )
+    rail_height_m: FiniteFloat = Field(
+        default=1.5, description="Height of the rails above the girder centroid (not in the paper)."
+    )
+    left_approach_m: PositiveFloat | Literal["auto"] = Field(
+        default="auto",
+        description="Track on subgrade left of the bridge; auto = holds the whole train at "
+        "t = 0 (and its run-in) with 5 m to spare.",
+    )
+    right_approach_m: PositiveFloat | Literal["auto"] = Field(
+        default="auto",
+        description="Track on subgrade right of the bridge; auto = holds the front of the "
+        "train to the end of the analysis with 5 m to spare.",
+    )
+    approach_ground: Literal["abutment", "fixed"] = Field(
+        default="abutment",
+        description="Ground under the approach fasteners: moves with the adjacent abutment, "
+        "or fixed.",
+    )
+    irregularity: IrregularityParams = Field(default_factory=IrregularityParams)
+
+
+class GirderParams(_Model):
+    area_m2: PositiveFloat = Field(description="Cross-sectional area of the girder (Table 3).")
+    density_kg_m3: PositiveFloat = Field(description="Density of the girder (Table 3).")
+    elastic_modulus_pa: PositiveFloat = Field(
+        description="Young's modulus of the girder (Table 3); G = E / (2 (1 + ν))."
+    )
+    torsion_m4: PositiveFloat = Field(
+        description="Torsional moment of inertia of the girder section (Table 3)."
+    )
+    vertical_inertia_m4: PositiveFloat = Field(
+        description="Second moment of area of the girder for vertical bending (Table 3)."
+    )
+    lateral_inertia_m4: PositiveFloat = Field(
+        description="Second moment of area of the girder for lateral bending (Table 3)."
+    )
+
+
+class PierParams(_Model):
+    height_m: PositiveFloat = Field(
+        description="Pier height from the fixed base to the support top (Table 3)."
+    )
+    elements: Annotated[Int, Field(ge=1, le=100)] = Field(
+        default=4, description="Beam elements per pier."
+    )
+    area_m2: PositiveFloat = Field(description="Cross-sectional area of a pier (Table 3).")
+    density_kg_m3: PositiveFloat = Field(description="Density of the piers (Table 3).")
+    elastic_modulus_pa: PositiveFloat = Field(
+        description="Young's modulus of the piers (Table 3's 3.15e6 MPa read as 3.15e4 MPa)."
+    )
+    torsion_m4: PositiveFloat = Field(
+        description="Torsional moment of inertia of the pier section (Table 3)."
+    )
+    longitudinal_inertia_m4: PositiveFloat = Field(
+        description='Second moment of area for sway along the track (Table 3 "vertical bending").'
+    )
+    lateral_inertia_m4: PositiveFloat = Field(
+        description='Second moment of area for sway across the track (Table 3 "lateral bending").'
+    )
+
+
+class BridgeParams(_Model):
+    n_spans: Annotated[Int, Field(ge=1, le=200)] = Field(
+        description="Number of simply supported spans (paper: 10); n_spans + 1 supports."
+    )
+    span_m: Annotated[FiniteFloat, Field(ge=MIN_SPAN_M, le=MAX_SPAN_M)] = Field(
+        description="Length of every span (paper: 24 m)."
+    )
+    elements_per_span: Annotated[Int, Field(ge=2, le=200)] = Field(
+        default=8, description="Girder beam elements per span."
+    )
+    damping_ratio: Annotated[FiniteFloat, Field(ge=0, lt=1)] = Field(
+        default=0.02,
+        description="Rayleigh damping ratio at the first two bridge modes (paper: 0.02).",
+    )
+    poisson_ratio: Annotated[FiniteFloat, Field(gt=-1, lt=0.5)] = Field(
+        default=0.25, description="Poisson's ratio ν of girders and piers (paper: 0.25)."
+    )
+    bearing_offset_m: FiniteFloat = Field(
+        default=0.0, description="Height of the girder centroid above the support top."
+    )
+    girder: GirderParams
+    pier: PierParams
+
+    @property
+    def length_m(self) -> float:
+        return self.n_spans * self.span_m
