@@ -56,6 +56,11 @@ hooks:
 extra_css:
   - stylesheets/extra.css
 
+# equations in docstrings ($…$, $$…$$): MathJax, loaded by the reader's browser
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+
 validation:
   nav:
     omitted_files: warn
@@ -78,6 +83,8 @@ markdown_extensions:
   - pymdownx.highlight:
       anchor_linenums: true
   - pymdownx.inlinehilite
+  - pymdownx.arithmatex:
+      generic: true
 
 plugins:
   - search
@@ -99,6 +106,9 @@ plugins:
         python:
           paths: [src]
           options:
+            # Sphinx roles and math of the docstrings as Markdown (docs/hooks/griffe_rst.py)
+            extensions:
+              - docs/hooks/griffe_rst.py
             docstring_style: numpy
             show_source: false
             show_root_heading: true

@@ -53,6 +53,19 @@ def test_relative_links_point_at_existing_files() -> None:
             assert (page.parent / target).exists(), f"{page.name}: {target}"
 
 
+@pytest.mark.parametrize(
+    ("package", "page"),
+    [("excitation", "excitation.md"), ("response", "response.md"), ("studies", "studies.md")],
+)
+def test_api_pages_cover_every_public_module(package: str, page: str) -> None:
+    """A new module of these packages needs its ``::: vbipem.<package>.<module>`` line."""
+    text = (DOCS / "api" / page).read_text(encoding="utf-8")
+    for module in sorted((ROOT / "src" / "vbipem" / package).glob("*.py")):
+        if module.stem.startswith("_"):
+            continue
+        assert f"::: vbipem.{package}.{module.stem}" in text, f"api/{page}: {module.stem}"
+
+
 def test_tutorial_notebook_is_stored_without_outputs() -> None:
     nb = json.loads((DOCS / "tutorial.ipynb").read_text(encoding="utf-8"))
     assert nb["metadata"]["kernelspec"]["name"] == "python3"
