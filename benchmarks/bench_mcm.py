@@ -21,10 +21,10 @@ import time
 from _report import report
 
 from vbipem.config import load_case
-from vbipem.coupling.system import build_system
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.mcm import run_mcm
 from vbipem.solvers.pem import run_pem
+from vbipem.solvers.step import build_system
 
 #: max relative PEM–MCM difference of the span-6 lateral acceleration at N = 1,000
 #: (validation.md, paper verification, seismic source)

@@ -20,10 +20,10 @@ from _report import report
 from threadpoolctl import threadpool_info, threadpool_limits
 
 from vbipem.config import load_case, parse_set_option
-from vbipem.coupling.system import build_system
-from vbipem.response.first_passage import self_weight_block
+from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import run_in_steps, time_grid
 from vbipem.solvers.pem import pem_blocks, run_pem
+from vbipem.solvers.step import build_system
 
 
 def best_product_time(n: int, m: int, repeats: int, threads: int | None = 1) -> float:

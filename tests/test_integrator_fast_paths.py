@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from vbipem.coupling.system import build_system
+from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.pem import pem_blocks
+from vbipem.solvers.step import build_system, mc_apply, trapezoid_operator
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +32,7 @@ def test_structured_product_equals_dense(system, t):
     u = rng.standard_normal((system.n, 7))
     w = rng.standard_normal((system.n, 7))
     ref = M @ u + C @ w
-    got = system.mc_apply(W, Wd, u, w)
+    got = mc_apply(system, W, Wd, u, w)
     assert np.abs(W).max() > 0  # wheels on the modal rail: the coupling terms are active
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
@@ -50,13 +51,13 @@ def test_fast_step_equals_plain_lu_newmark(system):
     dt = float(times[1] - times[0])
     a0, a1, a2 = 4 / dt**2, 2 / dt, 4 / dt
     ref_eng = Engine(sys_, [*wheel, *ground])
-    c0 = ref_eng._inputs(0, 0.0)
+    c0 = ref_eng.inputs(0, 0.0)
     x = np.zeros(c0["F"].shape, complex)
     v = np.zeros_like(x)
     a = np.linalg.solve(c0["M"], c0["F"])
     ref = [ref_eng.outputs(0, 0.0, x, v, a)]
     for k in range(1, times.size):
-        c = ref_eng._inputs(k, k * dt)
+        c = ref_eng.inputs(k, k * dt)
         lu = sla.lu_factor(c["K"] + a0 * c["M"] + a1 * c["C"])
         rhs = c["F"] + c["M"] @ (a0 * x + a2 * v + a) + c["C"] @ (a1 * x + v)
         xn = sla.lu_solve(lu, rhs)
@@ -77,7 +78,7 @@ def test_trapezoid_operator_inverse_equals_dense_inverse(system, t):
     dt = 0.004
     c1, c2 = 2 / dt, 4 / dt**2
     M, C, K, (W, _Wd, _Wdd) = system.matrices_at(t)
-    op = system.trapezoid_operator(t, dt)
+    op = trapezoid_operator(system, t, dt)
     ref = np.linalg.inv(K + c2 * M + c1 * C)
     assert np.abs(W).max() > 0
     np.testing.assert_allclose(op.inv, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
@@ -108,8 +109,6 @@ def test_trapezoid_run_equals_general_newmark(system, formulation, damping_term)
     inverse of K + a0 M + a1 C and the structured M u + C w load), PEM blocks of both sources
     plus the self-weight column, with a run-in: every output to round-off. A wrong sign or
     block in s, p, Z or the contact-force rows fails this."""
-    from vbipem.response.first_passage import self_weight_block
-
     case = system.case.with_overrides(
         {
             "analysis.t_end_s": 0.15,

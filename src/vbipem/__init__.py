@@ -7,8 +7,7 @@
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
+from vbipem._version import __version__
 from vbipem.api import run_case, run_mcm, run_pem
 from vbipem.config import Case, load_case
 from vbipem.errors import CaseError

@@ -9,8 +9,8 @@ wheelsets follow the rails plus the irregularity (perfect contact, Eq. 30):
 with W(t) = Γ N(x(t)) Φ, Ẇ = V Γ N_x Φ, Ẅ = V² Γ N_xx Φ, and r_e the "effective
 irregularity" seen by the wheelsets: the track irregularity and, in the quasi-static
 decomposition (Eqs. 34–46), the quasi-static rail motion W_g u_g with W_g = Γ N R_r.
-Eliminating the contact forces (shared/reference/coupled-system.md; paper Appendix a.5–a.9
-with Γ⁻¹ read as Γᵀ):
+Eliminating the contact forces (paper Appendix a.5–a.9 with Γ⁻¹ read as Γᵀ, decisions.md
+D-13; docs/conventions.md "Coupled equations of motion"):
 
     M = [M_v, 0; 0, I + Wᵀ M_w W]
     C = [C_vv, C_vw W; Wᵀ C_wv, C_q + Wᵀ C_ww W + 2 Wᵀ M_w Ẇ]
@@ -20,6 +20,9 @@ with Γ⁻¹ read as Γᵀ):
 f_q is the inertial seismic load on the structure (Eq. 40 / 39) or, in the absolute
 formulation, −Φᵀ(K_fg u_g + C_fg u̇_g + M_fg ü_g). The operator's constant part (structure in
 modal coordinates, vehicles) is built once; only the wheel-local W, Ẇ, Ẅ change per step.
+
+This module is Eq. 32 and nothing of its integration: the time step that advances it
+(integrator coefficients, the step operator and its constants) is :mod:`vbipem.solvers.step`.
 """
 
 from __future__ import annotations
@@ -29,11 +32,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.solvers.linalg import rmatmul
+from vbipem.kinematics import analysis_end, wheelset_positions
+from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis, residual_flexibility
 from vbipem.structure import quasi_static_influence as _qsi
 from vbipem.vehicle import TrainModel, build_train
@@ -45,7 +48,7 @@ AnyArray = NDArray[Any]
 
 DIRECTIONS = {"x": 0, "y": 1, "z": 2}
 
-#: ground direction of each seismic component (docs/_pending/components_decisions.md)
+#: ground direction of each seismic component (decisions.md K-5: y = 1, z = 2)
 COMPONENT_DIRECTION = {"lateral": "y", "vertical": "z"}
 
 
@@ -75,8 +78,8 @@ def gamma_matrix(gauge: float) -> Array:
     """Γ (3 × 4): rail contact displacements (y_L, z_L, y_R, z_R) → wheelset (y, z, φ).
 
     y_w = (y_L + y_R)/2, z_w = (z_L + z_R)/2, φ_w = (z_L − z_R)/G (right-handed roll about x,
-    left rail at y = +G/2; conventions.md "Wheel–rail coupling"). Forces go back to the rails
-    with Γᵀ (virtual work).
+    left rail at y = +G/2; docs/conventions.md "Wheel–rail coupling"). Forces go back to the
+    rails with Γᵀ (virtual work, D-13).
     """
     return np.array(
         [
@@ -85,58 +88,6 @@ def gamma_matrix(gauge: float) -> Array:
             [0.0, 1.0 / gauge, 0.0, -1.0 / gauge],
         ]
     )
-
-
-@dataclass(frozen=True)
-class TrapezoidOperator:
-    """One trapezoidal step's operator (CoupledSystem.trapezoid_operator), r = 3 N_w:
-    W (r × n_q); s_rows = [G; H] (H on the vehicle DOFs ``hv`` only) and p_rows = M_w W, the
-    wheel-local rows that act on s_q and p_q; B, B_v, the contact force per unit y_q, y_v; T, the
-    ((n + r + n_o) × (n + r)) map from [b; Z] to [y; F_c; O y_q]."""
-
-    W: Array
-    s_rows: Array
-    hv: NDArray[np.intp]
-    p_rows: Array
-    B: Array
-    Bv: Array
-    T: Array
-
-    @property
-    def inv(self) -> Array:
-        """A⁻¹ (n × n), a view into T."""
-        n = self.T.shape[1] - self.W.shape[0]
-        return self.T[:n, :n]
-
-
-@dataclass(frozen=True)
-class _TrapezoidConstants:
-    """What the trapezoidal step keeps from one Δt to the next: B_v = K_wv + c1 C_wv,
-    A_vv = K_vv + c2 M_v + c1 C_vv, P = (c2 I + c1 C_q + K_q)⁻¹, the basis [Φ, Φ P] whose
-    contact rows give W and W P together, and the coefficients of the wheel-local rows."""
-
-    dt: float
-    #: the modes, train, C_q and K_q they were built from (compared by identity)
-    parts: tuple[Any, ...]
-    #: the vehicle DOFs with suspension terms to the wheelsets (rows of H)
-    hv: NDArray[np.intp]
-    Bv: Array
-    Avv: Array
-    P: Array
-    basis: Array
-    row_coef: Any
-    prow_coef: Any
-    #: O P for the output rows O passed to the operator (the last O, kept with it)
-    out_rows_p: list[tuple[Array, Array]] = field(default_factory=list)
-
-    def rows_p(self, O: Array) -> Array:
-        """O P, computed once per output-row matrix O."""
-        for o, op in self.out_rows_p:
-            if o is O:
-                return op
-        op = np.asarray(O @ self.P)
-        self.out_rows_p[:] = [(O, op)]
-        return op
 
 
 @dataclass
@@ -159,16 +110,16 @@ class CoupledSystem:
     #: of the ground inputs: n_g = n_b · len(seismic_directions) rows, direction-major
     seismic_directions: tuple[int, ...] = (1,)
     #: "perfect" (Eq. 30–32, wheelsets eliminated) or "static_correction" (wheelsets kept as
-    #: DOFs on the rail's residual static flexibility, decisions.md)
+    #: DOFs on the rail's residual static flexibility, decisions.md D-18)
     contact: str = "perfect"
     #: residual contact flexibility F_res tabulated along the track (static correction)
     fres_x: Array | None = None
     fres: Array | None = None
     _gamma: Array = field(init=False, repr=False)
-    #: the trapezoidal step's constants for one Δt (built with the system for perfect
-    #: contact; kept by dataclasses.replace, rebuilt when Δt or the parts they come from
-    #: differ)
-    _trap_cache: _TrapezoidConstants | None = field(default=None, repr=False, compare=False)
+    #: what a time integrator keeps with the system from one run to the next (the
+    #: trapezoidal step's constants for one Δt, :mod:`vbipem.solvers.step`); kept by
+    #: dataclasses.replace, never read here
+    integrator_cache: Any = field(default=None, repr=False, compare=False)
     #: the interpolation coefficients of the last time asked (contact_rows_stacked)
     _coef_cache: tuple[tuple[float, float], Array, NDArray[np.intp]] | None = field(
         default=None, init=False, repr=False, compare=False
@@ -227,7 +178,11 @@ class CoupledSystem:
         the rail under the wheel that the retained modes miss (structure.residual_flexibility),
         interpolated linearly from a table along the track.
         """
-        assert self.fres is not None and self.fres_x is not None
+        if self.fres is None or self.fres_x is None:
+            raise ValueError(
+                "residual_stiffness needs the residual flexibility table (fres_x, fres) that "
+                "build_system makes for analysis.contact = 'static_correction'"
+            )
         x = self.wheel_positions(t)
         h = self.fres_x[1] - self.fres_x[0]
         s = np.clip((x - self.fres_x[0]) / h, 0, self.fres_x.size - 1.000001)
@@ -258,7 +213,7 @@ class CoupledSystem:
     # ---- kinematics -------------------------------------------------------------------------
     def wheel_positions(self, t: float) -> Array:
         """x of every wheelset at time t, m."""
-        return np.asarray(self.train.x_w0 + self.speed * t, dtype=float)
+        return wheelset_positions(self.train.x_w0, self.speed, t)
 
     def contact_rows(self, t: float, basis: Array) -> tuple[Array, Array, Array]:
         """Γ N B, V Γ N_x B, V² Γ N_xx B for a basis B (n_free × p): each (3 N_w, p).
@@ -318,7 +273,7 @@ class CoupledSystem:
     ) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
         """Dense M, C, K (n × n) of the coupled system at time t, and (W, Ẇ, Ẅ).
 
-        Perfect contact: Eq. 32 (coupled-system.md). Static correction: X = [u_v, u_w, q] with
+        Perfect contact: Eq. 32. Static correction: X = [u_v, u_w, q] with
         the wheelsets tied to the modal rail by K_res(t): K gains [K_res, −K_res W;
         −Wᵀ K_res, Wᵀ K_res W] on the (u_w, q) blocks.
         """
@@ -377,160 +332,6 @@ class CoupledSystem:
         K[nv:, nv:] = self.Kq + W.T @ (Kw @ W + Cw @ Wd + Mw @ Wdd)
         return M, C, K, (W, Wd, Wdd)
 
-    def mc_apply(self, W: Array, Wd: Array, u: Array, w: Array) -> Array:
-        """M u + C w for real blocks u, w (n × m) without forming M, C (perfect contact).
-
-        With u = [u_v; u_q], w = [w_v; w_q] and the blocks of :meth:`matrices_at`:
-        top = M_v u_v + C_vv w_v + C_vw W w_q, bottom = u_q + C_q w_q
-        + Wᵀ(M_w W u_q + C_wv w_v + C_ww W w_q + 2 M_w Ẇ w_q): products with the wheel-local
-        rows W, Ẇ (3 N_w × n_q) instead of n × n ones.
-        """
-        if self.contact != "perfect":
-            raise NotImplementedError("mc_apply is the perfect-contact operator")
-        tr = self.train
-        nv = self.n_v
-        uv, uq = u[:nv], u[nv:]
-        wv, wq = w[:nv], w[nv:]
-        Wu = W @ uq
-        Ww = W @ wq
-        Wdw = Wd @ wq
-        out = np.empty_like(u)
-        out[:nv] = tr.M_v @ uv + tr.C_vv @ wv + tr.C_vw @ Ww
-        g = tr.M_w @ (Wu + 2.0 * Wdw) + tr.C_wv @ wv + tr.C_ww @ Ww
-        bottom = self.Cq @ wq
-        bottom += uq
-        bottom += W.T @ g
-        out[nv:] = bottom
-        return out
-
-    def trapezoid_operator(
-        self, t: float, dt: float, out_rows: Array | None = None, out: Array | None = None
-    ) -> TrapezoidOperator:
-        """The per-step operator of the damping-free trapezoidal step (perfect contact).
-
-        With γ = 1/2, β = 1/4, c1 = 2/Δt, c2 = 4/Δt² and the state carried as s = x + Δt/2 ẋ,
-        p = c1 ẋ + ẍ, the Newmark step at t is x = s + y with
-
-            A y = F + M p − K s,      A = K + c2 M + c1 C,
-
-        exactly (C w = (A w − K w − c2 M w)/c1 eliminates the damping product of the
-        usual effective load; docs/decisions.md D-30). Its parts are wheel-local:
-        A = A₀ + [0, A_vq; Wᵀ B_v, Wᵀ B] with A₀ = diag(A_vv, c2 I + c1 C_q + K_q),
-        B = G + c1 (2 M_w Ẇ + C_ww W) + c2 M_w W, G = M_w Ẅ + C_ww Ẇ + K_ww W,
-        B_v = K_wv + c1 C_wv, A_vq = H + c1 C_vw W, H = K_vw W + C_vw Ẇ. The inverse is formed
-        by Woodbury on the constant A₀⁻¹ (rank 3 N_w) and a Schur complement on the vehicle
-        block: about half the n³ flops of a general inverse, all in matrix products.
-
-        The load is F + M p − K s = b − [0; Wᵀ Z] with b = [M_v p_v − K_vv s_v − H s_q − C_vw ṙ
-        − K_vw r; p_q − ω² s_q + f_q] and Z = G s_q − M_w W p_q + K_wv s_v + e (e = M_w r̈ +
-        C_ww ṙ + K_ww r plus carried loads): Z is the predicted contact force, and the total
-        one is F_c = Z + B y_q + B_v y_v. One product T [b; Z] gives y, F_c and the output
-        rows O y_q at once: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...]
-        with B̂ = [B_v, B]. ``out`` (optional) is a buffer of T's shape to write T into.
-        """
-        if self.contact != "perfect":
-            raise NotImplementedError("the trapezoidal operator is the perfect-contact one")
-        nv, n, nq = self.n_v, self.n, self.n_q
-        k = self._trapezoid_constants(dt)
-        O = np.zeros((0, nq)) if out_rows is None else out_rows
-        no = O.shape[0]
-        # [W; Ẇ; Ẅ] of Φ and of Φ P in one gather (P symmetric: W P = (P Wᵀ)ᵀ)
-        w3 = self.contact_rows_stacked(t, k.basis)  # (3 r, 2 n_q)
-        r = w3.shape[0] // 3
-        W = w3[:r]
-        rows = np.asarray(k.row_coef @ w3[:, :nq])  # [M_w W; G; H; B; A_vq]
-        prow = np.asarray(k.prow_coef @ w3[:, nq:])  # [B P; A_vq P]
-        nh = k.hv.size
-        MwW, G, H = rows[:r], rows[r : 2 * r], rows[2 * r : 2 * r + nh]
-        B, Avq = rows[2 * r + nh : 3 * r + nh], rows[3 * r + nh :]
-        BP, AvqP = prow[:r], prow[r:]
-        Bv, Avv, P = k.Bv, k.Avv, k.P
-        # Woodbury on A_qq = A0 + Wᵀ B: A_qq⁻¹ = P − U cap⁻¹ B P with U = P Wᵀ and
-        # cap = I + B U; A_qq⁻¹ Wᵀ = U cap⁻¹ =: Uc and B A_qq⁻¹ = cap⁻¹ B P
-        U = w3[:r, nq:].T
-        cap = B @ U
-        cap[np.diag_indices(r)] += 1.0
-        ci = np.linalg.inv(cap)
-        Uc = U @ ci
-        # the vehicle block by its Schur complement S = A_vv − A_vq A_qq⁻¹ A_qv, A_qv = Wᵀ B_v,
-        # with A_qq⁻¹ A_qv = Uc B_v
-        AvqUc = Avq @ Uc
-        S_inv = np.linalg.inv(Avv - AvqUc @ Bv)
-        SY = S_inv @ (AvqP - AvqUc @ BP)  # S⁻¹ A_vq A_qq⁻¹
-        V = S_inv @ AvqUc  # S⁻¹ A_vq A_qq⁻¹ Wᵀ
-        # block inverse: A⁻¹ = [S⁻¹, −SY; −Uc B_v S⁻¹, A_qq⁻¹ + Uc B_v SY], and the columns
-        # −A⁻¹ [0; Wᵀ] = [V; −Uc (I + B_v V)]. Every q row is [0, P, 0] − Uc Q and every
-        # contact-force row B̂ (·) + [0, 0, I] is cap⁻¹ Q, with
-        # Q = [B_v S⁻¹, B P − B_v SY, I + B_v V] (B U cap⁻¹ = I − cap⁻¹)
-        Q = np.empty((r, n + r))
-        np.matmul(Bv, S_inv, out=Q[:, :nv])
-        np.subtract(BP, Bv @ SY, out=Q[:, nv:n])
-        np.matmul(Bv, V, out=Q[:, n:])
-        Q[:, n:][np.diag_indices(r)] += 1.0
-        shape = (n + r + no, n + r)
-        T = out if out is not None and out.shape == shape else np.empty(shape)
-        T[:nv, :nv] = S_inv
-        np.negative(SY, out=T[:nv, nv:n])
-        T[:nv, n:] = V
-        np.matmul(-Uc, Q, out=T[nv:n])
-        T[nv:n, nv:n] += P
-        np.matmul(ci, Q, out=T[n : n + r])
-        if no:  # O y_q: O [0, P, 0] − (O Uc) Q
-            oq = T[n + r :]
-            np.matmul(-(O @ Uc), Q, out=oq)
-            oq[:, nv:n] += k.rows_p(O)
-        return TrapezoidOperator(
-            W=W[:, :nq],
-            s_rows=np.vstack([G, H]),
-            hv=k.hv,
-            p_rows=MwW,
-            B=B,
-            Bv=Bv,
-            T=T,
-        )
-
-    def _trapezoid_constants(self, dt: float) -> _TrapezoidConstants:
-        """The step's constant parts for Δt (cached: they do not change along the run)."""
-        parts = (self.modes, self.train, self.Cq, self.Kq)
-        cached = self._trap_cache
-        if (
-            cached is not None
-            and cached.dt == dt
-            and all(a is b for a, b in zip(cached.parts, parts, strict=True))
-        ):
-            return cached
-        tr = self.train
-        c1, c2 = 2.0 / dt, 4.0 / (dt * dt)
-        A0 = self.Kq + c1 * self.Cq
-        A0[np.diag_indices(self.n_q)] += c2
-        P = np.linalg.inv(A0)
-        P = 0.5 * (P + P.T)
-        Mw, Cw, Kw, Cvw, Kvw = tr.M_w, tr.C_ww, tr.K_ww, tr.C_vw, tr.K_vw
-        zw, zv = np.zeros_like(Mw), np.zeros_like(Kvw)
-        # rows acting on [W; Ẇ; Ẅ]: M_w W, G, H, B, A_vq; and on the Φ P rows: B P, A_vq P
-        b_coef = [Kw + c1 * Cw + c2 * Mw, Cw + 2.0 * c1 * Mw, Mw]
-        a_coef = [Kvw + c1 * Cvw, Cvw, zv]
-        # H only on the vehicle DOFs the wheelsets act on (the bogies; car bodies: 0 rows)
-        hv = np.flatnonzero(np.abs(Kvw).sum(axis=1) + np.abs(Cvw).sum(axis=1))
-        row_coef = np.block(
-            [[Mw, zw, zw], [Kw, Cw, Mw], [Kvw[hv], Cvw[hv], zv[hv]], b_coef, a_coef]
-        )
-        prow_coef = np.block([b_coef, a_coef])
-        out = _TrapezoidConstants(
-            dt=dt,
-            parts=parts,
-            hv=hv,
-            Bv=np.asarray(tr.K_wv + c1 * tr.C_wv),
-            Avv=np.asarray(tr.K_vv + c2 * tr.M_v + c1 * tr.C_vv),
-            P=np.asarray(P),
-            basis=np.hstack([self.modes.phi, self.modes.phi @ P]),
-            # sparse: M_w is diagonal and the suspension couples only neighbours
-            row_coef=sp.csr_matrix(row_coef),
-            prow_coef=sp.csr_matrix(prow_coef),
-        )
-        self._trap_cache = out
-        return out
-
     def forcing_from(
         self,
         W: Array,
@@ -585,7 +386,11 @@ class CoupledSystem:
         tr = self.train
         nv = self.n_v
         if self.contact == "static_correction":
-            assert kres is not None
+            if kres is None:
+                raise ValueError(
+                    "contact_force under the static correction needs kres, the residual "
+                    "contact stiffness K_res(t) of residual_stiffness(t)"
+                )
             o = self.q_offset
             rel = x[nv:o] - rmatmul(W, x[o:])
             reld = v[nv:o] - rmatmul(W, v[o:]) - rmatmul(Wd, x[o:])
@@ -643,8 +448,6 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         fres_x=fres_x,
         fres=fres,
     )
-    if contact == "perfect" and train.x_w0.size:
-        system._trapezoid_constants(case.analysis.dt_s)  # part of the build, not the steps
     log.info(
         "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets",
         train.M_v.shape[0],
@@ -662,13 +465,11 @@ FRES_POINTS_PER_SPACING = 4
 def residual_table(
     case: Case, structure: Structure, modes: Modes, x_w0: Array
 ) -> tuple[Array, Array]:
-    """F_res(x) on a uniform grid covering every position a wheelset visits (decisions.md)."""
-    from vbipem.solvers.engine import analysis_end
-
+    """F_res(x) on a uniform grid covering every position a wheelset visits (D-18)."""
     speed = case.train.speed_m_s
     t_end = analysis_end(case, x_w0, structure.x_supports)
     lo = float(x_w0.min())
-    hi = float(x_w0.max()) + speed * t_end
+    hi = float(wheelset_positions(x_w0, speed, t_end).max())
     h = case.track.fastener_spacing_m / FRES_POINTS_PER_SPACING
     n = int(np.ceil((hi - lo) / h)) + 2
     xs = lo + h * np.arange(n)

@@ -1,4 +1,5 @@
-"""First-passage running safety from PEM spectral moments (more-models.md, "First passage").
+"""First-passage running safety from PEM spectral moments (docs/conventions.md "Running safety
+by first passage"; decisions.md FP-1 … FP-12).
 
 For an output y(t) = m(t) + x(t) with deterministic mean m (the response to the train's
 self-weight) and a zero-mean Gaussian part x whose time-dependent spectral moments
@@ -10,18 +11,16 @@ self-weight) and a zero-mean Gaussian part x whose time-dependent spectral momen
 - Vanmarcke's (1975) clump-corrected out-crossing rate for one- and two-sided barriers;
 - P_f = 1 − exp(−∫ α dt) over the analysis window (the train's crossing);
 
-and, on top, the running-safety checks of more-models.md "Running-safety limits": offload
-factor (one-sided, per wheel), derailment coefficient Q/P (linearised, two-sided) and
-wheelset lateral force H ≤ a + b·P0 (two-sided), written into a PEM result by
-:func:`add_safety`.
+and, on top, the running-safety checks (FP-6 … FP-9): offload factor (one-sided, per wheel),
+derailment coefficient Q/P (linearised, two-sided) and wheelset lateral force H ≤ a + b·P0
+(two-sided), written into a PEM result by :func:`add_safety`.
 
 Approximation of the moments: vbipem's λ1 and λ2 weight |ỹ(ω, t)|² by ω and ω²
 (stationary-style moments), not the pseudo-velocity forms λ1 = Σ Im(ỹ* dỹ/dt) and
 λ2 = Σ |dỹ/dt|². The two agree where ỹ ≈ H(ω, t) e^{iωt} with slowly varying H (slow
 modulation of the ground motion, slowly moving train); the terms dropped are of the order of
-the relative rate of change of |ỹ| per radian of oscillation. ``docs/_pending/
-first_passage_decisions.md`` lists every modelling choice; ``first_passage_results.md`` the
-Monte-Carlo verification.
+the relative rate of change of |ỹ| per radian of oscillation (FP-1). decisions.md FP-1 …
+FP-12 list every modelling choice; docs/results.md the Monte-Carlo verification.
 
 References
 ----------
@@ -45,7 +44,6 @@ from scipy.special import erfc
 
 if TYPE_CHECKING:
     from vbipem.config import Case
-    from vbipem.coupling.system import CoupledSystem
     from vbipem.response.outputs import OutputLayout
 
 log = logging.getLogger(__name__)
@@ -203,7 +201,7 @@ def crossing_rate(
         (n_t,) time grid of axis 0, s. Given, the barrier crossing rates ν⁺ are Rice's
         non-stationary ones with σ̇ = (dλ0/dt)/(2σ) and the barriers' own motion db/dt
         (central differences; :func:`upcrossing_rate`); Vanmarcke's clump factor stays the
-        stationary one. ``None``: the stationary formulas of more-models.md.
+        stationary one (FP-2). ``None``: the stationary formulas.
 
     Returns
     -------
@@ -345,7 +343,7 @@ def lateral_force_limit(static_wheel_load: ArrayLike, a_kn: float, b: float) -> 
         P̄ per wheelset, N.
     a_kn, b
         The constants of H ≤ a + b P0 (a in kN, b dimensionless; 10 and 1/3 in Chinese
-        practice, more-models.md).
+        practice, FP-9).
 
     Returns
     -------
@@ -458,7 +456,7 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
     Parameters
     ----------
     ds
-        PEM result (INTERFACE.md schema with the per-source ``*_variance``, ``*_lambda1``,
+        PEM result (docs/result-files.md, with the per-source ``*_variance``, ``*_lambda1``,
         ``*_lambda2`` of the wheel outputs).
     case
         The case; ``case.safety`` gives the limits and the method.
@@ -536,22 +534,6 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
             },
         )
     return ds.assign(new)
-
-
-# ---- the mean: one real column of the PEM integrator --------------------------------------
-def self_weight_block(case: Case, system: CoupledSystem) -> Any:
-    """The self-weight as one extra (real) column of the PEM integrator, or ``None``.
-
-    ``None`` when ``case.safety.self_weight_mean`` is off or the case has no train. The column
-    gives the deterministic mean of every output (static contact loads included, as
-    :func:`vbipem.solvers.deterministic.simulate` with ``self_weight=True``) at the cost of
-    one column more in the PEM block (the operator and its factorisation are shared).
-    """
-    from vbipem.solvers.deterministic import SelfWeight
-
-    if not case.safety.self_weight_mean or not system.n_wheelsets:
-        return None
-    return SelfWeight(np.asarray(system.train.F_static_w, dtype=float).reshape(-1), 1)
 
 
 def layout_means(mean: Array, layout: OutputLayout) -> dict[str, Array]:

@@ -1,4 +1,8 @@
-"""The quantities users read (INTERFACE.md "Result files") and their stacked layout."""
+"""The quantities users read (docs/result-files.md) and their stacked layout.
+
+Every solver writes its outputs in this layout and every result file names them so: the
+definitions are part of the model that the solvers compute, below them in the layers.
+"""
 
 from __future__ import annotations
 
@@ -21,7 +25,7 @@ OUTPUTS: dict[str, tuple[str, str, str]] = {
 #: outputs written directly as SD variables (the per-wheel loads feed the offload factor)
 DIRECT_SD = tuple(n for n in OUTPUTS if not n.startswith("wheel_") or "force" in n)
 
-#: every SD variable of a result file (INTERFACE.md "Result files")
+#: every SD variable of a result file (docs/result-files.md)
 SD_VARIABLES = (*DIRECT_SD, "offload_factor")
 
 

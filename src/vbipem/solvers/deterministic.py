@@ -1,4 +1,4 @@
-"""Deterministic time histories through the same engine (issue: train model, item 4).
+"""Deterministic time histories through the same engine.
 
 Given track-irregularity profiles along the track and ground-motion histories at the
 supports, return the time histories of every output of the result schema. Columns of the
@@ -15,10 +15,12 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, build_system
+from vbipem.coupling.system import CoupledSystem
+from vbipem.kinematics import wheelset_positions
 from vbipem.response.outputs import OUTPUTS
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import COMPONENT_DOF, run_in_taper
+from vbipem.solvers.step import build_system
 
 Array = NDArray[np.float64]
 
@@ -49,7 +51,7 @@ class TrackProfiles:
 
     def wheel_inputs(self, t: float) -> tuple[Array, Array, Array]:
         nw = self.x_w0.size
-        xs = self.x_w0 + self.speed * t
+        xs = wheelset_positions(self.x_w0, self.speed, t)
         h = self.x[1] - self.x[0]
         s = (xs - self.x[0]) / h
         if np.any(s < 0) or np.any(s > self.x.size - 1):
@@ -130,6 +132,19 @@ class SelfWeight:
 
     def wheel_loads(self, t: float) -> Array:
         return self._cols
+
+
+def self_weight_block(case: Case, system: CoupledSystem) -> SelfWeight | None:
+    """The self-weight as one extra (real) column of the PEM integrator, or ``None``.
+
+    ``None`` when ``case.safety.self_weight_mean`` is off or the case has no train. The column
+    gives the deterministic mean of every output (static contact loads included, as
+    :func:`simulate` with ``self_weight=True``) at the cost of one column more in the PEM
+    block (the operator and its factorisation are shared; decisions.md FP-5).
+    """
+    if not case.safety.self_weight_mean or not system.n_wheelsets:
+        return None
+    return SelfWeight(np.asarray(system.train.F_static_w, dtype=float).reshape(-1), 1)
 
 
 def simulate(

@@ -1,10 +1,11 @@
 """The shared engine: excitation blocks through the coupled system, outputs accumulated.
 
 PEM and MCM differ only by their blocks (pseudo-excitations vs samples) and by how the
-per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else — the operator of
-Eq. 32, the integrator, the output definitions — is this module. Under perfect contact with
-a train the run uses the damping-free trapezoidal step (D-30); otherwise the general
-Newmark integrator of :mod:`vbipem.solvers.newmark`.
+per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else is shared: the
+operator of Eq. 32 (:mod:`vbipem.coupling.system`), the time step (:mod:`vbipem.solvers.step`:
+the damping-free trapezoidal step of D-30 under perfect contact with a train, otherwise the
+general Newmark integrator) and the output definitions (:mod:`vbipem.response.outputs`),
+which this module evaluates from the blocks' inputs and the state.
 """
 
 from __future__ import annotations
@@ -15,37 +16,23 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.linalg import blas
 from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
+from vbipem.kinematics import analysis_end
+from vbipem.linalg import rmatmul
 from vbipem.response.outputs import output_layout
-from vbipem.solvers.linalg import rmatmul
-from vbipem.solvers.newmark import integrate
+from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
 
 log = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
 
 
-def analysis_end(case: Any, x_w0: Array, x_supports: Array) -> float:
-    """End of the analysis, s (INTERFACE.md ``analysis.t_end_s`` and its default)."""
-    if case.analysis.t_end_s is not None:
-        return float(case.analysis.t_end_s)
-    if len(x_w0):
-        x_last = float(np.min(x_w0))
-        v = case.train.speed_m_s
-        return (case.bridge.length_m - x_last) / v + case.analysis.end_margin_s
-    s = case.seismic
-    lag_last = 0.0 if math.isinf(s.v_app_m_s) else (x_supports[-1] - x_supports[0]) / s.v_app_m_s
-    return float(s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + case.analysis.end_margin_s)
-
-
 def time_grid(system: CoupledSystem) -> Array:
-    """t_k = k dt from 0 to the end of the analysis (INTERFACE.md ``analysis.t_end_s``)."""
+    """t_k = k dt from 0 to the end of the analysis (:func:`vbipem.kinematics.analysis_end`)."""
     case = system.case
     dt = case.analysis.dt_s
     t_end = analysis_end(case, system.train.x_w0, system.structure.x_supports)
@@ -124,7 +111,11 @@ class Engine:
         self.Oyz = np.vstack([np.asarray(rows_y @ phi), np.asarray(rows_z @ phi)])
         if self.has_ground:
             if self.formulation == "decomposition":
-                assert system.R is not None
+                if system.R is None:
+                    raise ValueError(
+                        "ground blocks under the decomposition formulation need the "
+                        "quasi-static influence R: build the system with_seismic=True"
+                    )
                 Rg = system.R[:, self.ground_cols]
                 self.Rg = Rg
                 self.Oy_g = np.asarray(rows_y @ Rg)
@@ -148,7 +139,7 @@ class Engine:
         self._ex_buf: tuple[Any, Any, Any] | None = None
 
     # ---- per-step evaluation ---------------------------------------------------------------
-    def _excitation(self, t: float, reuse: bool = False) -> dict[str, Any]:
+    def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]:
         """The blocks' inputs at time t: effective irregularities r_e, ṙ_e, r̈_e at the
         wheelsets (3 N_w × m: track input plus, in the decomposition, the quasi-static rail
         motion W_g u_g; also stacked as ``r3``, 3 × 3 N_w × m), support motions u_g, u̇_g, ü_g,
@@ -209,7 +200,7 @@ class Engine:
             r=r, rd=rd, rdd=rdd, r3=r3, ug=ug, ugd=ugd, ugdd=ugdd, fq=fq, fg=fg, loads=loads
         )
 
-    def _inputs(self, k: int, t: float) -> dict[str, Any]:
+    def inputs(self, k: int, t: float) -> dict[str, Any]:
         if k == self._cache_k:
             return self._cache
         sys_ = self.sys
@@ -224,7 +215,7 @@ class Engine:
                 self._constant = (M, C, K, (W, Wd, Wdd))
         else:
             M, C, K, (W, Wd, Wdd) = self._constant
-        ex = self._excitation(t)
+        ex = self.excitation(t)
         r, rd, rdd, fq, loads = ex["r"], ex["rd"], ex["rdd"], ex["fq"], ex["loads"]
         if fq is None and ex["fg"] is not None:  # f_g on the seismic columns only
             fq = np.zeros((ex["fg"].shape[0], self.m), dtype=np.result_type(ex["fg"], r))
@@ -248,7 +239,7 @@ class Engine:
 
     def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any:
         """All outputs (layout.size × m) at step k from the state blocks."""
-        c = self._inputs(k, t)
+        c = self.inputs(k, t)
         sys_ = self.sys
         o = sys_.q_offset
         d_yz, a_yz = rmatmul(self.Oyz, x[o:]), rmatmul(self.Oyz, a[o:])
@@ -259,9 +250,9 @@ class Engine:
             )
             if c["loads"] is not None and sys_.contact == "perfect":
                 Fc = Fc + c["loads"]  # under the static correction Fc already is the total
-        return self._stack(c, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+        return self.stack(c, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
 
-    def _stack(
+    def stack(
         self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
     ) -> Any:
         """The output block from the bridge rows Oyz q, Oyz q̈ (modal part), the car-body
@@ -293,128 +284,6 @@ class Engine:
             Y[L["wheel_right_load"]] = 0.5 * fz - mx / self.sys.gauge
         return Y
 
-    def _run_trapezoid(
-        self,
-        n_steps: int,
-        k0: int,
-        dt: float,
-        reduce: Callable[[int, Any], None],
-        tick: Callable[[int], None],
-    ) -> None:
-        """The average-acceleration Newmark run in the damping-free form (perfect contact,
-        a train on the structure; CoupledSystem.trapezoid_operator, decisions.md D-30).
-
-        The state is carried as s = x + Δt/2 ẋ and p = 2/Δt ẋ + ẍ. Each step solves
-        A y = F + M p − K s (M p and K s are diagonal plus wheel-local products: no dense
-        damping product), after which x = s + y, ẋ = 2/Δt y, ẍ = 4/Δt² y − p, and
-        s ← s + 2 y, p ← 8/Δt² y − p. The contact forces reuse the load's wheel-local rows:
-        F_c = Z + B y_q + B_v y_v with Z = G s_q − M_w W p_q + K_wv s_v + excitation, which
-        is also what the rails feel (−Wᵀ Z). Exactly the textbook step, in fewer flops.
-        """
-        sys_ = self.sys
-        tr = sys_.train
-        nv = sys_.n_v
-        nr = 3 * sys_.n_wheelsets
-        c2 = 4.0 / (dt * dt)
-        cplx = self.complex
-
-        def real(z: Any) -> Any:
-            return np.ascontiguousarray(z).view(np.float64) if cplx else z
-
-        def back(z: Any) -> Any:
-            return z.view(np.complex128) if cplx else z
-
-        # t_0: at rest, ẍ from M ẍ = F (as newmark.integrate)
-        c = self._inputs(0, -k0 * dt)
-        F0 = real(c["F"])
-        s = np.zeros_like(F0)
-        p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
-        if k0 == 0:
-            reduce(0, self.outputs(0, 0.0, back(s), back(s), back(p)))
-        omega2 = (sys_.modes.omega**2)[:, None]
-        n, no = sys_.n, self.Oyz.shape[0]
-        w = s.shape[1]
-        R = np.empty((n + nr, w))  # [b; Z]
-        out = np.empty((n + nr + no, w))  # [y; F_c; O y_q]
-        rt, rb, Z = R[:nv], R[nv:n], R[n:]
-        y, Fc, oy = out[:n], out[n : n + nr], out[n + nr :]
-        # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
-        exc = sp.csr_matrix(
-            np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
-        )
-        Mv, Kvv, Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
-        gi = self.seismic_idx
-        if isinstance(gi, slice) and cplx:  # complex column j is real columns 2j, 2j + 1
-            start, stop, _ = gi.indices(self.m)
-            gcols: Any = slice(2 * start, 2 * stop)
-        elif cplx:
-            gcols = np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
-        else:
-            gcols = gi
-        # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
-        o_s, o_p = np.zeros((no, w)), self.Oyz @ p[nv:]
-        # p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one
-        # pass (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one
-        # product gives g y, g F_c, g O y_q (only small arrays take the sign)
-        g = 1.0
-        om2 = {1.0: omega2, -1.0: -omega2}
-        s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
-        T_buf: Any = None  # the step operator's buffer, rewritten every step
-        for k in range(1, n_steps + 1):
-            t = (k - k0) * dt
-            op = sys_.trapezoid_operator(t, dt, self.Oyz, out=T_buf)
-            T_buf = op.T
-            ex = self._excitation(t, reuse=True)
-            ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * nr, w))
-            e, top = ev[:nr], ev[nr:]
-            if ex["loads"] is not None:
-                e += real(ex["loads"])
-            sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]  # pv, pq hold g p
-            so = op.s_rows @ sq  # [G s_q; H s_q]
-            # g Z = g (G s_q + K_wv s_v + e) − M_w W (g p_q)
-            np.matmul(op.p_rows, pq, out=Z)
-            zs = so[:nr] + Kwv @ sv
-            zs += e
-            if g < 0:
-                zs *= -1.0
-            np.subtract(zs, Z, out=Z)
-            # g b_v = M_v (g p_v) − g (K_vv s_v + H s_q − top)
-            bv = Kvv @ sv
-            bv[op.hv] += so[nr:]
-            bv -= top
-            rt[...] = Mv @ pv
-            if g < 0:
-                rt += bv
-            else:
-                rt -= bv
-            # g b_q = g p_q − g ω² s_q + g f_g
-            np.multiply(om2[g], sq, out=rb)
-            np.subtract(pq, rb, out=rb)
-            if ex["fg"] is not None:
-                rb[:, gcols] += g * real(ex["fg"])
-            if k < k0:  # run-in: the state only, no contact-force or output rows
-                np.matmul(op.T[:n], R, out=y)
-            else:
-                if k == k0:  # the output rows of the state at the end of the run-in
-                    o_s, o_p = self.Oyz @ sq, g * (self.Oyz @ pq)
-                np.matmul(op.T, R, out=out)  # g [y; F_c; O y_q]
-                oy_ = g * oy
-                d_yz = o_s + oy_
-                a_yz = c2 * oy_
-                a_yz -= o_p
-                car_y = g * (c2 * y[self.body_y] - p[self.body_y])
-                car_z = g * (c2 * y[self.body_z] - p[self.body_z])
-                Y = self._stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * Fc))
-                reduce(k - k0, Y)
-                o_s += 2.0 * oy_  # O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q
-                o_p *= -1.0
-                o_p += 2.0 * c2 * oy_
-            # s ← s + 2 y = s + 2 g (g y); g p ← −g (2 c2 y − p) = g p − 2 c2 (g y), g ← −g
-            blas.daxpy(y1, s1, a=2.0 * g)
-            blas.daxpy(y1, p1, a=-2.0 * c2)
-            g = -g
-            tick(k)
-
     # ---- run ------------------------------------------------------------------------------
     def run(
         self,
@@ -434,28 +303,11 @@ class Engine:
         dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
         k0 = run_in_steps(self.sys.case, self.blocks, dt)
         n_steps = times.size - 1 + k0
-        engine = self
-
-        def t_of(k: int) -> float:
-            return (k - k0) * dt
-
-        class _Step:
-            def matrices(self, k: int) -> tuple[Array, Array, Array]:
-                c = engine._inputs(k, t_of(k))
-                return c["M"], c["C"], c["K"]
-
-            def forcing(self, k: int) -> Any:
-                return engine._inputs(k, t_of(k))["F"]
-
-        class _StructuredStep(_Step):
-            def mc_product(self, k: int, u: Array, w: Array) -> Array:
-                c = engine._inputs(k, t_of(k))
-                return engine.sys.mc_apply(c["W"], c["Wd"], u, w)
 
         def observe(k: int, x: Any, v: Any, a: Any) -> None:
             if k < k0:
                 return
-            reduce(k - k0, self.outputs(k, t_of(k), x, v, a))
+            reduce(k - k0, self.outputs(k, (k - k0) * dt, x, v, a))
             if state is not None:
                 state(k - k0, x, v, a)
 
@@ -463,11 +315,8 @@ class Engine:
             if progress is not None and k > k0:
                 progress(k - k0)
 
-        constant = self.sys.n_wheelsets == 0
-        if self.fast and not constant and self.sys.contact == "perfect" and state is None:
+        if self.fast and uses_trapezoid(self.sys) and state is None:
             with threadpool_limits(limits=1, user_api="blas"):
-                self._run_trapezoid(n_steps, k0, dt, reduce, tick)
+                run_trapezoid(self, n_steps, k0, dt, reduce, tick)
             return
-        # the structured M u + C w pays when the operator changes (a train on the bridge)
-        step = _Step() if constant or self.sys.contact != "perfect" else _StructuredStep()
-        integrate(step, n_steps, dt, observe, constant_operator=constant, progress=tick)
+        run_newmark(self, n_steps, k0, dt, observe, tick)

@@ -18,8 +18,9 @@ provide ``mc_product(k, u, w) = M u + C w`` exploiting its structure (the couple
 and C are a constant part plus wheel-local terms), which replaces two dense products.
 
 This is the general path. For perfect contact with a train on the structure the engine runs
-the same average-acceleration step in a damping-free form instead (``Engine._run_trapezoid``,
-decisions.md D-30), which needs no product with the dense damping matrix.
+the same average-acceleration step in a damping-free form instead
+(:func:`vbipem.solvers.step.run_trapezoid`, decisions.md D-30), which needs no product with
+the dense damping matrix.
 """
 
 from __future__ import annotations
@@ -148,15 +149,13 @@ def _integrate(
     acc = np.linalg.solve(mat, _real(f0)) if np.any(f0) else np.zeros_like(x)
     observe(0, _back(x, cplx), _back(v, cplx), _back(acc, cplx))
 
-    inv = None
-    if constant_operator:
-        inv = _inverse(kmat + a0 * mat + a1 * cmat)
+    # a constant operator is inverted once, a changing one every step (below)
+    inv = _inverse(kmat + a0 * mat + a1 * cmat) if constant_operator else np.empty((0, 0))
     product = getattr(system, "mc_product", None)
     for k in range(1, n_steps + 1):
         if not constant_operator:
             mat, cmat, kmat = system.matrices(k)
             inv = _inverse(kmat + a0 * mat + a1 * cmat)
-        assert inv is not None
         rhs = _real(system.forcing(k)).copy()
         u = a0 * x + a2 * v
         u += a3 * acc

@@ -18,13 +18,15 @@ import numpy as np
 import xarray as xr
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, build_system
-from vbipem.response.first_passage import add_safety, layout_means, self_weight_block
+from vbipem.coupling.system import CoupledSystem
+from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import output_layout
+from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
+from vbipem.solvers.step import build_system, prepare
 
 log = logging.getLogger(__name__)
 
@@ -60,10 +62,14 @@ def run_pem(
     Returns
     -------
     xarray.Dataset
-        INTERFACE.md schema: SDs (time × span/car/wheelset), plus per-source spectral moments.
+        The result schema (docs/result-files.md): SDs (time × span/car/wheelset), plus
+        per-source spectral moments.
     """
     t0 = _time.perf_counter()
-    sys_ = dataclasses.replace(system, case=case) if system is not None else build_system(case)
+    if system is not None:  # the step's constants stay with the caller's system for reuse
+        sys_ = dataclasses.replace(prepare(system, case.analysis.dt_s), case=case)
+    else:
+        sys_ = build_system(case)
     t_build = _time.perf_counter() - t0
     wheel, ground = pem_blocks(case, sys_)
     blocks = [*wheel, *ground]

@@ -1,4 +1,4 @@
-"""Result datasets in the schema of INTERFACE.md ("Result files")."""
+"""Result datasets in the schema of docs/result-files.md."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
-import vbipem
+from vbipem._version import __version__
 from vbipem.config import Case, effective_sources, plausibility_warnings
 from vbipem.coupling.system import CoupledSystem
 from vbipem.response.outputs import DIRECT_SD, OUTPUTS, OutputLayout, output_layout
@@ -166,7 +166,7 @@ def build_dataset(
         "v_app_m_s": v_app if not math.isinf(v_app) else np.inf,
         "dt_s": case.analysis.dt_s,
         "n_modes": system.n_q,
-        "vbipem_version": vbipem.__version__,
+        "vbipem_version": __version__,
         "case_toml": case.to_toml(),
         "seismic_formulation": case.analysis.seismic_formulation,
         "title": f"vbipem {method.upper()} standard deviations: {case.name}",

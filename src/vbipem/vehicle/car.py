@@ -1,7 +1,7 @@
 """One railway car: car body, two bogies, four wheelsets (27 DOFs; paper §2.3, Eq. 24, Table 2).
 
 The matrices are assembled by :mod:`vbipem.vehicle.rigid` from the suspension elements and
-their attachment geometry (conventions.md "Vehicle"), never typed in.
+their attachment geometry (docs/conventions.md "Vehicle", D-8), never typed in.
 
 Geometry (car frame, origin at the car centre on the level of the wheelset centres;
 x forward, y to the left, z up):
@@ -111,7 +111,8 @@ class WheelLoads:
 
 
 def wheel_loads(F_z: FloatArray, M_x: FloatArray, gauge_m: float) -> WheelLoads:
-    """Per-wheel loads from a wheelset's vertical force and roll moment (conventions.md).
+    """Per-wheel loads from a wheelset's vertical force and roll moment (docs/conventions.md
+    "Wheel loads and the offload factor", D-10).
 
     Parameters
     ----------
@@ -414,7 +415,7 @@ def build_car(params: VehicleParams) -> CarModel:
     Parameters
     ----------
     params : VehicleParams
-        Table 2 values of the car type (SI, per spring; conventions.md "Vehicle").
+        Table 2 values of the car type (SI, per spring; docs/conventions.md "Vehicle").
 
     Returns
     -------

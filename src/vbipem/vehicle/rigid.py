@@ -19,10 +19,10 @@ with :math:`\mathbf r_A = P - c_A`, :math:`\mathbf r_B = Q - c_B` (c the CG). Th
 :math:`k\,\mathbf b^T\mathbf b` to K and :math:`c\,\mathbf b^T\mathbf b` to C; stacking the rows
 :math:`\mathbf b` of all elements in B gives :math:`K = B^T \operatorname{diag}(k) B`.
 
-Conventions (conventions.md "Units and signs"): SI; x forward, y to the left, z up; rotations
-right-handed about x (roll), y (pitch), z (yaw). A DOF a body does not have is held at zero
-(its column is simply absent), so e.g. a spring with a longitudinal component acts on no
-longitudinal DOF unless the body has ``"x"``.
+Conventions (docs/conventions.md "Units and axes", D-1): SI; x forward, y to the left, z up;
+rotations right-handed about x (roll), y (pitch), z (yaw). A DOF a body does not have is held
+at zero (its column is simply absent), so e.g. a spring with a longitudinal component acts on
+no longitudinal DOF unless the body has ``"x"``.
 """
 
 from __future__ import annotations

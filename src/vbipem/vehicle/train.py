@@ -7,7 +7,7 @@ the cars. The v/w partition of Eq. 24 is kept globally:
 - w (12·n_cars): wheelsets in global order from the front of the train, 3 DOFs each
   (y, z, roll); wheelset l of the train is wheelset l mod 4 of car l // 4.
 
-Units: SI (m, rad, kg, N, s); axes x forward, y left, z up (conventions.md).
+Units: SI (m, rad, kg, N, s); axes x forward, y left, z up (docs/conventions.md, D-1).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import G_ACC, Case
+from vbipem.kinematics import start_positions, wheelset_positions
 from vbipem.vehicle.car import (
     BODY_DOFS,
     BOGIE_DOFS,
@@ -153,7 +154,7 @@ class TrainModel:
 
     def wheelset_x(self, t: float | FloatArray) -> FloatArray:
         """Wheelset positions x_w0 + V t, m; t in s (scalar or (n_t,) -> (n_t, 4n))."""
-        return self.x_w0 + self.speed_m_s * np.asarray(t, dtype=float)[..., None]
+        return wheelset_positions(self.x_w0, self.speed_m_s, t)
 
 
 def _frozen(arr: NDArray[Any]) -> NDArray[Any]:
@@ -225,9 +226,7 @@ def build_train(case: Case) -> TrainModel:
         C_vw=_frozen(_block_diag(blocks("C_vw"), N_V, N_W)),
         C_wv=_frozen(_block_diag(blocks("C_wv"), N_W, N_V)),
         C_ww=_frozen(_block_diag(blocks("C_ww"), N_W, N_W)),
-        x_w0=_frozen(
-            case.train.front_position_m + np.asarray(case.wheelset_offsets_m(), dtype=float)
-        ),
+        x_w0=_frozen(start_positions(case.train.front_position_m, case.wheelset_offsets_m())),
         F_g_v=_frozen(cat("F_g_v")),
         F_g_w=_frozen(cat("F_g_w")),
         F_static_w=_frozen(F_static_w),

@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["rmatmul"]
+
 
 def rmatmul(a: Any, z: Any) -> Any:
     """``a @ z`` for a real matrix ``a`` and a real or complex block ``z``.

@@ -1,0 +1,85 @@
+"""Where the train is: wheelset positions along the track and the end of the analysis.
+
+The wheelsets run at the constant speed V of the train, x_l(t) = x_l0 + V t (the wheel
+positions of Eq. 30's W(t) = Γ N(x(t)) Φ), with t = 0 the start of the analysis window
+(a run-in, decisions.md D-24, is t < 0). The analysis ends when the last wheelset leaves
+the bridge, plus ``analysis.end_margin_s``, or, without a train, when the modulation of the
+last support's ground motion has fallen to 1 % (docs/conventions.md "Time origin and
+analysis window"). Every layer that needs either asks this module: the case's size estimate,
+the vehicle, the coupled system and the solvers' time grid.
+
+This is a base module: it reads a case's fields but imports nothing of the package.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+__all__ = ["analysis_end", "start_positions", "wheelset_positions"]
+
+
+def start_positions(front_position_m: float, offsets_m: ArrayLike) -> Array:
+    """x of every wheelset at t = 0, m: the front wheelset's position plus each wheelset's
+    offset from it (``Case.wheelset_offsets_m``, ≤ 0, front first)."""
+    return np.asarray(front_position_m + np.asarray(offsets_m, dtype=float), dtype=np.float64)
+
+
+def wheelset_positions(x_w0: ArrayLike, speed_m_s: float, t: float | ArrayLike) -> Array:
+    """x(t) = x_w0 + V t of every wheelset, m.
+
+    Parameters
+    ----------
+    x_w0
+        Positions at t = 0, (n_w,), m.
+    speed_m_s
+        Train speed V, m/s.
+    t
+        Time, s: a scalar gives (n_w,), an array of shape (n_t,) gives (n_t, n_w).
+    """
+    return np.asarray(x_w0, dtype=float) + speed_m_s * np.asarray(t, dtype=float)[..., None]
+
+
+def analysis_end(
+    case: Any, x_w0: ArrayLike | None = None, x_supports: ArrayLike | None = None
+) -> float:
+    """End of the analysis window (it starts at t = 0), s.
+
+    ``analysis.t_end_s`` where set. Otherwise, with a train, the time the last wheelset
+    leaves the bridge (x = ``bridge.length_m``) plus ``analysis.end_margin_s``; without one,
+    the time the modulation of the last support falls below 1 % (start + wave-passage lag
+    across the supports + t_c + ln(100)/c) plus the margin. ``inf`` where the window is
+    unbounded (no speed).
+
+    Parameters
+    ----------
+    case
+        A :class:`~vbipem.config.Case` (its ``analysis``, ``train``, ``bridge`` and
+        ``seismic`` tables are read).
+    x_w0
+        Wheelset positions at t = 0, m; default the case's own (:func:`start_positions`).
+    x_supports
+        Support positions along the bridge, m (only the first and last are used); default
+        the bridge ends, 0 and ``bridge.length_m``.
+    """
+    a = case.analysis
+    if a.t_end_s is not None:
+        return float(a.t_end_s)
+    if x_w0 is None:
+        x_w0 = start_positions(case.train.front_position_m, case.wheelset_offsets_m())
+    x0 = np.asarray(x_w0, dtype=float)
+    if x0.size:
+        v = case.train.speed_m_s
+        if v <= 0.0:
+            return math.inf
+        x_last = float(np.min(x0))
+        return float((case.bridge.length_m - x_last) / v + a.end_margin_s)
+    s = case.seismic
+    xs = np.asarray((0.0, case.bridge.length_m) if x_supports is None else x_supports, float)
+    lag_last = 0.0 if math.isinf(s.v_app_m_s) else float(xs[-1] - xs[0]) / s.v_app_m_s
+    return float(s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + a.end_margin_s)

@@ -1,0 +1,482 @@
+"""The time step of the coupled system: operator constants, state and update.
+
+Two paths advance Eq. 32 by the average-acceleration Newmark rule (γ = 1/2, β = 1/4):
+
+- perfect contact with a train on the structure: the damping-free trapezoidal step
+  (decisions.md D-30). The constants of its operator are built once per Δt
+  (:func:`trapezoid_constants`), the per-step operator from them and the wheel-local rows
+  (:func:`trapezoid_operator`), and :func:`run_trapezoid` carries the state s, p and
+  updates it;
+- otherwise the general integrator of :mod:`vbipem.solvers.newmark` (:func:`run_newmark`),
+  with the structured product M u + C w of :func:`mc_apply` where the operator changes
+  with the train.
+
+The coupled system (:mod:`vbipem.coupling.system`) provides Eq. 32's matrices and the
+wheel-local contact rows; everything that depends on Δt is here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.linalg import blas
+
+from vbipem.config import Case
+from vbipem.coupling.system import CoupledSystem
+from vbipem.coupling.system import build_system as build_coupled_system
+from vbipem.solvers.newmark import integrate
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "TrapezoidConstants",
+    "TrapezoidOperator",
+    "build_system",
+    "mc_apply",
+    "prepare",
+    "run_newmark",
+    "run_trapezoid",
+    "trapezoid_constants",
+    "trapezoid_operator",
+    "uses_trapezoid",
+]
+
+
+# ---- the damping-free trapezoidal step: constants and operator ------------------------------
+@dataclass(frozen=True)
+class TrapezoidOperator:
+    """One trapezoidal step's operator (:func:`trapezoid_operator`), r = 3 N_w: W (r × n_q);
+    s_rows = [G; H] (H on the vehicle DOFs ``hv`` only) and p_rows = M_w W, the wheel-local
+    rows that act on s_q and p_q; B, B_v, the contact force per unit y_q, y_v; T, the
+    ((n + r + n_o) × (n + r)) map from [b; Z] to [y; F_c; O y_q]."""
+
+    W: Array
+    s_rows: Array
+    hv: NDArray[np.intp]
+    p_rows: Array
+    B: Array
+    Bv: Array
+    T: Array
+
+    @property
+    def inv(self) -> Array:
+        """A⁻¹ (n × n), a view into T."""
+        n = self.T.shape[1] - self.W.shape[0]
+        return self.T[:n, :n]
+
+
+@dataclass(frozen=True)
+class TrapezoidConstants:
+    """What the trapezoidal step keeps from one Δt to the next: B_v = K_wv + c1 C_wv,
+    A_vv = K_vv + c2 M_v + c1 C_vv, P = (c2 I + c1 C_q + K_q)⁻¹, the basis [Φ, Φ P] whose
+    contact rows give W and W P together, and the coefficients of the wheel-local rows."""
+
+    dt: float
+    #: the modes, train, C_q and K_q they were built from (compared by identity)
+    parts: tuple[Any, ...]
+    #: the vehicle DOFs with suspension terms to the wheelsets (rows of H)
+    hv: NDArray[np.intp]
+    Bv: Array
+    Avv: Array
+    P: Array
+    basis: Array
+    row_coef: Any
+    prow_coef: Any
+    #: O P for the output rows O passed to the operator (the last O, kept with it)
+    out_rows_p: list[tuple[Array, Array]] = field(default_factory=list)
+
+    def rows_p(self, O: Array) -> Array:
+        """O P, computed once per output-row matrix O."""
+        for o, op in self.out_rows_p:
+            if o is O:
+                return op
+        op = np.asarray(O @ self.P)
+        self.out_rows_p[:] = [(O, op)]
+        return op
+
+
+def _require_perfect_contact(system: CoupledSystem, what: str) -> None:
+    if system.contact != "perfect":
+        raise NotImplementedError(
+            f"{what} is the perfect-contact operator; analysis.contact = {system.contact!r} "
+            "runs on the general Newmark path"
+        )
+
+
+def trapezoid_constants(system: CoupledSystem, dt: float) -> TrapezoidConstants:
+    """The step's constant parts for Δt, kept with the system (``integrator_cache``): they
+    do not change along the run and are rebuilt only when Δt or the modes, train, C_q or
+    K_q they come from differ."""
+    _require_perfect_contact(system, "the trapezoidal step")
+    parts = (system.modes, system.train, system.Cq, system.Kq)
+    cached = system.integrator_cache
+    if (
+        isinstance(cached, TrapezoidConstants)
+        and cached.dt == dt
+        and all(a is b for a, b in zip(cached.parts, parts, strict=True))
+    ):
+        return cached
+    tr = system.train
+    c1, c2 = 2.0 / dt, 4.0 / (dt * dt)
+    A0 = system.Kq + c1 * system.Cq
+    A0[np.diag_indices(system.n_q)] += c2
+    P = np.linalg.inv(A0)
+    P = 0.5 * (P + P.T)
+    Mw, Cw, Kw, Cvw, Kvw = tr.M_w, tr.C_ww, tr.K_ww, tr.C_vw, tr.K_vw
+    zw, zv = np.zeros_like(Mw), np.zeros_like(Kvw)
+    # rows acting on [W; Ẇ; Ẅ]: M_w W, G, H, B, A_vq; and on the Φ P rows: B P, A_vq P
+    b_coef = [Kw + c1 * Cw + c2 * Mw, Cw + 2.0 * c1 * Mw, Mw]
+    a_coef = [Kvw + c1 * Cvw, Cvw, zv]
+    # H only on the vehicle DOFs the wheelsets act on (the bogies; car bodies: 0 rows)
+    hv = np.flatnonzero(np.abs(Kvw).sum(axis=1) + np.abs(Cvw).sum(axis=1))
+    row_coef = np.block([[Mw, zw, zw], [Kw, Cw, Mw], [Kvw[hv], Cvw[hv], zv[hv]], b_coef, a_coef])
+    prow_coef = np.block([b_coef, a_coef])
+    out = TrapezoidConstants(
+        dt=dt,
+        parts=parts,
+        hv=hv,
+        Bv=np.asarray(tr.K_wv + c1 * tr.C_wv),
+        Avv=np.asarray(tr.K_vv + c2 * tr.M_v + c1 * tr.C_vv),
+        P=np.asarray(P),
+        basis=np.hstack([system.modes.phi, system.modes.phi @ P]),
+        # sparse: M_w is diagonal and the suspension couples only neighbours
+        row_coef=sp.csr_matrix(row_coef),
+        prow_coef=sp.csr_matrix(prow_coef),
+    )
+    system.integrator_cache = out
+    return out
+
+
+def trapezoid_operator(
+    system: CoupledSystem,
+    t: float,
+    dt: float,
+    out_rows: Array | None = None,
+    out: Array | None = None,
+) -> TrapezoidOperator:
+    """The per-step operator of the damping-free trapezoidal step (perfect contact).
+
+    With γ = 1/2, β = 1/4, c1 = 2/Δt, c2 = 4/Δt² and the state carried as s = x + Δt/2 ẋ,
+    p = c1 ẋ + ẍ, the Newmark step at t is x = s + y with
+
+        A y = F + M p − K s,      A = K + c2 M + c1 C,
+
+    exactly (C w = (A w − K w − c2 M w)/c1 eliminates the damping product of the
+    usual effective load; decisions.md D-30). Its parts are wheel-local:
+    A = A₀ + [0, A_vq; Wᵀ B_v, Wᵀ B] with A₀ = diag(A_vv, c2 I + c1 C_q + K_q),
+    B = G + c1 (2 M_w Ẇ + C_ww W) + c2 M_w W, G = M_w Ẅ + C_ww Ẇ + K_ww W,
+    B_v = K_wv + c1 C_wv, A_vq = H + c1 C_vw W, H = K_vw W + C_vw Ẇ. The inverse is formed
+    by Woodbury on the constant A₀⁻¹ (rank 3 N_w) and a Schur complement on the vehicle
+    block: about half the n³ flops of a general inverse, all in matrix products.
+
+    The load is F + M p − K s = b − [0; Wᵀ Z] with b = [M_v p_v − K_vv s_v − H s_q − C_vw ṙ
+    − K_vw r; p_q − ω² s_q + f_q] and Z = G s_q − M_w W p_q + K_wv s_v + e (e = M_w r̈ +
+    C_ww ṙ + K_ww r plus carried loads): Z is the predicted contact force, and the total
+    one is F_c = Z + B y_q + B_v y_v. One product T [b; Z] gives y, F_c and the output
+    rows O y_q at once: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...]
+    with B̂ = [B_v, B]. ``out`` (optional) is a buffer of T's shape to write T into.
+    """
+    _require_perfect_contact(system, "the trapezoidal operator")
+    nv, n, nq = system.n_v, system.n, system.n_q
+    k = trapezoid_constants(system, dt)
+    O = np.zeros((0, nq)) if out_rows is None else out_rows
+    no = O.shape[0]
+    # [W; Ẇ; Ẅ] of Φ and of Φ P in one gather (P symmetric: W P = (P Wᵀ)ᵀ)
+    w3 = system.contact_rows_stacked(t, k.basis)  # (3 r, 2 n_q)
+    r = w3.shape[0] // 3
+    W = w3[:r]
+    rows = np.asarray(k.row_coef @ w3[:, :nq])  # [M_w W; G; H; B; A_vq]
+    prow = np.asarray(k.prow_coef @ w3[:, nq:])  # [B P; A_vq P]
+    nh = k.hv.size
+    MwW, G, H = rows[:r], rows[r : 2 * r], rows[2 * r : 2 * r + nh]
+    B, Avq = rows[2 * r + nh : 3 * r + nh], rows[3 * r + nh :]
+    BP, AvqP = prow[:r], prow[r:]
+    Bv, Avv, P = k.Bv, k.Avv, k.P
+    # Woodbury on A_qq = A0 + Wᵀ B: A_qq⁻¹ = P − U cap⁻¹ B P with U = P Wᵀ and
+    # cap = I + B U; A_qq⁻¹ Wᵀ = U cap⁻¹ =: Uc and B A_qq⁻¹ = cap⁻¹ B P
+    U = w3[:r, nq:].T
+    cap = B @ U
+    cap[np.diag_indices(r)] += 1.0
+    ci = np.linalg.inv(cap)
+    Uc = U @ ci
+    # the vehicle block by its Schur complement S = A_vv − A_vq A_qq⁻¹ A_qv, A_qv = Wᵀ B_v,
+    # with A_qq⁻¹ A_qv = Uc B_v
+    AvqUc = Avq @ Uc
+    S_inv = np.linalg.inv(Avv - AvqUc @ Bv)
+    SY = S_inv @ (AvqP - AvqUc @ BP)  # S⁻¹ A_vq A_qq⁻¹
+    V = S_inv @ AvqUc  # S⁻¹ A_vq A_qq⁻¹ Wᵀ
+    # block inverse: A⁻¹ = [S⁻¹, −SY; −Uc B_v S⁻¹, A_qq⁻¹ + Uc B_v SY], and the columns
+    # −A⁻¹ [0; Wᵀ] = [V; −Uc (I + B_v V)]. Every q row is [0, P, 0] − Uc Q and every
+    # contact-force row B̂ (·) + [0, 0, I] is cap⁻¹ Q, with
+    # Q = [B_v S⁻¹, B P − B_v SY, I + B_v V] (B U cap⁻¹ = I − cap⁻¹)
+    Q = np.empty((r, n + r))
+    np.matmul(Bv, S_inv, out=Q[:, :nv])
+    np.subtract(BP, Bv @ SY, out=Q[:, nv:n])
+    np.matmul(Bv, V, out=Q[:, n:])
+    Q[:, n:][np.diag_indices(r)] += 1.0
+    shape = (n + r + no, n + r)
+    T = out if out is not None and out.shape == shape else np.empty(shape)
+    T[:nv, :nv] = S_inv
+    np.negative(SY, out=T[:nv, nv:n])
+    T[:nv, n:] = V
+    np.matmul(-Uc, Q, out=T[nv:n])
+    T[nv:n, nv:n] += P
+    np.matmul(ci, Q, out=T[n : n + r])
+    if no:  # O y_q: O [0, P, 0] − (O Uc) Q
+        oq = T[n + r :]
+        np.matmul(-(O @ Uc), Q, out=oq)
+        oq[:, nv:n] += k.rows_p(O)
+    return TrapezoidOperator(
+        W=W[:, :nq],
+        s_rows=np.vstack([G, H]),
+        hv=k.hv,
+        p_rows=MwW,
+        B=B,
+        Bv=Bv,
+        T=T,
+    )
+
+
+def uses_trapezoid(system: CoupledSystem) -> bool:
+    """Whether runs of ``system`` can take the trapezoidal step: perfect contact with a
+    train on the structure."""
+    return system.contact == "perfect" and system.n_wheelsets > 0
+
+
+def prepare(system: CoupledSystem, dt: float | None = None) -> CoupledSystem:
+    """Build the time step's constants for Δt (default the case's ``analysis.dt_s``) where
+    the system's runs take the trapezoidal step, so that they are part of the build (and of
+    what forked workers inherit), not of the steps. Returns ``system``."""
+    if uses_trapezoid(system):
+        trapezoid_constants(system, system.case.analysis.dt_s if dt is None else dt)
+    return system
+
+
+def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
+    """The coupled system of ``case`` (:func:`vbipem.coupling.system.build_system`) with the
+    time step's constants built (:func:`prepare`): what the solvers' drivers run."""
+    return prepare(build_coupled_system(case, with_seismic=with_seismic))
+
+
+# ---- the general path: structured M u + C w ------------------------------------------------
+def mc_apply(system: CoupledSystem, W: Array, Wd: Array, u: Array, w: Array) -> Array:
+    """M u + C w of Eq. 32 for real blocks u, w (n × m) without forming M, C (perfect
+    contact), the effective load of the general Newmark step.
+
+    With u = [u_v; u_q], w = [w_v; w_q] and the blocks of
+    :meth:`~vbipem.coupling.system.CoupledSystem.matrices_at`:
+    top = M_v u_v + C_vv w_v + C_vw W w_q, bottom = u_q + C_q w_q
+    + Wᵀ(M_w W u_q + C_wv w_v + C_ww W w_q + 2 M_w Ẇ w_q): products with the wheel-local
+    rows W, Ẇ (3 N_w × n_q) instead of n × n ones.
+    """
+    _require_perfect_contact(system, "mc_apply")
+    tr = system.train
+    nv = system.n_v
+    uv, uq = u[:nv], u[nv:]
+    wv, wq = w[:nv], w[nv:]
+    Wu = W @ uq
+    Ww = W @ wq
+    Wdw = Wd @ wq
+    out = np.empty_like(u)
+    out[:nv] = tr.M_v @ uv + tr.C_vv @ wv + tr.C_vw @ Ww
+    g = tr.M_w @ (Wu + 2.0 * Wdw) + tr.C_wv @ wv + tr.C_ww @ Ww
+    bottom = system.Cq @ wq
+    bottom += uq
+    bottom += W.T @ g
+    out[nv:] = bottom
+    return out
+
+
+# ---- the runs ---------------------------------------------------------------------------------
+class SteppedEngine(Protocol):
+    """What the runs need from the engine (:class:`vbipem.solvers.engine.Engine`): the
+    system, the blocks' inputs and the output rows."""
+
+    sys: CoupledSystem
+    complex: bool
+    m: int
+    seismic_idx: Any
+    Oyz: Array
+    body_y: NDArray[np.intp]
+    body_z: NDArray[np.intp]
+
+    def inputs(self, k: int, t: float) -> dict[str, Any]: ...
+
+    def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]: ...
+
+    def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any: ...
+
+    def stack(
+        self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
+    ) -> Any: ...
+
+
+def run_newmark(
+    engine: SteppedEngine,
+    n_steps: int,
+    k0: int,
+    dt: float,
+    observe: Callable[[int, Any, Any, Any], None],
+    tick: Callable[[int], None],
+) -> None:
+    """The general path: :func:`vbipem.solvers.newmark.integrate` on the engine's M, C, K
+    and F at t_k = (k − k0) Δt, with the structured M u + C w (:func:`mc_apply`) where the
+    operator changes with the train under perfect contact; a structure without a train has
+    a constant operator, factorised once."""
+    constant = engine.sys.n_wheelsets == 0
+
+    def t_of(k: int) -> float:
+        return (k - k0) * dt
+
+    class _Step:
+        def matrices(self, k: int) -> tuple[Array, Array, Array]:
+            c = engine.inputs(k, t_of(k))
+            return c["M"], c["C"], c["K"]
+
+        def forcing(self, k: int) -> Any:
+            return engine.inputs(k, t_of(k))["F"]
+
+    class _StructuredStep(_Step):
+        def mc_product(self, k: int, u: Array, w: Array) -> Array:
+            c = engine.inputs(k, t_of(k))
+            return mc_apply(engine.sys, c["W"], c["Wd"], u, w)
+
+    # the structured M u + C w pays when the operator changes (a train on the bridge)
+    step = _Step() if constant or engine.sys.contact != "perfect" else _StructuredStep()
+    integrate(step, n_steps, dt, observe, constant_operator=constant, progress=tick)
+
+
+def run_trapezoid(
+    engine: SteppedEngine,
+    n_steps: int,
+    k0: int,
+    dt: float,
+    reduce: Callable[[int, Any], None],
+    tick: Callable[[int], None],
+) -> None:
+    """The average-acceleration Newmark run in the damping-free form (perfect contact,
+    a train on the structure; :func:`trapezoid_operator`, decisions.md D-30).
+
+    The state is carried as s = x + Δt/2 ẋ and p = 2/Δt ẋ + ẍ. Each step solves
+    A y = F + M p − K s (M p and K s are diagonal plus wheel-local products: no dense
+    damping product), after which x = s + y, ẋ = 2/Δt y, ẍ = 4/Δt² y − p, and
+    s ← s + 2 y, p ← 8/Δt² y − p. The contact forces reuse the load's wheel-local rows:
+    F_c = Z + B y_q + B_v y_v with Z = G s_q − M_w W p_q + K_wv s_v + excitation, which
+    is also what the rails feel (−Wᵀ Z). Exactly the textbook step, in fewer flops.
+    ``reduce(k, Y)`` receives the outputs of t_k = (k − k0) Δt ≥ 0, ``tick(k)`` every step.
+    """
+    sys_ = engine.sys
+    if not uses_trapezoid(sys_):
+        raise NotImplementedError(
+            "the trapezoidal run needs perfect contact and a train on the structure "
+            f"(contact {sys_.contact!r}, {sys_.n_wheelsets} wheelsets)"
+        )
+    tr = sys_.train
+    nv = sys_.n_v
+    nr = 3 * sys_.n_wheelsets
+    c2 = 4.0 / (dt * dt)
+    cplx = engine.complex
+
+    def real(z: Any) -> Any:
+        return np.ascontiguousarray(z).view(np.float64) if cplx else z
+
+    def back(z: Any) -> Any:
+        return z.view(np.complex128) if cplx else z
+
+    # t_0: at rest, ẍ from M ẍ = F (as newmark.integrate)
+    c = engine.inputs(0, -k0 * dt)
+    F0 = real(c["F"])
+    s = np.zeros_like(F0)
+    p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+    if k0 == 0:
+        reduce(0, engine.outputs(0, 0.0, back(s), back(s), back(p)))
+    omega2 = (sys_.modes.omega**2)[:, None]
+    Oyz = engine.Oyz
+    n, no = sys_.n, Oyz.shape[0]
+    w = s.shape[1]
+    R = np.empty((n + nr, w))  # [b; Z]
+    out = np.empty((n + nr + no, w))  # [y; F_c; O y_q]
+    rt, rb, Z = R[:nv], R[nv:n], R[n:]
+    y, Fc, oy = out[:n], out[n : n + nr], out[n + nr :]
+    # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
+    exc = sp.csr_matrix(
+        np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
+    )
+    Mv, Kvv, Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
+    gi = engine.seismic_idx
+    if isinstance(gi, slice) and cplx:  # complex column j is real columns 2j, 2j + 1
+        start, stop, _ = gi.indices(engine.m)
+        gcols: Any = slice(2 * start, 2 * stop)
+    elif cplx:
+        gcols = np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
+    else:
+        gcols = gi
+    body_y, body_z = engine.body_y, engine.body_z
+    # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
+    o_s, o_p = np.zeros((no, w)), Oyz @ p[nv:]
+    # p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one
+    # pass (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one
+    # product gives g y, g F_c, g O y_q (only small arrays take the sign)
+    g = 1.0
+    om2 = {1.0: omega2, -1.0: -omega2}
+    s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
+    T_buf: Any = None  # the step operator's buffer, rewritten every step
+    for k in range(1, n_steps + 1):
+        t = (k - k0) * dt
+        op = trapezoid_operator(sys_, t, dt, Oyz, out=T_buf)
+        T_buf = op.T
+        ex = engine.excitation(t, reuse=True)
+        ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * nr, w))
+        e, top = ev[:nr], ev[nr:]
+        if ex["loads"] is not None:
+            e += real(ex["loads"])
+        sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]  # pv, pq hold g p
+        so = op.s_rows @ sq  # [G s_q; H s_q]
+        # g Z = g (G s_q + K_wv s_v + e) − M_w W (g p_q)
+        np.matmul(op.p_rows, pq, out=Z)
+        zs = so[:nr] + Kwv @ sv
+        zs += e
+        if g < 0:
+            zs *= -1.0
+        np.subtract(zs, Z, out=Z)
+        # g b_v = M_v (g p_v) − g (K_vv s_v + H s_q − top)
+        bv = Kvv @ sv
+        bv[op.hv] += so[nr:]
+        bv -= top
+        rt[...] = Mv @ pv
+        if g < 0:
+            rt += bv
+        else:
+            rt -= bv
+        # g b_q = g p_q − g ω² s_q + g f_g
+        np.multiply(om2[g], sq, out=rb)
+        np.subtract(pq, rb, out=rb)
+        if ex["fg"] is not None:
+            rb[:, gcols] += g * real(ex["fg"])
+        if k < k0:  # run-in: the state only, no contact-force or output rows
+            np.matmul(op.T[:n], R, out=y)
+        else:
+            if k == k0:  # the output rows of the state at the end of the run-in
+                o_s, o_p = Oyz @ sq, g * (Oyz @ pq)
+            np.matmul(op.T, R, out=out)  # g [y; F_c; O y_q]
+            oy_ = g * oy
+            d_yz = o_s + oy_
+            a_yz = c2 * oy_
+            a_yz -= o_p
+            car_y = g * (c2 * y[body_y] - p[body_y])
+            car_z = g * (c2 * y[body_z] - p[body_z])
+            Y = engine.stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * Fc))
+            reduce(k - k0, Y)
+            o_s += 2.0 * oy_  # O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q
+            o_p *= -1.0
+            o_p += 2.0 * c2 * oy_
+        # s ← s + 2 y = s + 2 g (g y); g p ← −g (2 c2 y − p) = g p − 2 c2 (g y), g ← −g
+        blas.daxpy(y1, s1, a=2.0 * g)
+        blas.daxpy(y1, p1, a=-2.0 * c2)
+        g = -g
+        tick(k)
