@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ["analysis_end", "start_positions", "wheelset_positions"]
+__all__ = ["analysis_end", "front_position_at_end", "start_positions", "wheelset_positions"]
 
 
 def start_positions(front_position_m: float, offsets_m: ArrayLike) -> Array:
@@ -83,3 +83,20 @@ def analysis_end(
     xs = np.asarray((0.0, case.bridge.length_m) if x_supports is None else x_supports, float)
     lag_last = 0.0 if math.isinf(s.v_app_m_s) else float(xs[-1] - xs[0]) / s.v_app_m_s
     return float(s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + a.end_margin_s)
+
+
+def front_position_at_end(case: Any) -> float:
+    """x of the front wheelset at the end of the analysis (:func:`analysis_end`), m: how far
+    the right approach must reach (decisions.md D-11).
+
+    x_front(t_end) = x_front0 + V t_end; for the default end, when the last wheelset has left
+    the bridge and travelled the margin, written as L + (x_front0 − x_last0) + V·margin,
+    which needs no division by V and so stays finite for a train that hardly moves. The case
+    must have a train.
+    """
+    a = case.analysis
+    v = case.train.speed_m_s
+    if a.t_end_s is not None:
+        return float(wheelset_positions([case.train.front_position_m], v, a.t_end_s)[0])
+    train_length = -min(case.wheelset_offsets_m())
+    return float(case.bridge.length_m + train_length + v * a.end_margin_s)
