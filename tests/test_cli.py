@@ -401,3 +401,41 @@ def test_compare_refuses_different_models_and_sweep_indexes(py, two_models):
     assert_usage_error(vbipem(py, "plot", str(d / "s" / "sweep.nc")), "sweep index")
     ok = vbipem(py, "compare", str(d / "n1.nc"), str(d / "n1.nc"))
     assert ok.returncode == 0, ok.stderr
+
+
+# ---- case keys and figures -------------------------------------------------------------------
+
+
+def _leaves(d: dict, prefix: str = "") -> set[str]:
+    out: set[str] = set()
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out |= _leaves(v, f"{prefix}{k}.")
+        else:
+            out.add(f"{prefix}{k}")
+    return out
+
+
+def test_case_keys_lists_every_key_of_the_case(py):
+    import json
+
+    from vbipem.config import load_case
+
+    r = vbipem(py, "case", "keys", "--format", "json")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    listed = {row["key"] for row in rows}
+    expected = _leaves(load_case("paper").model_dump(mode="json"))
+    assert expected <= listed, sorted(expected - listed)
+    assert all(row["unit"] and row["meaning"] for row in rows)
+    text = vbipem(py, "case", "keys")
+    assert text.returncode == 0 and "bridge.span_m" in text.stdout and " m " in text.stdout
+
+
+def test_plot_element_choice(py, two_models, tmp_path):
+    f = str(two_models / "n2.nc")
+    ok = vbipem(py, "plot", f, "--element", "span=2", "--out", str(tmp_path / "a"))
+    assert ok.returncode == 0, ok.stderr
+    assert list((tmp_path / "a").glob("*.png"))
+    assert_usage_error(vbipem(py, "plot", f, "--element", "span=9"), "element")
+    assert_usage_error(vbipem(py, "plot", f, "--element", "pier=1"), "element")

@@ -14,8 +14,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
-from vbipem.compare import SD_VARIABLES
 from vbipem.errors import CaseError
+from vbipem.response.outputs import SD_VARIABLES
 
 log = logging.getLogger(__name__)
 

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from vbipem.compare import SD_VARIABLES
-from vbipem.config import Case
+from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
+from vbipem.response.outputs import SD_VARIABLES
 from vbipem.solvers.forked import die_with_parent, stop_pool
 
 log = logging.getLogger(__name__)
@@ -107,13 +107,7 @@ def parse_vary(spec: str) -> tuple[str, list[Any]]:
     try:  # TOML literals separated by commas, lists and tables included
         out: list[Any] = tomllib.loads(f"v = [{raw}]")["v"]
     except tomllib.TOMLDecodeError:  # bare words: --vary track.irregularity.spectrum=FRA,x
-        out = []
-        for item in raw.split(","):
-            item = item.strip()
-            try:
-                out.append(tomllib.loads(f"v = {item}")["v"])
-            except tomllib.TOMLDecodeError:
-                out.append(item)
+        out = [parse_set_option(f"{key}={item}")[1] for item in raw.split(",")]
     if not out or any(isinstance(v, str) and not v for v in out):
         raise CaseError(f"--vary {spec!r}: no values", key)
     return key, out
