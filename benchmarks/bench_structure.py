@@ -39,7 +39,8 @@ from vbipem.structure import (
     residual_flexibility,
     residual_mass_flexibility,
 )
-from vbipem.structure.modal import CHARACTERS, _one_blas_thread
+from vbipem.structure.eigen import one_blas_thread as _one_blas_thread
+from vbipem.structure.report import CHARACTERS
 
 log = logging.getLogger("bench_structure")
 

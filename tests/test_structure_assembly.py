@@ -22,7 +22,8 @@ from vbipem.structure import (
     residual_flexibility,
     residual_mass_flexibility,
 )
-from vbipem.structure.modal import _one_blas_thread, count_modes_below
+from vbipem.structure.eigen import one_blas_thread as _one_blas_thread
+from vbipem.structure.modal import count_modes_below
 
 
 def _case(n_spans: int = 2, approach: float = 12.0, **extra):  # type: ignore[no-untyped-def]

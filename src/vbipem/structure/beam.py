@@ -12,7 +12,7 @@ the one about z' (resists v).
 The stiffness and consistent mass matrices are the standard ones of Przemieniecki,
 *Theory of Matrix Structural Analysis* (1968), Eqs. 5.115 and 11.42 (see also Cook et al.,
 *Concepts and Applications of FEA*, 4th ed., §2.4 and §11.3); the torsional inertia uses
-the polar moment I_p = I_y + I_z (conventions.md "Track and bridge"). Every function
+the polar moment I_p = I_y + I_z (the torsional stiffness uses J). Every function
 works on arrays of shape (n_el, ...) and returns (n_el, 12, 12) stacks; :func:`assemble`
 turns a stack into one sparse matrix with a single COO → CSR conversion.
 """
