@@ -15,15 +15,19 @@ Callback = Callable[[int, int], None]
 
 
 def interactive() -> bool:
-    """Whether a person is watching: stderr is a terminal, or this runs in Jupyter."""
+    """Whether a person is watching: stderr is a terminal, or this runs in Jupyter (with
+    ipywidgets, which rich needs there for a live bar)."""
     if sys.stderr.isatty():
         return True
     try:
         from rich.console import Console
 
-        return bool(Console().is_jupyter)
-    except ImportError:  # pragma: no cover - rich is a dependency
+        if not Console().is_jupyter:
+            return False
+        import ipywidgets  # noqa: F401  (rich draws live bars in Jupyter through it)
+    except ImportError:
         return False
+    return True
 
 
 @contextmanager
