@@ -9,7 +9,7 @@
 The paper case with ``train.cars = []`` and ``analysis.sources = ["seismic"]``: rails +
 fasteners + bridge (what the coupled analysis uses), one lateral ground-motion sample at every
 support from vbipem's sampler (seed ``--seed``, finite V_app so that the supports differ),
-made Newmark-consistent (vbipem.opensees_crosscheck.ground_motion). The same displacement,
+made Newmark-consistent (tests.crosscheck.harness.ground_motion). The same displacement,
 velocity and acceleration histories drive
 
 * vbipem: modal structure (``analysis.n_modes``), quasi-static decomposition, the engine and
@@ -42,9 +42,13 @@ from typing import Any
 
 import numpy as np
 
-from vbipem import opensees_crosscheck as oc
 from vbipem.config import load_case, parse_set_option
 from vbipem.solvers.engine import time_grid
+
+# the OpenSees model and the vbipem side of the cross-check are test code, in tests/crosscheck
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.crosscheck import harness as hx
+from tests.crosscheck import opensees_model as om
 
 log = logging.getLogger("bench_opensees")
 
@@ -57,7 +61,7 @@ def matched_elements(case: Any) -> int | None:
     if not math.isclose(ne * s / 2.0, span, rel_tol=1e-12) or ne % 2:
         return None
     case_m = case.with_overrides({"bridge.elements_per_span": ne})
-    fx = oc.fastener_positions(case_m)
+    fx = hx.fastener_positions(case_m)
     fx = fx[(fx > 0) & (fx < case.bridge.length_m)]
     h = span / ne
     return ne if np.allclose(fx / h, np.round(fx / h), atol=1e-9) else None
@@ -77,17 +81,17 @@ def truncated(system: Any, n_modes: int) -> Any:
 def compare(name: str, vb: dict[str, Any], ref: dict[str, Any], span: int) -> dict[str, Any]:
     return {
         "variant": name,
-        "disp": oc.agreement(vb["disp"][:, span], ref["disp"]),
-        "acc": oc.agreement(vb["acc"][:, span], ref["acc"]),
+        "disp": hx.agreement(vb["disp"][:, span], ref["disp"]),
+        "acc": hx.agreement(vb["acc"][:, span], ref["acc"]),
     }
 
 
 def run_ops(case: Any, part: str, gm: Any, n_steps: int, span: int, system: str) -> dict[str, Any]:
     t0 = time.perf_counter()
-    ab = oc.opensees_rayleigh(case)
+    ab = om.opensees_rayleigh(case)
     t_ray = time.perf_counter() - t0
-    model = oc.build_opensees(case, part, gm, ab)
-    res = oc.run_opensees(model, n_steps, gm.dt, span, system)
+    model = om.build_opensees(case, part, gm, ab)
+    res = om.run_opensees(model, n_steps, gm.dt, span, system)
     res.update(
         rayleigh_eigen_s=t_ray,
         build_s=model.build_s,
@@ -154,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     over.update(dict(parse_set_option(s) for s in args.sets))
     case = load_case(args.case).with_overrides(over)
-    span = oc.output_span(case)
+    span = hx.output_span(case)
     out: dict[str, Any] = {
         "case": case.name,
         "overrides": {k: v for k, v in over.items() if k != "train.cars"},
@@ -165,17 +169,17 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- primary: vbipem default -------------------------------------------------------------
     t0 = time.perf_counter()
-    sys0 = oc.vbipem_system(case, "structure")
+    sys0 = hx.vbipem_system(case, "structure")
     vb_build = time.perf_counter() - t0
     times = time_grid(sys0)
     n_steps = times.size - 1
     dt = float(times[1] - times[0])
     t0 = time.perf_counter()
-    gm = oc.ground_motion(case, sys0.structure.x_supports, times, args.seed)
+    gm = hx.ground_motion(case, sys0.structure.x_supports, times, args.seed)
     gm_s = time.perf_counter() - t0
-    if not np.allclose(sys0.structure.fastener_x, oc.fastener_positions(case)):
+    if not np.allclose(sys0.structure.fastener_x, hx.fastener_positions(case)):
         raise SystemExit("fastener layouts differ between vbipem and the OpenSees builder")
-    vb0 = oc.run_vbipem(case, sys0, gm, times)
+    vb0 = hx.run_vbipem(case, sys0, gm, times)
     log.info("vbipem default: build %.2f s, %d steps %.2f s", vb_build, n_steps, vb0["wall_s"])
     os0 = run_ops(case, "structure", gm, n_steps, span, args.ops_system)
     other_systems: dict[str, Any] = {}
@@ -231,10 +235,10 @@ def main(argv: list[str] | None = None) -> int:
 
     agree = [compare("vbipem default (8 el/span, Eq. 40)", vb0, os0, span)]
     case_d = case.with_overrides({"analysis.seismic_damping_term": True})
-    vb_d = oc.run_vbipem(case_d, dataclasses.replace(sys0, case=case_d), gm, times)
+    vb_d = hx.run_vbipem(case_d, dataclasses.replace(sys0, case=case_d), gm, times)
     agree.append(compare("+ damping term (Eq. 39)", vb_d, os0, span))
     case_a = case.with_overrides({"analysis.seismic_formulation": "absolute"})
-    vb_a = oc.run_vbipem(case_a, dataclasses.replace(sys0, case=case_a), gm, times)
+    vb_a = hx.run_vbipem(case_a, dataclasses.replace(sys0, case=case_a), gm, times)
     agree.append(compare("absolute formulation", vb_a, os0, span))
     histories: dict[str, Any] = {
         "t": times,
@@ -256,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
             }
         )
         t0 = time.perf_counter()
-        sys_mm = oc.vbipem_system(case_m, "structure")
+        sys_mm = hx.vbipem_system(case_m, "structure")
         build_m = time.perf_counter() - t0
         if not np.array_equal(time_grid(sys_mm), times):
             raise SystemExit("the matched-mesh case has a different time grid")
@@ -277,8 +281,8 @@ def main(argv: list[str] | None = None) -> int:
             sys_q = truncated(sys_mm, nq)
             case_q = case_m.with_overrides({"analysis.n_modes": nq})
             sys_q = dataclasses.replace(sys_q, case=case_q)
-            vb_q = oc.run_vbipem(case_q, sys_q, gm, times)
-            est = oc.truncation_estimate(sys_q, gm, span)
+            vb_q = hx.run_vbipem(case_q, sys_q, gm, times)
+            est = hx.truncation_estimate(sys_q, gm, span)
             ref = np.abs(os_m["disp"]).max()
             row = compare(f"matched mesh ({ne_m} el/span), {nq} modes", vb_q, os_m, span)
             row["truncation_estimate_rel"] = float(np.abs(est).max() / ref)
@@ -305,9 +309,9 @@ def main(argv: list[str] | None = None) -> int:
         for ne in sorted({int(x) for x in filter(None, args.mesh_study.split(","))}):
             case_e = case_d.with_overrides({"bridge.elements_per_span": ne})
             t0 = time.perf_counter()
-            sys_e = oc.vbipem_system(case_e, "structure")
+            sys_e = hx.vbipem_system(case_e, "structure")
             build_e = time.perf_counter() - t0
-            vb_e = oc.run_vbipem(case_e, sys_e, gm, times)
+            vb_e = hx.run_vbipem(case_e, sys_e, gm, times)
             row = compare(f"vbipem {ne} el/span (vs matched)", vb_e, os_m, span)
             row["vbipem_n_free_dofs"] = sys_e.structure.n_free
             row["vbipem_build_s"] = build_e
@@ -319,9 +323,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_bridge:
         case_b = case.with_overrides({"analysis.seismic_damping_term": True})
         t0 = time.perf_counter()
-        sys_b = oc.vbipem_system(case_b.with_overrides({"analysis.n_modes": 20000}), "bridge")
+        sys_b = hx.vbipem_system(case_b.with_overrides({"analysis.n_modes": 20000}), "bridge")
         build_b = time.perf_counter() - t0
-        vb_b = oc.run_vbipem(case_b, sys_b, gm, times)
+        vb_b = hx.run_vbipem(case_b, sys_b, gm, times)
         os_b = run_ops(case_b, "bridge", gm, n_steps, span, args.ops_system)
         agree.append(compare(f"bridge only, all {sys_b.n_q} modes", vb_b, os_b, span))
         out["bridge_only"] = {

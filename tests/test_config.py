@@ -1,4 +1,4 @@
-"""The case file: preset values, TOML round trip, overrides and input errors (issue 2)."""
+"""The case file: preset values, TOML round trip, overrides and input errors."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def paper():
 
 
 def test_paper_preset_is_si(paper):
-    # Table 3: kN/m -> N/m, MPa -> Pa; pier modulus read as 3.15e4 MPa (conventions.md)
+    # Table 3: kN/m -> N/m, MPa -> Pa; pier modulus read as 3.15e4 MPa (docs/conventions.md)
     assert paper.track.fastener_lateral_stiffness_n_m == pytest.approx(3.0e7)
     assert paper.track.fastener_vertical_damping_ns_m == pytest.approx(7.5e4)
     assert paper.track.rail_elastic_modulus_pa == pytest.approx(2.0e11)
