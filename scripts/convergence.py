@@ -1,5 +1,5 @@
 """Convergence of the paper case's PEM outputs with the frequency grid, the time step, the
-number of modes, the run-in length and the girder mesh (issue: PEM engine). Each study
+number of modes, the run-in length and the girder mesh (docs/validation.md). Each study
 varies one setting around a base and reports the max-over-time SD of a bridge, a car and a
 wheelset output (the element, or the last one in a reduced case) and the worst over all
 elements.

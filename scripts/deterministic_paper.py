@@ -1,5 +1,6 @@
 """One deterministic run of the paper case: one irregularity sample and one ground-motion
-sample together with the train's weight, through the PEM/MCM engine (issue: train model).
+sample together with the train's weight, through the PEM/MCM engine (docs/validation.md,
+"The paper case").
 
     python scripts/deterministic_paper.py [--seed 1] [--out docs/figures/deterministic_paper]
 

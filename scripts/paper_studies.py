@@ -44,7 +44,7 @@ KEY = [
 SAFETY = ["offload", "derailment", "lateral_force"]
 
 
-#: without a run-in (analysis.run_in_s = 0, the default before session 3) the track input
+#: without a run-in (analysis.run_in_s = 0; the default is 1 s, D-24) the track input
 #: starts abruptly at t = 0 on a train at rest: car and wheel SDs carry a start transient
 #: that decays within ~0.1 s; maxima are also given after it
 STEADY_FROM_S = 0.5

@@ -21,7 +21,8 @@ def paper():
 
 
 def test_paper_preset_is_si(paper):
-    # Table 3: kN/m -> N/m, MPa -> Pa; pier modulus read as 3.15e4 MPa (docs/conventions.md)
+    # Table 3: kN/m -> N/m, MPa -> Pa; pier modulus read as 3.15e4 MPa
+    # (docs/conventions.md, "Track and bridge structure")
     assert paper.track.fastener_lateral_stiffness_n_m == pytest.approx(3.0e7)
     assert paper.track.fastener_vertical_damping_ns_m == pytest.approx(7.5e4)
     assert paper.track.rail_elastic_modulus_pa == pytest.approx(2.0e11)

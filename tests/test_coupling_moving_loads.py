@@ -1,6 +1,6 @@
 """The coupled system against moving-load closed forms and an independent ODE solution
-(issue 4): Frýba's moving force, the Biggs / Yang–Yau moving sprung mass, and the observed
-order of the time integrator."""
+(docs/validation.md, "Coupled system"): Frýba's moving force, the Biggs / Yang–Yau moving
+sprung mass, and the observed order of the time integrator."""
 
 from __future__ import annotations
 

@@ -1,8 +1,9 @@
 """The quasi-static decomposition (Eqs. 34–46) against the absolute-displacement formulation
-(conventions.md "Seismic response formulation") on the coupled system with a train on the
-bridge, for a support motion whose displacement, velocity and acceleration are exact
-derivatives of each other. With every structural mode kept both are exact changes of
-variables (coupled-system.md "Support motion"), so they agree to time-discretisation error;
+(docs/conventions.md, "Seismic input and wave passage"; docs/decisions.md D-5) on the coupled
+system with a train on the bridge, for a support motion whose displacement, velocity and
+acceleration are exact derivatives of each other. With every structural mode kept both are
+exact changes of variables (docs/conventions.md, "Coupled equations of motion", support
+motion), so they agree to time-discretisation error;
 with few modes the absolute formulation converges slowly (the static part needs many modes)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""First-passage running safety (issue "Beyond the paper", item 1).
+"""First-passage running safety (docs/decisions.md FP-1 … FP-12).
 
 (a) The formulas of ``vbipem.response.first_passage`` against closed forms (Rice 1944; Lin
 1967; Vanmarcke 1975) and their limits; a stationary Gaussian process synthesised here
@@ -81,7 +81,8 @@ def test_rice_nonstationary_equals_rice_integral(sdot, bdot):
 
 def test_poisson_two_sided_and_mean_shift():
     """Two-sided Poisson rate = ν⁺(L − m) + ν⁺(L + m); for m = 0 the reference's
-    α_P = (1/π)√(λ2/λ0) exp(−b²/2λ0) (more-models.md)."""
+    α_P = (1/π)√(λ2/λ0) exp(−b²/2λ0) (docs/conventions.md, "Running safety by first
+    passage"; docs/decisions.md FP-4)."""
     lam0, lam1, lam2, L = 4.0, 9.0, 50.0, 5.0
     a0 = float(crossing_rate(lam0, lam1, lam2, L, L, "poisson"))
     assert a0 == pytest.approx(math.sqrt(lam2 / lam0) / math.pi * math.exp(-(L**2) / (2 * lam0)))
@@ -283,8 +284,8 @@ def test_mean_column_equals_deterministic_self_weight(fp_runs):
     assert 10.0 < dyn.max() < 0.01 * float(pem["static_wheel_load"].max())
 
 
-#: measured conservatism of the first-passage estimate (8000 samples, docs/_pending/
-#: first_passage_results.md): PEM/MCM ≤ 1.16 for the lateral checks (ν0 T ≈ 10), ≤ 1.45 for
+#: measured conservatism of the first-passage estimate (8000 samples, docs/results.md,
+#: "First-passage running safety"): PEM/MCM ≤ 1.16 for the lateral checks (ν0 T ≈ 10), ≤ 1.45 for
 #: the offload of the slow (≈ 1 Hz, ν0 T ≈ 1) seismic wheel loads
 CONSERVATISM = {"lateral_force": 0.25, "derailment": 0.25, "offload": 0.6, "wheel": 0.6}
 
@@ -357,8 +358,9 @@ def test_pem_first_passage_against_mcm(fp_runs):
 def test_stationary_rate_misses_slow_wheel_loads(fp_runs):
     """What the non-stationary Rice rate buys: the seismic wheel loads oscillate at ≈ 1 Hz
     while their variance grows and the self-weight mean moves, over a 1.2 s crossing; the
-    stationary formulas (more-models.md) then underestimate the per-wheel offload
-    probability, the non-stationary ones do not; for the ≈ 8 Hz lateral force both agree."""
+    stationary formulas (docs/conventions.md, "Running safety by first passage") then
+    underestimate the per-wheel offload probability, the non-stationary ones do not; for the
+    ≈ 8 Hz lateral force both agree (docs/decisions.md FP-2)."""
     case, _, pem, mcm = fp_runs
     fails = _mcm_fails(case, pem, mcm)
     ns = _pem_probabilities(case, pem)
@@ -478,7 +480,7 @@ def test_exceedance_figure(small_case, tmp_path):
 @pytest.mark.slow
 def test_pem_first_passage_against_mcm_track(small_case):
     """Track irregularities (FRA grade 6 at 210 km/h; wheel forces at ≈ 25–30 Hz), 1000
-    samples: the running-safety limits of more-models.md for derailment (0.8) and lateral
+    samples: the running-safety limits of docs/conventions.md for derailment (0.8) and lateral
     force (10 + P0/3 kN), and an offload limit of 0.45 (0.6 gives P_f < 1 % here); same
     criterion as the seismic test."""
     case = small_case.with_overrides(

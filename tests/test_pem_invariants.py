@@ -1,4 +1,4 @@
-"""Invariants of PEM on the reduced coupled case (issue 5): linearity in √S0, additivity of
+"""Invariants of PEM on the reduced coupled case: linearity in √S0, additivity of
 independent sources (Eq. 53), V_app = ∞ as the limit of a huge finite V_app, intensity 0,
 and the √k scaling of the track part."""
 
@@ -88,7 +88,7 @@ def test_track_sd_scales_with_sqrt_roughness(small_case, sys_small):
 
 
 def test_result_schema(small_case, sys_small):
-    """INTERFACE.md: dims, units, statistic, global attributes."""
+    """docs/result-files.md: dims, units, statistic, global attributes."""
     ds = _run(small_case, sys_small)
     for v in VARS:
         assert ds[v].attrs["statistic"] == "standard deviation"

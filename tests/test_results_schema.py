@@ -23,7 +23,7 @@ EXPECTED = {
     "1": ("1", "rad s-1", "rad2 s-2"),
 }
 
-#: INTERFACE.md "Result files"
+#: docs/result-files.md, "Layout"
 SD_UNITS = {
     "bridge_lateral_acceleration": "m s-2",
     "bridge_vertical_acceleration": "m s-2",

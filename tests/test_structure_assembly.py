@@ -60,7 +60,8 @@ def test_matrices_symmetric_and_positive_definite(three_span) -> None:  # type: 
 
 
 def test_dof_bookkeeping(three_span) -> None:  # type: ignore[no-untyped-def]
-    """Counts of free DOFs per part and the bearing eliminations of conventions.md."""
+    """Counts of free DOFs per part and the bearing eliminations of docs/conventions.md,
+    "Track and bridge structure"."""
     st = three_span
     case = _case(3)
     ne = case.bridge.elements_per_span
@@ -126,9 +127,10 @@ def test_rigid_body_motion_of_bridge_part() -> None:
 
 def test_rail_seats_are_rigidly_linked_to_the_girder() -> None:
     """Fasteners act on u_rail − u_seat with u_seat = u_g(x) + θ(x) × r, r = (0, y_r, h_r):
-    seat_y = v_g − h_r θx, seat_z = w_g + y_r θx (conventions.md). The spring energy
-    ½k(u_r − Σ a_j u_j)² gives K[rail, j] = −k a_j: check the coupling of one girder node's
-    θx (linear hat function N) and w (Hermite N₁, N₃) to every rail seat, exactly."""
+    seat_y = v_g − h_r θx, seat_z = w_g + y_r θx (docs/conventions.md, "Track and bridge
+    structure"). The spring energy ½k(u_r − Σ a_j u_j)² gives K[rail, j] = −k a_j: check the
+    coupling of one girder node's θx (linear hat function N) and w (Hermite N₁, N₃) to every
+    rail seat, exactly."""
     case = _case(1, approach=6.0)
     st = build_structure(case, "structure")
     tr = case.track

@@ -1,7 +1,7 @@
 """Tests of vbipem.vehicle.car: the 27-DOF car (paper §2.3, Eq. 24, Table 2).
 
 Hand models below use the project's axes (x forward, y left, z up, rotations right-handed) and
-the spring layout of conventions.md "Vehicle": per car body 4 secondary springs (2 per bogie,
+the spring layout of docs/conventions.md, "Vehicle": per car body 4 secondary springs (2 per bogie,
 at the bogie centre x = ±s, lateral ±b, h1 below the body CG and h2 above the bogie CG), per
 bogie 4 primary springs (2 per wheelset, at the wheelset x = ±d from the bogie centre,
 lateral ±a, at wheelset-centre height, h3 below the bogie CG).
@@ -141,8 +141,8 @@ def test_static_loads_independent_of_stiffness(params):
 
 
 def test_wheel_loads_follow_roll_moment():
-    """conventions.md "Wheel–rail coupling": P_L,R = F_z/2 ± M_x/G (left wheel at y = +G/2,
-    so a positive roll moment loads it)."""
+    """docs/conventions.md, "Wheel loads and the offload factor": P_L,R = F_z/2 ± M_x/G
+    (left wheel at y = +G/2, so a positive roll moment loads it)."""
     car = build_car(VEHICLES["motor"])
     loads = car.wheel_loads(GAUGE)
     np.testing.assert_allclose(loads.P_L + loads.P_R, car.F_z)

@@ -51,8 +51,9 @@ def test_sizes_and_block_structure(case):
 
 
 def test_wheelset_positions_in_order(case):
-    """x_w0 = front_position + wheelset offsets (conventions.md "Time window"): car c's
-    wheelsets at −c·spacing + (s+d, s−d, −s+d, −s−d) − (s+d) behind the front wheelset."""
+    """x_w0 = front_position + wheelset offsets (docs/conventions.md, "Time origin and
+    analysis window"): car c's wheelsets at −c·spacing + (s+d, s−d, −s+d, −s−d) − (s+d)
+    behind the front wheelset."""
     train = build_train(case)
     assert train.x_w0.shape == (24,)
     assert np.all(np.diff(train.x_w0) < 0)

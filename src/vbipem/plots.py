@@ -69,8 +69,8 @@ CASE_FIELDS = ("method", "speed", "intensity", "v_app", "sources")
 
 
 def case_fields(ds: xr.Dataset) -> dict[str, str]:
-    """The case of a result in words, from its global attributes (INTERFACE.md "Result
-    files"): ``method`` ("PEM", "MCM (1000 samples)"), ``speed`` ("210 km/h"), ``intensity``
+    """The case of a result in words, from its global attributes (docs/result-files.md,
+    "Layout"): ``method`` ("PEM", "MCM (1000 samples)"), ``speed`` ("210 km/h"), ``intensity``
     ("intensity VI"), ``v_app`` ("V_app = 1000 m/s" or "V_app = ∞") and ``sources``
     ("sources seismic + track"); an attribute the dataset lacks gives no field."""
     a = ds.attrs

@@ -48,8 +48,8 @@ def combine_sources(
     Returns
     -------
     xarray.Dataset
-        The SD variables of INTERFACE.md (``offload_factor`` included) and ``<name>_variance``
-        with one ``source`` entry per combined (dataset, source).
+        The SD variables of docs/result-files.md (``offload_factor`` included) and
+        ``<name>_variance`` with one ``source`` entry per combined (dataset, source).
     """
     if not parts:
         raise ValueError("combine_sources needs at least one part")
