@@ -191,7 +191,7 @@ def test_too_much_memory_names_what_to_reduce(paper):
 
 
 def test_size_estimates_follow_the_engine_and_the_structure(paper):
-    from vbipem.solvers.engine import analysis_end
+    from vbipem.kinematics import analysis_end
     from vbipem.structure.assembly import build_structure
 
     cases = [

@@ -15,6 +15,7 @@ from vbipem.config.plausibility import plausibility_warnings
 from vbipem.config.size import _check_size
 from vbipem.config.system import BridgeParams, TrackParams, TrainParams, VehicleParams
 from vbipem.errors import CaseError
+from vbipem.kinematics import front_position_at_end
 
 
 class Case(_Model):
@@ -116,10 +117,7 @@ class Case(_Model):
         v = self.train.speed_m_s
         # the run-in starts the train v·T earlier, further back on the left approach
         left = max(train_len - x_front0, 0.0) + v * self.analysis.run_in_s + 1.0
-        if self.analysis.t_end_s is not None:
-            x_front_end = x_front0 + v * self.analysis.t_end_s
-        else:  # the analysis ends when the last wheelset leaves the bridge (+ margin)
-            x_front_end = self.bridge.length_m + train_len + v * self.analysis.end_margin_s
+        x_front_end = front_position_at_end(self)
         one_car = max(self.vehicles[c].length_over_wheelsets_m for c in self.train.cars)
         right = max(x_front_end - self.bridge.length_m, one_car) + 1.0
         return left, right

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from vbipem.config.limits import MAX_MEMORY_BYTES, MAX_STRUCTURE_DOFS, MAX_TIME_STEPS
 from vbipem.config.plausibility import _active_sources
 from vbipem.errors import CaseError
+from vbipem.kinematics import analysis_end
 
 if TYPE_CHECKING:  # the case's validator calls _check_size: no import at run time
     from vbipem.config.case import Case
@@ -62,20 +63,7 @@ def analysis_window_s(case: Case) -> float:
     with no train, the time the modulation of the last support falls below 1 % (+ margin).
     ``inf`` where the window is unbounded (a vanishing speed or decay rate).
     """
-    a = case.analysis
-    if a.t_end_s is not None:
-        return float(a.t_end_s)
-    offs = case.wheelset_offsets_m()
-    length = case.bridge.length_m
-    if offs:
-        v = case.train.speed_m_s
-        if v <= 0.0:
-            return math.inf
-        x_last = case.train.front_position_m + min(offs)
-        return (length - x_last) / v + a.end_margin_s
-    s = case.seismic
-    lag_last = 0.0 if math.isinf(s.v_app_m_s) else length / s.v_app_m_s
-    return s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + a.end_margin_s
+    return analysis_end(case)
 
 
 def analysis_size(case: Case) -> AnalysisSize:
