@@ -56,6 +56,9 @@ def test_max_profiles_axes(results):
     assert axes[4].get_xlabel() == "wheelset number" and "(N)" in axes[4].get_ylabel()
     assert [t.get_text() for t in axes[0].get_legend().get_texts()] == ["VI", "VII"]
     assert len(axes[0].get_lines()) == 2
+    for ax in axes:  # element numbers are whole: no tick at span 1.5
+        ticks = [t for t in ax.get_xticks() if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+        assert all(float(t).is_integer() for t in ticks), ticks
 
 
 def test_many_curves_share_one_legend_in_order(results):

@@ -210,6 +210,19 @@ def sd_curves(
     return fig
 
 
+def _element_ticks(ax: Axes, datasets: Sequence[xr.Dataset], variable: str) -> None:
+    """Whole-number ticks for span, car and wheelset numbers (each one when there are few)."""
+    numbers: set[int] = set()
+    for ds in datasets:
+        if variable in ds and ds[variable].size:
+            dim = next(d for d in ds[variable].dims if d != "time")
+            numbers.update(int(n) for n in ds[dim].values)
+    if 0 < len(numbers) <= 12:
+        ax.set_xticks(sorted(numbers))
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
 def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str] | None = None) -> Figure:
     """The paper's Fig. 4–6 layout: max over time of the SD of (a) lateral and (b) vertical
     span-midpoint acceleration, (c, d) car-body accelerations, (e) lateral wheel–rail force,
@@ -236,6 +249,7 @@ def max_profiles(datasets: Sequence[xr.Dataset], labels: Sequence[str] | None = 
             ax.set_xlabel(DIM_LABEL[str(dim)])
         ax.set_ylabel("max " + _ylabel(v))
         ax.set_title(f"({letter}) {v.replace('_', ' ')}")
+        _element_ticks(ax, datasets, v)
         ax.grid(alpha=0.3)
     _legend(fig, axes[0, 0], len(labels))
     _suptitle(fig, datasets)
