@@ -90,7 +90,7 @@ def test_wave_passage_pseudo_vector_closed_form(v_app: float) -> None:
 
 
 def test_uniform_limit() -> None:
-    """V_app = ∞ (uniform excitation) equals a very large V_app (conventions.md).
+    """V_app = ∞ (uniform excitation) equals a very large V_app (Eq. 9).
 
     |e^{−iωτ} − 1| <= ωτ = ω d / V: with ω <= 100π rad/s and d <= 240 m this is 7.5e-8 for
     V = 1e12 m/s and 7.5e-11 for V = 1e15 m/s (the 1e-9 level).

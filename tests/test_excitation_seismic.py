@@ -1,7 +1,7 @@
 """Tests of vbipem.excitation.seismic: Clough–Penzien spectrum, Eq. 2, modulation, lags.
 
-Sources: paper-method.md §2 (Eqs. 1–3, 9, Table 1) and conventions.md "Spectra",
-"Wave passage".
+Sources: the paper §2 (Eqs. 1–3, 9, Table 1); the two-sided Clough–Penzien PSD
+(decisions.md D-2); x along the travel and wave direction (D-1).
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ from vbipem.excitation import (
 def test_s0_from_eq2_reproduces_table1(intensity: str) -> None:
     """Eq. 2 with g = 9.80665 gives Table 1's S0 (printed to 5 significant digits).
 
-    conventions.md: Eq. 2 reproduces the table within 0.03 %; a test should hold both to
-    0.05 %, hence rtol = 5e-4.
+    Eq. 2 reproduces the table within 0.03 %; a test should hold both to 0.05 %, hence
+    rtol = 5e-4.
     """
     cp = CloughPenzien.from_intensity(intensity)
     assert cp.s0 == pytest.approx(TABLE1_S0_M2_S3[intensity], rel=5e-4)
@@ -86,7 +86,7 @@ def test_psd_even_positive_high_pass() -> None:
 
 
 def test_variance_is_two_sided_band_integral() -> None:
-    """variance(band) = ∫_{−ω_u}^{−ω_l} S + ∫_{ω_l}^{ω_u} S (conventions.md: two-sided)."""
+    """variance(band) = ∫_{−ω_u}^{−ω_l} S + ∫_{ω_l}^{ω_u} S (two-sided, D-2)."""
     cp = CloughPenzien.from_intensity("VI")
     lo, hi = SEISMIC_BAND_PAPER
     w = np.linspace(lo, hi, 200_001)
@@ -129,7 +129,7 @@ def test_modulation_values_and_continuity() -> None:
 
 
 def test_support_lags() -> None:
-    """τ_j = (x_j − x_1)/V_app (Eq. 9, conventions.md); V_app = inf gives zeros."""
+    """τ_j = (x_j − x_1)/V_app (Eq. 9, D-1); V_app = inf gives zeros."""
     x = np.array([10.0, 34.0, 58.0])
     np.testing.assert_allclose(support_lags(x, 120.0), [0.0, 0.2, 0.4], rtol=1e-15)
     np.testing.assert_array_equal(support_lags(x, math.inf), np.zeros(3))

@@ -1,7 +1,8 @@
 """Tests of vbipem.excitation.track: FRA spectra (Eqs. 20–22) and Eq. 19 conversion.
 
-Sources: paper-method.md §3 (Eqs. 17–23, paper case) and conventions.md "Spectra" (FRA
-table, one-sided, labels, time-domain conversion, wavelength band 1.11–120 m).
+Sources: the paper §3 (Eqs. 17–23, paper case: wavelength band 1.11–120 m) with the FRA
+table, the standard labels (the paper's Eqs. 20–21 swap A_v and A_a), the one-sided spatial
+PSD and its time-domain conversion (decisions.md D-2).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def test_registry_and_components() -> None:
 
 
 def test_band_from_wavelengths() -> None:
-    """Ω = 2π/λ: the paper band 1.11–120 m is [2π/120, 2π/1.11] rad/m (conventions.md)."""
+    """Ω = 2π/λ: the paper band 1.11–120 m is [2π/120, 2π/1.11] rad/m (paper §3)."""
     lo, hi = band_from_wavelengths(1.11, 120.0)
     assert lo == pytest.approx(2 * math.pi / 120.0, rel=1e-15)
     assert hi == pytest.approx(2 * math.pi / 1.11, rel=1e-15)
@@ -45,7 +46,7 @@ def test_band_from_wavelengths() -> None:
 
 @pytest.mark.parametrize("grade", sorted(FRA_GRADES))
 def test_fra_formulas(grade: int) -> None:
-    """Standard FRA statement (conventions.md): S_v with A_v, S_a with A_a, S_c with A_v and
+    """Standard FRA statement: S_v with A_v, S_a with A_a, S_c with A_v and
     Ω_s; A in cm² rad/m ×1e-4; no V_t in the spatial PSD (that is Eq. 19)."""
     a_v, a_a, om_s, om_c = FRA_GRADES[grade]
     sp = FRASpectrum(grade=grade)

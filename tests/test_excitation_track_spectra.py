@@ -1,9 +1,11 @@
 """Tests of the track spectra beyond the paper: German low/high disturbance and the Chinese
-ballastless-track spectrum TB/T 3352-2014 (issue "Beyond the paper", item 4).
+ballastless-track spectrum TB/T 3352-2014.
 
-Sources: shared/reference/more-models.md "German track spectra" and "Chinese ballastless-track
-spectrum" (tables, formulas, reference RMS values); conventions.md "Spectra" (one-sided spatial
-PSD in m²/(rad/m), cross-level is the elevation difference between the rails).
+Sources: the German spectra's constants and formulas and the Chinese standard's power laws as
+decisions.md TS-1 to TS-5 state them (one-sided spatial PSD in m²/(rad/m), D-2; cross-level is
+the elevation difference between the rails, TS-3); reference RMS values: the German spectra's
+usual magnitude check and the Chinese values of a public implementation's own test,
+reproduced here independently (docs/results.md).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import pytest
 from vbipem.config import load_case
 from vbipem.coupling.system import build_system
 from vbipem.errors import CaseError
-from vbipem.excitation.samples import track_samples
+from vbipem.excitation.samples import track_profiles
 from vbipem.excitation.track import (
     CHINA_BALLASTLESS_SEGMENTS,
     GERMAN_LEVELS,
@@ -74,7 +76,7 @@ def test_registry_and_engine_construction() -> None:
 
 @pytest.mark.parametrize("level", ["low", "high"])
 def test_german_formulas(level: str) -> None:
-    """more-models.md formulas restated with the literal constants; cross-level is the angle
+    """The German formulas restated with the literal constants; cross-level is the angle
     PSD (A_v/b²)(…) times (2b)², b = 0.75 m, i.e. exactly 2.25 × the angle PSD."""
     cls = GermanLowSpectrum if level == "low" else GermanHighSpectrum
     sp = cls()
@@ -95,7 +97,7 @@ def test_german_formulas(level: str) -> None:
 
 @pytest.mark.parametrize(("cls", "ref_mm"), [(GermanLowSpectrum, 2.1), (GermanHighSpectrum, 3.4)])
 def test_german_vertical_rms(cls: type[GermanSpectrum], ref_mm: float) -> None:
-    """more-models.md: vertical RMS over 1–80 m ≈ 2.1 mm (low), 3.4 mm (high), one-sided.
+    """Magnitude check: vertical RMS over 1–80 m ≈ 2.1 mm (low), 3.4 mm (high), one-sided.
     The reference is printed to two significant figures, so it holds to ±0.05 mm (half a
     unit of its last digit); we get 2.074 and 3.394 mm. A two-sided reading would give
     RMS × √2 (2.93, 4.80 mm) and an A in cm² a factor 100 off: both fail."""
@@ -110,7 +112,7 @@ def test_german_vertical_rms(cls: type[GermanSpectrum], ref_mm: float) -> None:
     [("vertical", 1.2203), ("alignment", 0.6678), ("cross_level", 0.5235), ("gauge", 0.3437)],
 )
 def test_china_rms_reference(component: str, ref_mm: float) -> None:
-    """more-models.md reference RMS over 2–200 m (mm). Required: within 0.5 %. The reference
+    """Reference RMS over 2–200 m (mm). Required: within 0.5 %. The reference
     prints four decimals, so we hold it to ±5e-5 mm (≤ 0.015 %), which implies 0.5 %. This
     fails for a missing 2π (Hz-type vs rad/m: RMS × √(2π)) or a missing 1e-6 (mm² → m²)."""
     rms = _rms_mm(ChineseBallastlessSpectrum(), component, CHINA_BAND)
@@ -160,19 +162,6 @@ def test_china_unit_conversion_pointwise() -> None:
 # -- samples --------------------------------------------------------------------------------
 
 
-def _quadrature_sd(
-    sp: TrackSpectrum, comp: str, band: tuple[float, float], n_terms: int, order: int
-) -> float:
-    """Relative SD of Σ_j Ω_j^order S(Ω_j) ΔΩ over the random frequencies Ω_j = Ω_l +
-    (j + U_j)ΔΩ of one call (U_j uniform): √(Σ_j ΔΩ² Var_U[Ω^order S]) / ∫ Ω^order S,
-    Var_U from 64 midpoints per bin. (The mean over U is the integral exactly.)"""
-    lo, hi = band
-    d = (hi - lo) / n_terms
-    om = lo + (np.arange(n_terms)[:, None] + (np.arange(64)[None, :] + 0.5) / 64) * d
-    vals = om**order * sp.psd(comp, om)
-    return math.sqrt(float(np.sum(vals.var(axis=1)))) * d / sp.spectral_moment(comp, band, order)
-
-
 @pytest.mark.parametrize(
     ("name", "comp"),
     [
@@ -182,27 +171,38 @@ def _quadrature_sd(
     ],
 )
 def test_sample_variance_equals_spectrum_integral(name: str, comp: str) -> None:
-    """Eq. 62 samples (samples.track_samples, one-sided amplitude √(2SΔΩ)) at one point:
-    E[r²] = ∫ S dΩ and E[r_x²] = ∫ Ω² S dΩ over the spectrum's band.
+    """Eq. 62 samples as MCM draws them (samples.track_profiles, one-sided amplitude
+    √(2SΔΩ), one generator per sample): E[r²] = ∫ S dΩ and E[r_x²] = ∫ Ω² S dΩ over the
+    spectrum's band, pooled over 3000 samples at 10 points 137 m apart.
 
-    Tolerance from the sample count: C calls of n samples; given a call's frequencies the
-    sample mean of r² has relative variance ≤ 2/(C n) (Gaussian bound; a random-phase sum
-    has lighter tails), and the call's frequency draw adds σ_q²/C (σ_q from
-    :func:`_quadrature_sd`). Assert within 4 SD."""
+    Tolerance: for a Gaussian process the pooled mean of r² has the variance
+    2 Σ_ab R(x_a − x_b)² / (N n²), R(d) = ∫ S cos(Ωd) dΩ the autocovariance (a random-phase
+    sum has lighter tails, so this is conservative); assert within 4 SE plus the midpoint-rule
+    error of the bin-centred frequencies at the production harmonic count (2000 harmonics:
+    below 8e-4 here, at the steep low-wavenumber end of the Chinese vertical spectrum)."""
     sp = make_track_spectrum(name)
     assert sp.standard_wavelengths_m is not None
     band = band_from_wavelengths(*sp.standard_wavelengths_m)
-    rng = np.random.default_rng(20240611)
-    n_calls, n_per_call, n_terms = 300, 100, 500
-    r2 = np.empty((n_calls, n_per_call))
-    rx2 = np.empty((n_calls, n_per_call))
-    for c in range(n_calls):
-        s = track_samples(sp, comp, np.zeros(1), n_per_call, rng, band, n_terms=n_terms)
-        r2[c], rx2[c] = s.r[:, 0] ** 2, s.r_x[:, 0] ** 2
-    for est, order in ((r2, 0), (rx2, 2)):
+    n = 3000
+    every = 137 * np.arange(10)
+    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(20240611).spawn(n)]
+    r, rx = (
+        np.concatenate(z, axis=1)
+        for z in zip(
+            *(
+                track_profiles(sp, comp, 0.0, 1.0, every[-1] + 1, band, rngs[i : i + 500])[:2]
+                for i in range(0, n, 500)
+            ),
+            strict=True,
+        )
+    )
+    w = np.geomspace(*band, 200_001)
+    lag, count = np.unique(np.abs(np.subtract.outer(every, every)), return_counts=True)
+    for est, order in ((r[every] ** 2, 0), (rx[every] ** 2, 2)):
         exact = sp.spectral_moment(comp, band, order)
-        sq = _quadrature_sd(sp, comp, band, n_terms, order)
-        tol = 4.0 * math.sqrt(2.0 / est.size + sq**2 / n_calls)
+        cov = np.trapezoid(w**order * sp.psd(comp, w) * np.cos(np.multiply.outer(lag, w)), w)
+        se = math.sqrt(2.0 * float(np.sum(count * cov**2)) / (n * every.size**2)) / exact
+        tol = 4.0 * se + 1e-3
         assert tol < 0.05  # the test can see a sidedness or unit error
         assert float(np.mean(est)) == pytest.approx(exact, rel=tol), (order, tol)
 

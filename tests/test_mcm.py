@@ -1,4 +1,4 @@
-"""Monte Carlo (issue 6): PEM and MCM agree within the sampling error on the reduced coupled
+"""Monte Carlo: PEM and MCM agree within the sampling error on the reduced coupled
 case for every output group and each source; reproducibility; the statistics of the samples
 exactly as the MCM driver generates them."""
 
@@ -9,6 +9,7 @@ import pytest
 from scipy.integrate import quad
 
 from vbipem.coupling.system import build_system
+from vbipem.excitation.samples import track_profiles
 from vbipem.excitation.track import band_from_wavelengths
 from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
 from vbipem.solvers.mcm import (
@@ -18,7 +19,6 @@ from vbipem.solvers.mcm import (
     run_mcm,
     run_mcm_nested,
     seismic_histories,
-    track_profiles,
 )
 from vbipem.solvers.pem import run_pem
 
@@ -114,7 +114,7 @@ def test_blocks_dealt_to_workers_partition_and_balance():
 
 def test_seismic_samples_as_driven(mcm_case, mcm_system):
     """Variance of the generated support accelerations in the strong phase (g = 1) equals the
-    two-sided integral ∫ S dω over ±band (Eq. 1, conventions.md), and the cross-correlation of
+    two-sided integral ∫ S dω over ±band (Eq. 1, two-sided: D-2), and the cross-correlation of
     supports 1 and N_b peaks at their wave-passage lag d/V_app (Eq. 9)."""
     v_app = 120.0
     case = mcm_case.with_overrides({"seismic.v_app_m_s": v_app, "analysis.dt_s": 0.005})
@@ -142,7 +142,7 @@ def test_seismic_samples_as_driven(mcm_case, mcm_system):
 
 @pytest.mark.parametrize("component", ["alignment", "vertical", "cross_level"])
 def test_track_profiles_as_driven(mcm_case, component):
-    """One-sided FRA spectrum (conventions.md): Var r = ∫ S dΩ, Var r_x = ∫ Ω² S dΩ,
+    """One-sided FRA spectrum (D-2): Var r = ∫ S dΩ, Var r_x = ∫ Ω² S dΩ,
     Var r_xx = ∫ Ω⁴ S dΩ over the wavelength band."""
     spec = track_spectrum(mcm_case)
     band = band_from_wavelengths(*mcm_case.track.irregularity.wavelength_m)

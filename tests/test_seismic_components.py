@@ -1,4 +1,4 @@
-"""Seismic components (issue "Beyond the paper", item 3): vertical ground motion and lateral +
+"""Seismic components: vertical ground motion and lateral +
 vertical together, independent or correlated (``seismic.direction``, ``vertical_ratio``,
 ``component_correlation``). Reduced case, seismic source only, a few seconds per test."""
 

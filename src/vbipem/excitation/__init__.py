@@ -1,13 +1,16 @@
 """vbipem.excitation: the random inputs of the train–track–bridge system.
 
 * :mod:`~vbipem.excitation.seismic` — Clough–Penzien spectrum (Eqs. 1–2, two-sided),
-  modulation (Eq. 3), wave-passage lags (Eq. 9).
+  modulation (Eq. 3), wave-passage lags (Eq. 9) and the pseudo ground motion of PEM
+  (Eqs. 42–44).
+* :mod:`~vbipem.excitation.spectral_matrix` — PSD matrix of the supports (Eq. 10) and its
+  pseudo-excitation vectors P(ω) with S = P* Pᵀ (Eq. 15) for any coherency model.
 * :mod:`~vbipem.excitation.coherency` — coherency models (wave passage, Luco–Wong,
-  Harichandran–Vanmarcke, Der Kiureghian) and pseudo-excitation vectors
-  P(ω) with S = P* Pᵀ (Eqs. 7–16).
+  Harichandran–Vanmarcke, Der Kiureghian; Eqs. 7–16) and their registry.
 * :mod:`~vbipem.excitation.track` — one-sided spatial track spectra (FRA, Eqs. 17–23;
   German low/high, Chinese TB/T 3352-2014).
-* :mod:`~vbipem.excitation.samples` — Monte-Carlo samples by trigonometric series (Eq. 62).
+* :mod:`~vbipem.excitation.samples` — Monte-Carlo samples by the trigonometric series
+  (Eq. 62), evaluated by FFT.
 """
 
 from vbipem.excitation.coherency import (
@@ -16,20 +19,16 @@ from vbipem.excitation.coherency import (
     DerKiureghian1996,
     HarichandranVanmarcke1986,
     LucoWong1986,
-    PseudoGroundMotion,
     WavePassage,
     make_coherency_model,
     psd_matrix,
-    pseudo_ground_motion,
 )
 from vbipem.excitation.samples import (
     DEFAULT_N_TERMS,
-    SeismicSamples,
-    TrackSamples,
-    seismic_support_samples,
-    stationary_samples,
-    track_samples,
-    track_samples_all,
+    fft_series,
+    series_grid,
+    support_histories,
+    track_profiles,
 )
 from vbipem.excitation.seismic import (
     INTENSITY_PGA_G,
@@ -38,6 +37,7 @@ from vbipem.excitation.seismic import (
     TABLE1_S0_M2_S3,
     CloughPenzien,
     modulation,
+    pseudo_ground_motion,
     support_lags,
 )
 from vbipem.excitation.track import (
@@ -75,21 +75,18 @@ __all__ = [
     "GermanLowSpectrum",
     "HarichandranVanmarcke1986",
     "LucoWong1986",
-    "PseudoGroundMotion",
-    "SeismicSamples",
-    "TrackSamples",
     "TrackSpectrum",
     "WavePassage",
     "band_from_wavelengths",
+    "fft_series",
     "make_coherency_model",
     "make_track_spectrum",
     "modulation",
     "psd_matrix",
     "pseudo_ground_motion",
-    "seismic_support_samples",
-    "stationary_samples",
+    "series_grid",
+    "support_histories",
     "support_lags",
     "time_psd",
-    "track_samples",
-    "track_samples_all",
+    "track_profiles",
 ]

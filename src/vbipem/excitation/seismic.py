@@ -1,16 +1,21 @@
-r"""Seismic ground motion: Clough–Penzien spectrum, modulation and wave-passage lags.
+r"""Seismic ground motion: Clough–Penzien spectrum, modulation, wave-passage lags, and the
+pseudo ground motion of PEM.
 
-Paper §2.1, Eqs. 1–9. The ground acceleration at support :math:`j` is the uniformly
-modulated evolutionary process (Eq. 4)
+Paper §2.1, Eqs. 1–9, and §3, Eqs. 42–44. The ground acceleration at support :math:`j` is
+the uniformly modulated evolutionary process (Eq. 4)
 
 .. math:: \ddot u_{sj}(t) = g(t-\tau_{bj})\,\ddot u_e(t-\tau_{bj}),
 
 with :math:`\ddot u_e` stationary with the Clough–Penzien auto-PSD (Eq. 1), :math:`g` the
 Jennings modulation (Eq. 3) and :math:`\tau_{bj}` the wave-passage lag (Eq. 9).
 
-Sidedness: the Clough–Penzien PSD here is **two-sided** (conventions.md "Spectra"): the
+Sidedness: the Clough–Penzien PSD here is **two-sided** (decisions.md D-2): the
 variance of the stationary process is :math:`\int_{-\infty}^{\infty} S(\omega)\,d\omega`, and
 Eq. 2 is the variance identity of its Kanai–Tajimi part over :math:`(-\infty, \infty)`.
+
+:func:`pseudo_ground_motion` is the one implementation of Eqs. 42–44 (the pseudo ground
+acceleration, velocity and displacement of every support); the PEM seismic block
+(:class:`vbipem.solvers.excitation_blocks.SeismicPseudoBlock`) evaluates it every step.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ __all__ = [
     "TABLE1_S0_M2_S3",
     "CloughPenzien",
     "modulation",
+    "pseudo_ground_motion",
     "support_lags",
 ]
 
@@ -59,7 +65,7 @@ TABLE1_S0_M2_S3: Final[dict[str, float]] = {
 """Spectral scale factor S0 printed in Table 1 (cm² s⁻³), converted to m² s⁻³ (×1e-4)."""
 
 SEISMIC_BAND_PAPER: Final[tuple[float, float]] = (0.2 * math.pi, 100.0 * math.pi)
-"""Frequency band of the paper case, rad/s (paper §4; conventions.md "Spectra")."""
+"""Frequency band of the paper case, rad/s (paper §4)."""
 
 
 @dataclass(frozen=True)
@@ -168,7 +174,7 @@ class CloughPenzien:
         -------
         CloughPenzien
             The spectrum; S0 agrees with Table 1's printed values within 0.03 %
-            (conventions.md "Spectra"; see :data:`TABLE1_S0_M2_S3`).
+            (see :data:`TABLE1_S0_M2_S3`).
 
         Raises
         ------
@@ -341,7 +347,8 @@ def modulation(
 
 
 def support_lags(x_supports: ArrayLike, v_app: float) -> NDArray[np.float64]:
-    """Wave-passage time lags of the supports (Eq. 9; conventions.md "Wave passage").
+    """Wave-passage time lags of the supports (Eq. 9; x along the travel and wave direction,
+    decisions.md D-1).
 
     τ_j = (x_j − x_1) / V_app, support 1 being the first entry (the left end, where the
     wave arrives first).
@@ -368,3 +375,65 @@ def support_lags(x_supports: ArrayLike, v_app: float) -> NDArray[np.float64]:
     if math.isinf(v):
         return np.zeros_like(x)
     return (x - x[0]) / v
+
+
+def pseudo_ground_motion(
+    p: NDArray[np.complex128],
+    omega: NDArray[np.float64],
+    t: float,
+    lags: NDArray[np.float64],
+    start: float = 0.0,
+    tb: float = 0.5,
+    tc: float = 5.5,
+    c: float = 0.45,
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
+    r"""Pseudo ground displacement, velocity and acceleration of the supports at t (Eqs. 42–44).
+
+    Row j is a ground input (a support, or a support and seismic component), column l one
+    pseudo-excitation (a frequency ω_l with a pseudo vector, quadrature weight folded in):
+
+    .. math:: \tilde{\ddot u}_{jl}(t) = g(t - t_0 - \tau_j)\,P_{jl}\,e^{\mathrm i\omega_l t},
+              \qquad \tilde{\dot u} = \tilde{\ddot u}/(\mathrm i\omega_l),
+              \qquad \tilde u = -\tilde{\ddot u}/\omega_l^2
+
+    (Eq. 42 with G = diag g(t − t_0 − τ_j), Eq. 5; Eqs. 43–44 for a slowly varying g,
+    decisions.md D-5). With P from :meth:`CoherencyModel.pseudo_vectors` (S = P* Pᵀ, D-4) and
+    the one-sided weight 2 S Δω folded in (D-2), the variance of any linear response is
+    Σ_l |ỹ_l|² (Eqs. 47, 54).
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+        P with the quadrature weight folded in (√(2 S Δω) scale), complex, shape (n_g, m),
+        m/s².
+    omega : numpy.ndarray
+        ω_l of every column, rad/s, > 0, shape (m,).
+    t : float
+        Time, s.
+    lags : numpy.ndarray
+        Arrival delay τ_j of every row, s, shape (n_g,).
+    start : float
+        Arrival time t_0 of the wave at support 1, s.
+    tb, tc, c : float
+        Modulation parameters of Eq. 3 (s, s, 1/s).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (ũ, u̇̃, ü̃) in m, m/s and m/s², complex, each (n_g, m).
+
+    Raises
+    ------
+    ValueError
+        If the shapes of ``p``, ``omega`` and ``lags`` do not agree.
+    """
+    if p.ndim != 2 or p.shape != (lags.size, omega.size):
+        raise ValueError(
+            f"p must have shape (lags.size, omega.size) = ({lags.size}, {omega.size}), "
+            f"got {p.shape}"
+        )
+    g = modulation(t - start - lags, tb, tc, c)  # (n_g,)
+    acc = (g[:, None] * p) * np.exp(1j * omega * t)[None, :]
+    vel = acc / (1j * omega)
+    disp = -acc / omega**2
+    return disp, vel, acc

@@ -1,7 +1,7 @@
 r"""Track-irregularity spectra (paper §2.2, Eqs. 17–23, and spectra beyond the paper).
 
 Every spectrum here is a **one-sided spatial** PSD S(Ω) in m²/(rad/m), Ω in rad/m, with
-variance :math:`\sigma^2=\int_0^\infty S(\Omega)\,d\Omega` (conventions.md "Spectra"). The
+variance :math:`\sigma^2=\int_0^\infty S(\Omega)\,d\Omega` (decisions.md D-2, TS-2). The
 time-domain PSD seen at speed V is :func:`time_psd`, S(ω) = S(Ω = ω/V)/V (Eq. 19), one-sided
 in ω (m² s), with the same variance.
 
@@ -64,7 +64,7 @@ PAPER_WAVELENGTHS_M: Final[tuple[float, float]] = (1.11, 120.0)
 
 
 class FRAGrade(NamedTuple):
-    """Parameters of one FRA track grade, as tabulated (conventions.md "Spectra")."""
+    """Parameters of one FRA track grade of Eqs. 20–22, as tabulated."""
 
     a_v_cm2: float
     """Vertical roughness constant A_v, cm² rad/m."""
@@ -84,7 +84,7 @@ FRA_GRADES: Final[dict[int, FRAGrade]] = {
     5: FRAGrade(0.2095, 0.0762, 0.8209, 0.8245),
     6: FRAGrade(0.0339, 0.0339, 0.4380, 0.8245),
 }
-"""FRA grades 1–6 (A in cm² rad/m, Ω in rad/m), conventions.md "Spectra"."""
+"""FRA grades 1–6 of Eqs. 20–22 (A in cm² rad/m, Ω in rad/m)."""
 
 _CM2_TO_M2: Final[float] = 1e-4
 
@@ -211,7 +211,7 @@ class FRASpectrum(TrackSpectrum):
 
     One-sided, in space (the paper's :math:`V_t` divisor is the time-domain conversion of
     Eq. 19 and belongs to :func:`time_psd`, not here). With the standard labels
-    (conventions.md: the paper swaps A_v and A_a):
+    (the paper's Eqs. 20–21 swap the labels A_v and A_a):
 
     .. math::
 
@@ -308,7 +308,7 @@ class _TabulatedSpectrum(TrackSpectrum):
 
 
 class GermanLevel(NamedTuple):
-    """Roughness constants of one German spectrum level (more-models.md)."""
+    """Roughness constants of one German spectrum level (low or high disturbance)."""
 
     a_v: float
     """Vertical roughness constant A_v, m² rad/m."""
@@ -322,7 +322,7 @@ GERMAN_LEVELS: Final[dict[str, GermanLevel]] = {
     "low": GermanLevel(4.032e-7, 2.119e-7, 5.32e-8),
     "high": GermanLevel(1.080e-6, 6.125e-7, 1.032e-7),
 }
-"""German low- and high-disturbance roughness constants, m² rad/m (more-models.md)."""
+"""German low- and high-disturbance roughness constants, m² rad/m (decisions.md TS-1)."""
 
 GERMAN_OMEGA_C: Final[float] = 0.8246
 """Cut-off frequency Ω_c of the German spectra, rad/m."""
@@ -336,7 +336,7 @@ GERMAN_HALF_CONTACT_DISTANCE_M: Final[float] = 0.75
 
 @dataclass(frozen=True)
 class GermanSpectrum(_TabulatedSpectrum):
-    r"""German low/high-disturbance track spectra (more-models.md "German track spectra").
+    r"""German low/high-disturbance track spectra (decisions.md TS-1 to TS-3).
 
     One-sided, spatial, Ω in rad/m, A in m² rad/m (:data:`GERMAN_LEVELS`):
 
@@ -441,7 +441,7 @@ CHINA_BALLASTLESS_SEGMENTS: Final[dict[str, PowerLawSegments]] = {
     ),
 }
 """TB/T 3352-2014 ballastless-track spectrum: S(f) = A/fⁿ, f in 1/m, S in mm²/(1/m),
-one-sided (more-models.md "Chinese ballastless-track spectrum")."""
+one-sided, as the standard states it (decisions.md TS-4, TS-5)."""
 
 _MM2_PER_CYCLE_TO_M2_PER_RAD: Final[float] = 1e-6 / (2.0 * math.pi)
 """S(Ω) [m²/(rad/m)] = S(f) [mm²/(1/m)] × 1e-6 / (2π), with f = Ω/(2π)."""

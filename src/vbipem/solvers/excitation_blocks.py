@@ -22,12 +22,13 @@ from numpy.typing import NDArray
 
 from vbipem.config import Case
 from vbipem.coupling.system import seismic_components, seismic_directions
-from vbipem.excitation import (
-    make_coherency_model,
-    modulation,
-    time_psd,
+from vbipem.excitation import make_coherency_model, time_psd
+from vbipem.excitation.seismic import (
+    INTENSITY_PGA_G,
+    STANDARD_GRAVITY,
+    CloughPenzien,
+    pseudo_ground_motion,
 )
-from vbipem.excitation.seismic import INTENSITY_PGA_G, STANDARD_GRAVITY, CloughPenzien
 from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
 
 Array = NDArray[np.float64]
@@ -301,7 +302,7 @@ class SeismicPseudoBlock:
     "lateral+vertical"``) every (ω, vector k) has one column per set c of
     :func:`component_factor` with rows [L_0c a_0 P_k; L_1c a_1 P_k] (n_g = n_b · n_dirs rows,
     direction-major); all are one source. Pseudo velocity and displacement divide by iω and
-    −ω² (Eqs. 43–44, slowly varying modulation).
+    −ω² (Eqs. 43–44, slowly varying modulation): :func:`vbipem.excitation.pseudo_ground_motion`.
     """
 
     #: the modulated ground is at rest before t = 0: a run-in has nothing to integrate
@@ -317,6 +318,15 @@ class SeismicPseudoBlock:
     #: ground DOF offsets (y 1, z 2) of the row groups of ``p``
     directions: tuple[int, ...] = (1,)
 
+    def __post_init__(self) -> None:
+        if self.p.ndim != 2 or self.p.shape != (self.lags.size, self.omega.size):
+            raise ValueError(
+                f"p must have shape (lags.size, omega.size) = ({self.lags.size}, "
+                f"{self.omega.size}), got {self.p.shape}"
+            )
+        if np.any(self.omega <= 0.0):
+            raise ValueError("omega must be > 0 for pseudo ground velocities and displacements")
+
     @property
     def m(self) -> int:
         return int(self.omega.size)
@@ -328,11 +338,10 @@ class SeismicPseudoBlock:
         )
 
     def ground_inputs(self, t: float) -> tuple[Any, Any, Any]:
-        g = modulation(t - self.start - self.lags, self.tb, self.tc, self.c)  # (n_g,)
-        acc = (g[:, None] * self.p) * np.exp(1j * self.omega * t)[None, :]
-        vel = acc / (1j * self.omega)
-        disp = -acc / self.omega**2
-        return disp, vel, acc
+        """ũ_g, u̇̃_g, ü̃_g (n_g × m) at time t (Eqs. 42–44)."""
+        return pseudo_ground_motion(
+            self.p, self.omega, t, self.lags, self.start, self.tb, self.tc, self.c
+        )
 
 
 def make_seismic_block(

@@ -1,11 +1,12 @@
 """Monte-Carlo method on the same model and integrator as PEM (paper §4.1).
 
 Every sample is a real column of the block integrator: a ground-motion history at every
-support (trigonometric series, Eq. 62, with wave-passage lags and modulation) and/or
-irregularity profiles along the track read by every wheelset at its position. Samples advance
-in blocks; per time step the sum and the sum of squares of every output are accumulated, so
-memory does not grow with the sample count. Sample i is drawn from its own generator spawned
-from ``SeedSequence(seed)``: results do not depend on the block size.
+support and/or irregularity profiles along the track read by every wheelset at its position,
+both drawn by the trigonometric series of Eq. 62 (:mod:`vbipem.excitation.samples`, with the
+coherency model's pseudo vectors, wave-passage lags and modulation for the ground). Samples
+advance in blocks; per time step the sum and the sum of squares of every output are
+accumulated, so memory does not grow with the sample count. Sample i is drawn from its own
+generator spawned from ``SeedSequence(seed)``: results do not depend on the block size.
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, build_system, seismic_directions
-from vbipem.excitation import make_coherency_model, modulation
+from vbipem.coupling.system import CoupledSystem, seismic_directions
+from vbipem.excitation import make_coherency_model
+from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths
 from vbipem.response.outputs import OUTPUTS, OutputLayout, output_layout
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
@@ -34,6 +36,7 @@ from vbipem.solvers.excitation_blocks import (
 )
 from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
+from vbipem.solvers.step import build_system
 
 log = logging.getLogger(__name__)
 
@@ -41,62 +44,12 @@ Array = NDArray[np.float64]
 
 #: grid step of the irregularity profiles as a fraction of the shortest wavelength
 PROFILE_STEP_PER_WAVELENGTH = 1.0 / 40.0
-DEFAULT_TERMS = 2000
+#: harmonics of every sampled component (the Eq. 62 series, D-6)
+DEFAULT_TERMS = DEFAULT_N_TERMS
 
 
 def _sample_rngs(seed: int, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
-
-
-def fft_series(
-    coef: NDArray[np.complex128], w0: float, step: float, n_out: int, n_fft: int
-) -> Array:
-    """Evaluate Re Σ_l coef[..., l] e^{i (w0 + l Δw) s_k} at s_k = k·step, k < n_out, by FFT.
-
-    Requires Δw·step = 2π/n_fft (the grid of the series is matched to the output grid); the
-    result is the exact sum of the series, at O(n_fft log n_fft) instead of O(L n_out).
-    """
-    full = np.fft.ifft(coef, n=n_fft, axis=-1)[..., :n_out] * n_fft
-    return np.asarray((full * np.exp(1j * w0 * step * np.arange(n_out))).real)
-
-
-def _series_grid(
-    band: tuple[float, float], step: float, n_terms: int, n_out: int
-) -> tuple[Array, float, int]:
-    """Frequencies ω_l = ω_lo + (l + ½)Δω with Δω = 2π/(N·step): N the FFT size chosen so that
-    about ``n_terms`` harmonics fill the band and the period 2π/Δω exceeds the record."""
-    lo, hi = band
-    target = (hi - lo) / n_terms
-    n_fft = max(int(np.ceil(2 * np.pi / (target * step))), 2 * n_out)
-    n_fft = int(2 ** np.ceil(np.log2(n_fft)))
-    dw = 2 * np.pi / (n_fft * step)
-    n_l = max(int(np.floor((hi - lo) / dw)), 1)
-    omega = np.asarray(lo + (np.arange(n_l) + 0.5) * dw, dtype=np.float64)
-    return omega, dw, n_fft
-
-
-def track_profiles(
-    spectrum: Any,
-    component: str,
-    x0: float,
-    h: float,
-    n_x: int,
-    band_omega: tuple[float, float],
-    rngs: list[np.random.Generator],
-    n_terms: int = DEFAULT_TERMS,
-) -> tuple[Array, Array, Array]:
-    """Irregularity samples r, r_x, r_xx (n_x, m) on x_p = x0 + p·h by the one-sided
-    trigonometric series r = Σ √(2 S(Ω_l) ΔΩ) cos(Ω_l x + φ_l) (Eq. 62 in space), evaluated
-    by FFT. One generator per sample draws its phases."""
-    omega, dw, n_fft = _series_grid(band_omega, h, n_terms, n_x)
-    amp = np.sqrt(2.0 * spectrum.psd(component, omega) * dw)
-    phases = np.stack([rng.uniform(0.0, 2 * np.pi, omega.size) for rng in rngs])  # (m, L)
-    base = amp * np.exp(1j * (phases + omega * x0))
-    w0 = omega[0]
-    r = fft_series(base, w0, h, n_x, n_fft).T
-    rx = fft_series(base * (1j * omega), w0, h, n_x, n_fft).T
-    rxx = fft_series(base * (-(omega**2)), w0, h, n_x, n_fft).T
-    return r, rx, rxx
 
 
 def seismic_histories(
@@ -106,52 +59,32 @@ def seismic_histories(
     rngs: list[np.random.Generator],
     n_terms: int = DEFAULT_TERMS,
 ) -> tuple[Array, Array, Array]:
-    """Ground motions (m, m/s, m/s²) at every support and component, each (n_g, n_t, m).
-
-    Eq. 62 with the two-sided amplitude 2√(S Δω) (conventions.md), the coherency model's
-    pseudo-vectors (P_j = √S e^{−iωτ_j} for wave passage, so support j is support 1 delayed by
-    τ_j) and the modulation g(t − t0 − τ_j) (Eq. 4). Velocity and displacement are the
-    term-by-term integrals times the same g (the slowly-varying modulation of Eqs. 43–44, as
-    PEM). Rows: n_b per seismic component (``seismic.direction``), direction-major; component
-    d is Σ_c L_dc a_d(ω) Σ_k P_jk(ω) e^{iφ_ckl} with one independent phase per (set c of
-    :func:`~vbipem.solvers.excitation_blocks.component_factor`, vector k, frequency l), so
-    that the components have the cross-covariance (L Lᵀ)_de of PEM. One component draws
-    exactly the phases it always did (same samples for the same seed)."""
+    """Ground motions (m, m/s, m/s²) of the case at every support and component, each
+    (n_g, n_t, m): :func:`vbipem.excitation.samples.support_histories` (Eq. 62 with the
+    two-sided amplitude 2√(S Δω), the coherency model's pseudo vectors, the modulation
+    g(t − t0 − τ_j) of Eq. 4, and velocity and displacement as the term-by-term integrals
+    times the same g, as PEM's Eqs. 43–44). Rows: n_b per seismic component
+    (``seismic.direction``), direction-major; the components get the cross-covariance
+    (L Lᵀ)_de of PEM through :func:`~vbipem.solvers.excitation_blocks.component_factor` and
+    :func:`~vbipem.solvers.excitation_blocks.component_amplitudes`."""
     s = case.seismic
-    cp = seismic_psd_ref(case)
     model = make_coherency_model(s.coherency, v_app=s.v_app_m_s, **s.coherency_params)
-    dt = float(times[1] - times[0])
-    n_t = times.size
-    omega, dw, n_fft = _series_grid(s.band_rad_s, dt, n_terms, n_t)
-    p = model.pseudo_vectors(omega, x_supports, cp.psd(omega), tol=s.eigen_tolerance)
-    n_vec = p.shape[2]
-    factor = component_factor(case)  # (n_dirs, n_sets)
-    amp = component_amplitudes(case, omega)  # (n_dirs, L)
-    n_dirs, n_sets = factor.shape
-    phases = np.stack([rng.uniform(0.0, 2 * np.pi, (n_sets, n_vec, omega.size)) for rng in rngs])
-    # e[c][s, j, l] = Σ_k P_jk(ω_l) e^{i φ_sckl}
-    e = [np.einsum("ljk,skl->sjl", p, np.exp(1j * phases[:, c])) for c in range(n_sets)]
-    # c[s, d, j, l] = 2 √Δω a_d(ω_l) Σ_c L_dc e[c][s, j, l]
-    coef = np.stack(
-        [
-            2.0 * np.sqrt(dw) * (amp[d] * sum(factor[d, c] * e[c] for c in range(n_sets)))
-            for d in range(n_dirs)
-        ],
-        axis=1,
+    return support_histories(
+        seismic_psd_ref(case).psd,
+        model,
+        x_supports,
+        times,
+        rngs,
+        s.band_rad_s,
+        start=s.start_s,
+        tb=s.tb_s,
+        tc=s.tc_s,
+        c=s.c,
+        factor=component_factor(case),
+        amplitudes=lambda omega: component_amplitudes(case, omega),
+        eigen_tolerance=s.eigen_tolerance,
+        n_terms=n_terms,
     )
-    n_b = p.shape[1]
-    coef = coef.reshape(len(rngs), n_dirs * n_b, omega.size)
-    coef = coef * np.exp(1j * omega * times[0])
-    w0 = omega[0]
-    acc = fft_series(coef, w0, dt, n_t, n_fft)
-    vel = fft_series(coef / (1j * omega), w0, dt, n_t, n_fft)
-    disp = fft_series(-coef / omega**2, w0, dt, n_t, n_fft)
-    lags = np.tile(model.lags(x_supports), n_dirs)
-    env = modulation(times[None, :] - s.start_s - lags[:, None], s.tb_s, s.tc_s, s.c)
-    d, v, a = (
-        np.ascontiguousarray(np.transpose(z * env[None], (1, 2, 0))) for z in (disp, vel, acc)
-    )
-    return d, v, a
 
 
 def sample_block(
@@ -306,8 +239,9 @@ def run_mcm(
     """Ensemble standard deviations of every output by Monte Carlo.
 
     ``case.analysis.samples`` samples with seed ``case.analysis.seed``; every chosen source is
-    sampled in the same columns (the total response). Returns the schema of INTERFACE.md
-    with ``method = "mcm"``; the per-source variance variables carry one source, ``"all"``.
+    sampled in the same columns (the total response). Returns the result-file schema
+    (:func:`vbipem.solvers.results.build_dataset`) with ``method = "mcm"``; the per-source
+    variance variables carry one source, ``"all"``.
     With ``peaks=True`` it also returns, per sample, the maximum and minimum over time of
     every output plus ``peak_offset`` (output name → (n_t, n) array, e.g. the self-weight
     mean; missing names: 0) as ``<name>_sample_max`` / ``<name>_sample_min``
