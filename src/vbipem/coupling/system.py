@@ -477,3 +477,81 @@ def residual_table(
     table = residual_flexibility(structure, modes, xs)
     table = 0.5 * (table + np.transpose(table, (0, 2, 1)))
     return np.asarray(lo + h * np.arange(n), dtype=np.float64), np.asarray(table)
+
+
+#: case keys whose value does not change the coupled system (the random inputs, the method,
+#: the output statistics, the time step, whose constants are rebuilt per run, and the time
+#: window, which follows the case run; the approaches it needs are compared separately);
+#: every other key builds a different model (dotted prefixes)
+MODEL_FREE_KEYS = (
+    "name",
+    "description",
+    "track.irregularity.",
+    "seismic.",
+    "safety.",
+    "analysis.method",
+    "analysis.sources",
+    "analysis.samples",
+    "analysis.seed",
+    "analysis.workers",
+    "analysis.n_frequencies",
+    "analysis.track_grid",
+    "analysis.dt_s",
+    "analysis.run_in_s",
+    "analysis.t_end_s",
+    "analysis.end_margin_s",
+    "analysis.seismic_damping_term",
+)
+
+
+def _leaves(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_leaves(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def model_differences(built: Case, wanted: Case) -> list[str]:
+    """The case keys (dotted) in which ``wanted`` needs another coupled system than the one
+    built from ``built``: the train, vehicles, track (not its irregularity), bridge, mode
+    basis, contact and seismic formulation, and the approach lengths the time window needs
+    (``"auto"`` approaches grow with the run-in and the end of the analysis)."""
+    a = _leaves(built.model_dump(mode="json"))
+    b = _leaves(wanted.model_dump(mode="json"))
+    keys = sorted(
+        k for k in a.keys() | b.keys() if not k.startswith(MODEL_FREE_KEYS) and a.get(k) != b.get(k)
+    )
+    if built.approach_lengths_m() != wanted.approach_lengths_m():
+        keys.append("track.left_approach_m/right_approach_m (resolved)")
+    return keys
+
+
+def require_same_model(system: CoupledSystem, case: Case) -> None:
+    """Refuse to run ``case`` on a system built from a case that implies another model.
+
+    Raises
+    ------
+    CaseError
+        Naming the first key that differs (and how many do), or the missing seismic
+        influence matrix when the system was built without the seismic source.
+    """
+    from vbipem.errors import CaseError
+
+    diff = model_differences(system.case, case)
+    if diff:
+        key = diff[0].split(" ")[0]
+        raise CaseError(
+            f"the prebuilt system was made for another model: {', '.join(diff[:4])}"
+            f"{' …' if len(diff) > 4 else ''} differ(s); build the system from this case",
+            key=key,
+        )
+    seismic = "seismic" in case.analysis.sources and case.seismic.intensity != "0"
+    if seismic and case.analysis.seismic_formulation == "decomposition" and system.R is None:
+        raise CaseError(
+            "the prebuilt system has no quasi-static influence matrix (built without the "
+            "seismic source); build it from this case or with with_seismic=True",
+            key="analysis.sources",
+        )

@@ -18,7 +18,7 @@ import numpy as np
 import xarray as xr
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem
+from vbipem.coupling.system import CoupledSystem, require_same_model
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.deterministic import self_weight_block
@@ -67,6 +67,7 @@ def run_pem(
     """
     t0 = _time.perf_counter()
     if system is not None:  # the step's constants stay with the caller's system for reuse
+        require_same_model(system, case)
         sys_ = dataclasses.replace(prepare(system, case.analysis.dt_s), case=case)
     else:
         sys_ = build_system(case)
