@@ -20,7 +20,7 @@ from vbipem.config import load_case, parse_set_option
 from vbipem.coupling.system import build_system
 from vbipem.solvers.deterministic import simulate
 from vbipem.solvers.engine import time_grid
-from vbipem.solvers.mcm import _sample_rngs, sample_block
+from vbipem.solvers.mcm import sample_block, sample_rngs
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
         case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
     system = build_system(case)
     times = time_grid(system)
-    blk = sample_block(case, system, times, _sample_rngs(args.seed, 1))
+    blk = sample_block(case, system, times, sample_rngs(args.seed, 1))
     track = next(b for b in blk.blocks if hasattr(b, "wheel_inputs"))
     ground = next(b for b in blk.blocks if hasattr(b, "ground_inputs"))
     ds = simulate(case, track=track, ground=ground, self_weight=True, system=system, times=times)

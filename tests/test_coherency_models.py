@@ -35,7 +35,7 @@ from vbipem.excitation.coherency import (
 )
 from vbipem.excitation.seismic import CloughPenzien
 from vbipem.solvers.excitation_blocks import make_seismic_block, seismic_spectrum
-from vbipem.solvers.mcm import _sample_rngs, run_mcm, seismic_histories
+from vbipem.solvers.mcm import run_mcm, sample_rngs, seismic_histories
 from vbipem.solvers.pem import run_pem
 
 X10 = 30.0 * np.arange(10)  # a 10-support line, 30 m spacing, m
@@ -358,7 +358,7 @@ def test_mcm_histories_reproduce_cross_covariance(small_case: Case) -> None:
     x = np.array([0.0, 24.0, 72.0])
     t = np.arange(0.0, 5.0, 0.005)
     n = 500
-    _, _, acc = seismic_histories(case, x, t, _sample_rngs(9, n))
+    _, _, acc = seismic_histories(case, x, t, sample_rngs(9, n))
     strong = (t > 1.0) & (t < 5.0)
     a = acc[:, strong, :]  # (n_b, n_t, n)
     per_sample = np.einsum("itn,jtn->ijn", a, a) / a.shape[1]  # independent over samples

@@ -11,14 +11,14 @@ from vbipem.config import G_ACC
 from vbipem.coupling.system import build_system
 from vbipem.solvers.deterministic import simulate
 from vbipem.solvers.engine import time_grid
-from vbipem.solvers.mcm import _sample_rngs, sample_block
+from vbipem.solvers.mcm import sample_block, sample_rngs
 
 
 @pytest.fixture(scope="module")
 def run(small_case):
     system = build_system(small_case, with_seismic=True)
     times = time_grid(system)
-    blk = sample_block(small_case, system, times, _sample_rngs(11, 1))
+    blk = sample_block(small_case, system, times, sample_rngs(11, 1))
     track = next(b for b in blk.blocks if hasattr(b, "wheel_inputs"))
     ground = next(b for b in blk.blocks if hasattr(b, "ground_inputs"))
     both = simulate(small_case, track=track, ground=ground, self_weight=True, system=system)

@@ -15,9 +15,9 @@ from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
 from vbipem.solvers.mcm import (
     _block_edges,
     _deal_blocks,
-    _sample_rngs,
     run_mcm,
     run_mcm_nested,
+    sample_rngs,
     seismic_histories,
 )
 from vbipem.solvers.pem import run_pem
@@ -121,7 +121,7 @@ def test_seismic_samples_as_driven(mcm_case, mcm_system):
     xs = mcm_system.structure.x_supports
     t = np.arange(0, 8.0, 0.005)
     n = 600
-    _, _, acc = seismic_histories(case, xs, t, _sample_rngs(3, n))
+    _, _, acc = seismic_histories(case, xs, t, sample_rngs(3, n))
     cp = seismic_spectrum(case)
     lo, hi = case.seismic.band_rad_s
     target = 2 * quad(lambda w: float(cp.psd(w)), lo, hi, limit=200)[0]
@@ -147,7 +147,7 @@ def test_track_profiles_as_driven(mcm_case, component):
     spec = track_spectrum(mcm_case)
     band = band_from_wavelengths(*mcm_case.track.irregularity.wavelength_m)
     n = 300
-    r, rx, rxx = track_profiles(spec, component, -20.0, 0.03, 4000, band, _sample_rngs(5, n))
+    r, rx, rxx = track_profiles(spec, component, -20.0, 0.03, 4000, band, sample_rngs(5, n))
     for arr, order in ((r, 0), (rx, 2), (rxx, 4)):
         target = quad(lambda om, o=order: om**o * float(spec.psd(component, om)), *band, limit=400)[
             0

@@ -21,7 +21,7 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, seismic_directions
+from vbipem.coupling.system import CoupledSystem, require_same_model, seismic_directions
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths
@@ -48,7 +48,9 @@ PROFILE_STEP_PER_WAVELENGTH = 1.0 / 40.0
 DEFAULT_TERMS = DEFAULT_N_TERMS
 
 
-def _sample_rngs(seed: int, n: int) -> list[np.random.Generator]:
+def sample_rngs(seed: int, n: int) -> list[np.random.Generator]:
+    """One generator per sample, spawned from ``SeedSequence(seed)`` (D-6): sample k is the
+    same whatever the block size or the number of samples drawn after it."""
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
 
 
@@ -274,9 +276,11 @@ def run_mcm_nested(
     if not counts or counts[0] < 2:
         raise ValueError(f"MCM sample counts must be >= 2, got {counts}")
     n = counts[-1]
+    if system is not None:
+        require_same_model(system, case)
     sys_ = system if system is not None else build_system(case)
     times = time_grid(sys_)
-    rngs = _sample_rngs(case.analysis.seed, n)
+    rngs = sample_rngs(case.analysis.seed, n)
     tracker = PeakTracker.for_case(case, sys_, times, n, peak_offset) if peaks else None
     edges = _block_edges(n, block_size, counts)
     # segment of every block: index of the first checkpoint at or after the block's end
