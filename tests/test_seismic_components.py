@@ -19,7 +19,7 @@ from vbipem.solvers.excitation_blocks import (
     seismic_spectrum,
     vertical_spectrum,
 )
-from vbipem.solvers.mcm import _sample_rngs, run_mcm, seismic_histories
+from vbipem.solvers.mcm import run_mcm, sample_rngs, seismic_histories
 from vbipem.solvers.pem import run_pem
 
 LATERAL = [
@@ -193,7 +193,7 @@ def test_mcm_component_cross_covariance(tiny_case, tiny_system):
     xs = tiny_system.structure.x_supports
     t = np.arange(0.0, 6.0, 0.01)
     n = 400
-    _, _, acc = seismic_histories(case, xs, t, _sample_rngs(11, n), n_terms=500)
+    _, _, acc = seismic_histories(case, xs, t, sample_rngs(11, n), n_terms=500)
     nb = xs.size
     assert acc.shape == (2 * nb, t.size, n)
     cp = seismic_spectrum(case)
