@@ -44,39 +44,34 @@ def _progress(progress: Progress, case: Case) -> Iterator[Callable[[int, int], N
         yield cb
 
 
-def run_pem(case: Case, progress: Progress = None) -> xr.Dataset:
-    """Standard deviations of every output by the pseudo-excitation method (paper §3)."""
+def _run(case: Case, progress: Progress) -> xr.Dataset:
     from vbipem.config import log_plausibility_warnings
-    from vbipem.solvers.pem import run_pem as _run
+    from vbipem.solvers.run import run_case as solve
 
-    log.info("PEM run: %s", case_label(case))
+    log.info("%s run: %s", case.analysis.method.upper(), case_label(case))
     log_plausibility_warnings(case)
     with _progress(progress, case) as cb:
-        return _run(case, progress=cb)
+        return solve(case, progress=cb)
+
+
+def run_pem(case: Case, progress: Progress = None) -> xr.Dataset:
+    """Standard deviations of every output by the pseudo-excitation method (paper §3)."""
+    return _run(case.with_overrides({"analysis.method": "pem"}), progress)
 
 
 def run_mcm(
     case: Case, samples: int | None = None, seed: int | None = None, progress: Progress = None
 ) -> xr.Dataset:
-    """Ensemble standard deviations by Monte Carlo (same model and integrator as PEM)."""
-    from vbipem.solvers.mcm import run_mcm as _run
-
-    over: dict[str, int] = {}
+    """Ensemble standard deviations by Monte Carlo (same model and integrator as PEM);
+    ``samples`` and ``seed`` override ``analysis.samples`` and ``analysis.seed``."""
+    over: dict[str, object] = {"analysis.method": "mcm"}
     if samples is not None:
         over["analysis.samples"] = samples
     if seed is not None:
         over["analysis.seed"] = seed
-    c = case.with_overrides({"analysis.method": "mcm", **over})
-    from vbipem.config import log_plausibility_warnings
-
-    log.info("MCM run: %s", case_label(c))
-    log_plausibility_warnings(c)
-    with _progress(progress, c) as cb:
-        return _run(c, progress=cb)
+    return _run(case.with_overrides(over), progress)
 
 
 def run_case(case: Case, progress: Progress = None) -> xr.Dataset:
-    """Run ``case`` by its ``analysis.method``."""
-    if case.analysis.method == "mcm":
-        return run_mcm(case, progress=progress)
-    return run_pem(case, progress=progress)
+    """Run ``case`` by its ``analysis.method`` (PEM or MCM)."""
+    return _run(case, progress)

@@ -174,15 +174,10 @@ def _run_point(
     ``progress(done, total)`` over the point's time steps (in-process sweeps)."""
     from vbipem.config import case_from_dict
     from vbipem.io import write_dataset
-    from vbipem.solvers.mcm import run_mcm
-    from vbipem.solvers.pem import run_pem
+    from vbipem.solvers.run import run_case
 
     case = case_from_dict(tomllib.loads(case_toml)).with_overrides(overrides)
-    ds = (
-        run_mcm(case, progress=progress)
-        if case.analysis.method == "mcm"
-        else run_pem(case, progress=progress)
-    )
+    ds = run_case(case, progress=progress)
     ds.attrs["sweep_overrides"] = repr(overrides)
     write_dataset(ds, path)
     return path

@@ -1,0 +1,23 @@
+"""One case by its method: the single dispatch that the Python API and sweeps share."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from vbipem.config import Case
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+
+def run_case(case: Case, progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+    """Run ``case`` by ``analysis.method``: PEM (:func:`vbipem.solvers.pem.run_pem`) or
+    MCM (:func:`vbipem.solvers.mcm.run_mcm`, ``analysis.samples`` and ``analysis.seed``)."""
+    if case.analysis.method == "mcm":
+        from vbipem.solvers.mcm import run_mcm
+
+        return run_mcm(case, progress=progress)
+    from vbipem.solvers.pem import run_pem
+
+    return run_pem(case, progress=progress)
