@@ -32,7 +32,7 @@ SCHEMA_CASE = {
     "train.cars": ["motor"],
     "analysis.n_modes": 20,
     "analysis.n_frequencies": 4,
-    "analysis.dt_s": 0.01,
+    "analysis.dt_s": 0.004,  # fine enough for the band: no plausibility warning
     "analysis.run_in_s": 0.0,
 }
 
