@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 from tests._beams import PointTrain, girder_case
 
 from vbipem.coupling.system import CoupledSystem
+from vbipem.kinematics import Kinematics
 from vbipem.solvers.deterministic import simulate
 from vbipem.structure import build_structure, modal_basis
 
@@ -26,7 +27,7 @@ def _system(case, train, n_modes, speed):
         structure=st,
         modes=modes,
         train=train,
-        speed=speed,
+        kinematics=Kinematics(speed, train.x_w0),
         gauge=case.track.gauge_m,
         Cq=cq,
         Kq=np.diag(modes.omega**2),

@@ -153,13 +153,13 @@ def test_track_pseudo_excitation_lags_and_derivatives(t: float) -> None:
     """The PEM track input of wheelset l is √(S Δω) e^{iω(t − τ_l)} on its DOF only, with
     τ_l = (x_1 − x_l)/V (Eqs. 50–51); ṙ and r̈ are its time derivatives, taper included during
     the run-in (checked by central differences)."""
+    from vbipem.kinematics import Kinematics
     from vbipem.solvers.excitation_blocks import TrackPseudoBlock
 
     x_w0 = np.array([0.0, -2.5, -17.5, -20.0])
     omega = np.array([3.0, 11.0, 40.0])
-    blk = TrackPseudoBlock(
-        "track_vertical", omega, np.array([1e-3, 4e-4, 1e-4]), 1, x_w0, 50.0, run_in=0.5
-    )
+    kin = Kinematics(speed_m_s=50.0, x_w0=x_w0, run_in_s=0.5)
+    blk = TrackPseudoBlock("track_vertical", omega, np.array([1e-3, 4e-4, 1e-4]), 1, kin)
     r, rd, rdd = blk.wheel_inputs(t)
     assert np.all(r[0::3] == 0) and np.all(r[2::3] == 0)  # only the vertical DOF is driven
     if t >= 0:

@@ -9,6 +9,7 @@ import pytest
 
 from vbipem.coupling.system import build_system
 from vbipem.kinematics import (
+    Kinematics,
     analysis_end,
     front_position_at_end,
     start_positions,
@@ -63,3 +64,27 @@ def test_without_a_train_the_analysis_ends_with_the_ground_motion(small_case):
     assert analysis_end(case) == pytest.approx(expected, rel=1e-14)
     # the lag runs from the first to the last support given
     assert analysis_end(case, [], (5.0, 5.0)) == pytest.approx(expected - lag, rel=1e-14)
+
+
+def test_one_kinematics_object_holds_speed_positions_and_window(small_case):
+    kin = Kinematics.from_case(small_case)
+    x0 = start_positions(small_case.train.front_position_m, small_case.wheelset_offsets_m())
+    np.testing.assert_array_equal(kin.x_w0, x0)
+    assert not kin.x_w0.flags.writeable
+    assert kin.speed_m_s == small_case.train.speed_m_s
+    assert kin.t_end_s == analysis_end(small_case)
+    assert kin.t_start_s == -small_case.analysis.run_in_s
+    for t in (-0.3, 0.0, 1.7):
+        np.testing.assert_array_equal(kin.positions(t), wheelset_positions(x0, kin.speed_m_s, t))
+    np.testing.assert_array_equal(kin.lags(), (x0[0] - x0) / kin.speed_m_s)
+    # the window follows the case run; speed and positions stay the same objects
+    assert kin.with_window(small_case) is kin
+    short = kin.with_window(small_case.with_overrides({"analysis.t_end_s": 0.5}))
+    assert short.t_end_s == 0.5 and short.x_w0 is kin.x_w0
+
+
+def test_the_train_and_the_system_share_the_systems_kinematics(small_case):
+    system = build_system(small_case.with_overrides({"analysis.n_modes": 5}))
+    assert system.train.kinematics is system.kinematics
+    assert system.train.x_w0 is system.kinematics.x_w0
+    assert system.speed == system.train.speed_m_s == system.kinematics.speed_m_s

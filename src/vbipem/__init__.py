@@ -3,13 +3,25 @@
 >>> import vbipem
 >>> case = vbipem.load_case("paper").with_overrides({"bridge.n_spans": 2})
 >>> ds = vbipem.run_pem(case)        # doctest: +SKIP
+>>> model = vbipem.build_model(case)  # doctest: +SKIP
+>>> ds = model.run_pem(case.with_overrides({"seismic.intensity": "VIII"}))  # doctest: +SKIP
 """
 
 from __future__ import annotations
 
 from vbipem._version import __version__
-from vbipem.api import run_case, run_mcm, run_pem
+from vbipem.api import Model, build_model, run_case, run_mcm, run_pem
 from vbipem.config import Case, load_case
 from vbipem.errors import CaseError
 
-__all__ = ["Case", "CaseError", "__version__", "load_case", "run_case", "run_mcm", "run_pem"]
+__all__ = [
+    "Case",
+    "CaseError",
+    "Model",
+    "__version__",
+    "build_model",
+    "load_case",
+    "run_case",
+    "run_mcm",
+    "run_pem",
+]

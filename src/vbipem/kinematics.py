@@ -8,12 +8,18 @@ last support's ground motion has fallen to 1 % (docs/conventions.md "Time origin
 analysis window"). Every layer that needs either asks this module: the case's size estimate,
 the vehicle, the coupled system and the solvers' time grid.
 
+:class:`Kinematics` gathers all of it for one case (speed, start positions, run-in, end of
+the window): the train, the coupled system and the track pseudo-excitation blocks hold the
+same object (decisions.md D-34), so none keeps a copy of its own.
+
 This is a base module: it reads a case's fields but imports nothing of the package.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -21,7 +27,13 @@ from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
-__all__ = ["analysis_end", "front_position_at_end", "start_positions", "wheelset_positions"]
+__all__ = [
+    "Kinematics",
+    "analysis_end",
+    "front_position_at_end",
+    "start_positions",
+    "wheelset_positions",
+]
 
 
 def start_positions(front_position_m: float, offsets_m: ArrayLike) -> Array:
@@ -100,3 +112,92 @@ def front_position_at_end(case: Any) -> float:
         return float(wheelset_positions([case.train.front_position_m], v, a.t_end_s)[0])
     train_length = -min(case.wheelset_offsets_m())
     return float(case.bridge.length_m + train_length + v * a.end_margin_s)
+
+
+@dataclass(frozen=True, eq=False)
+class Kinematics:
+    """How the train moves through one analysis: x_l(t) = x_l0 + V t (Eq. 30's wheel
+    positions) over the window −run_in ≤ t ≤ t_end (D-24).
+
+    Built once per model (:meth:`from_case`) and held by reference by the train, the coupled
+    system and the track blocks. The window follows the case run, not the model (a run-in or
+    an end time changes no matrix, D-34): :meth:`with_window` gives the kinematics of another
+    run of the same model, sharing speed and start positions.
+
+    Attributes
+    ----------
+    speed_m_s : float
+        Train speed V, m/s.
+    x_w0 : ndarray, shape (n_w,)
+        x of every wheelset at t = 0, front first, m (read-only).
+    run_in_s : float
+        Run-in T before t = 0 (``analysis.run_in_s``), s.
+    t_end_s : float
+        End of the analysis window (:func:`analysis_end`), s; ``inf`` where unbounded.
+    x_supports : tuple of float
+        First and last support position, m, for the window without a train.
+    """
+
+    speed_m_s: float
+    x_w0: Array
+    run_in_s: float = 0.0
+    t_end_s: float = math.inf
+    x_supports: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        x0 = np.asarray(self.x_w0, dtype=np.float64)
+        if x0 is self.x_w0 and not x0.flags.writeable:
+            return
+        x0 = np.array(x0, dtype=np.float64)
+        x0.setflags(write=False)
+        object.__setattr__(self, "x_w0", x0)
+
+    @classmethod
+    def from_case(cls, case: Any, x_supports: ArrayLike | None = None) -> Kinematics:
+        """The kinematics of ``case``: ``train.speed_m_s``, the start positions
+        (:func:`start_positions`), ``analysis.run_in_s`` and the end (:func:`analysis_end`;
+        ``x_supports`` as there, default the bridge ends)."""
+        x0 = start_positions(case.train.front_position_m, case.wheelset_offsets_m())
+        x0.setflags(write=False)
+        ends = None if x_supports is None else _ends(x_supports)
+        return cls(
+            speed_m_s=case.train.speed_m_s,
+            x_w0=x0,
+            run_in_s=case.analysis.run_in_s,
+            t_end_s=analysis_end(case, x0, ends),
+            x_supports=ends,
+        )
+
+    def with_window(self, case: Any) -> Kinematics:
+        """The same motion over the window of ``case`` (its run-in and end); ``self`` where
+        the window is the same. ``case`` must imply the same speed and start positions."""
+        t_end = analysis_end(case, self.x_w0, self.x_supports)
+        run_in = case.analysis.run_in_s
+        if t_end == self.t_end_s and run_in == self.run_in_s:
+            return self
+        return dataclasses.replace(self, run_in_s=run_in, t_end_s=t_end)
+
+    @property
+    def n_wheelsets(self) -> int:
+        """Number of wheelsets."""
+        return int(self.x_w0.shape[0])
+
+    @property
+    def t_start_s(self) -> float:
+        """Start of the integration, −run_in, s (the window proper starts at t = 0)."""
+        return -self.run_in_s
+
+    def positions(self, t: float | ArrayLike) -> Array:
+        """x(t) = x_w0 + V t of every wheelset, m (:func:`wheelset_positions`)."""
+        return wheelset_positions(self.x_w0, self.speed_m_s, t)
+
+    def lags(self) -> Array:
+        """τ_l = (x_1,0 − x_l,0)/V, s: when wheelset l reaches the front wheelset's start
+        (Eqs. 50–51)."""
+        x0 = self.x_w0
+        return np.asarray((x0[0] - x0) / self.speed_m_s if x0.size else x0, dtype=np.float64)
+
+
+def _ends(x_supports: ArrayLike) -> tuple[float, float]:
+    xs = np.asarray(x_supports, dtype=float)
+    return float(xs[0]), float(xs[-1])

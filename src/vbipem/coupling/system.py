@@ -27,6 +27,7 @@ This module is Eq. 32 and nothing of its integration: the time step that advance
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.kinematics import analysis_end, wheelset_positions
+from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis, residual_flexibility
 from vbipem.structure import quasi_static_influence as _qsi
@@ -98,7 +99,9 @@ class CoupledSystem:
     structure: Structure
     modes: Modes
     train: TrainModel
-    speed: float
+    #: speed, wheelset start positions and the analysis window (decisions.md D-34): the
+    #: train's own object for the case it was built from (:func:`with_case` for another run)
+    kinematics: Kinematics
     gauge: float
     # constant parts
     Cq: Array
@@ -211,9 +214,14 @@ class CoupledSystem:
         return len(self.structure.x_supports)
 
     # ---- kinematics -------------------------------------------------------------------------
+    @property
+    def speed(self) -> float:
+        """Train speed V, m/s (``kinematics.speed_m_s``)."""
+        return self.kinematics.speed_m_s
+
     def wheel_positions(self, t: float) -> Array:
         """x of every wheelset at time t, m."""
-        return wheelset_positions(self.train.x_w0, self.speed, t)
+        return self.kinematics.positions(t)
 
     def contact_rows(self, t: float, basis: Array) -> tuple[Array, Array, Array]:
         """Γ N B, V Γ N_x B, V² Γ N_xx B for a basis B (n_free × p): each (3 N_w, p).
@@ -418,7 +426,8 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     modes = modal_basis(
         structure, case.analysis.n_modes, max_frequency_hz=case.analysis.max_mode_frequency_hz
     )
-    train = build_train(case)
+    kinematics = Kinematics.from_case(case, structure.x_supports)
+    train = build_train(case, kinematics)
     phi = modes.phi
     Cq = np.asarray(phi.T @ (structure.C @ phi))
     Cq = 0.5 * (Cq + Cq.T)
@@ -431,13 +440,13 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     contact = case.analysis.contact
     fres_x = fres = None
     if contact == "static_correction" and train.x_w0.size:
-        fres_x, fres = residual_table(case, structure, modes, train.x_w0)
+        fres_x, fres = residual_table(case, structure, modes, kinematics)
     system = CoupledSystem(
         case=case,
         structure=structure,
         modes=modes,
         train=train,
-        speed=case.train.speed_m_s,
+        kinematics=kinematics,
         gauge=case.track.gauge_m,
         Cq=Cq,
         Kq=Kq,
@@ -463,13 +472,13 @@ FRES_POINTS_PER_SPACING = 4
 
 
 def residual_table(
-    case: Case, structure: Structure, modes: Modes, x_w0: Array
+    case: Case, structure: Structure, modes: Modes, kinematics: Kinematics
 ) -> tuple[Array, Array]:
-    """F_res(x) on a uniform grid covering every position a wheelset visits (D-18)."""
-    speed = case.train.speed_m_s
-    t_end = analysis_end(case, x_w0, structure.x_supports)
+    """F_res(x) on a uniform grid covering every position a wheelset visits over the
+    kinematics' window (D-18)."""
+    x_w0 = kinematics.x_w0
     lo = float(x_w0.min())
-    hi = float(wheelset_positions(x_w0, speed, t_end).max())
+    hi = float(kinematics.positions(kinematics.t_end_s).max())
     h = case.track.fastener_spacing_m / FRES_POINTS_PER_SPACING
     n = int(np.ceil((hi - lo) / h)) + 2
     xs = lo + h * np.arange(n)
@@ -527,6 +536,15 @@ def model_differences(built: Case, wanted: Case) -> list[str]:
     if built.approach_lengths_m() != wanted.approach_lengths_m():
         keys.append("track.left_approach_m/right_approach_m (resolved)")
     return keys
+
+
+def with_case(system: CoupledSystem, case: Case) -> CoupledSystem:
+    """``system`` for a run of ``case``, a case of the same model (:func:`require_same_model`
+    first): the same operator and integrator cache, ``case`` as its case and the kinematics
+    over ``case``'s window (same speed and start positions; the object itself where the
+    window is the same, D-34). The operator's matrices are shared, not copied."""
+    require_same_model(system, case)
+    return dataclasses.replace(system, case=case, kinematics=system.kinematics.with_window(case))
 
 
 def require_same_model(system: CoupledSystem, case: Case) -> None:

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
-from vbipem.kinematics import wheelset_positions
+from vbipem.kinematics import Kinematics
 from vbipem.response.outputs import OUTPUTS
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import COMPONENT_DOF, run_in_taper
@@ -37,12 +37,27 @@ class TrackProfiles:
 
     x: Array
     profiles: dict[str, tuple[Array, Array, Array]]
-    speed: float
-    x_w0: Array
+    #: speed, start positions and run-in (decisions.md D-34), the coupled system's object;
+    #: the input is tapered in over −run_in ≤ t < 0 (as PEM)
+    kinematics: Kinematics
     gauge: float
     name: str = "track"
     complex: bool = False
-    run_in: float = 0.0  # s: the input is tapered in over −run_in ≤ t < 0 (as PEM)
+
+    @property
+    def speed(self) -> float:
+        """Train speed V, m/s (``kinematics.speed_m_s``)."""
+        return self.kinematics.speed_m_s
+
+    @property
+    def x_w0(self) -> Array:
+        """Wheelset positions at t = 0, m (``kinematics.x_w0``)."""
+        return self.kinematics.x_w0
+
+    @property
+    def run_in(self) -> float:
+        """Run-in T, s (``kinematics.run_in_s``)."""
+        return self.kinematics.run_in_s
 
     @property
     def m(self) -> int:
@@ -51,7 +66,7 @@ class TrackProfiles:
 
     def wheel_inputs(self, t: float) -> tuple[Array, Array, Array]:
         nw = self.x_w0.size
-        xs = wheelset_positions(self.x_w0, self.speed, t)
+        xs = self.kinematics.positions(t)
         h = self.x[1] - self.x[0]
         s = (xs - self.x[0]) / h
         if np.any(s < 0) or np.any(s > self.x.size - 1):

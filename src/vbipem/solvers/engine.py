@@ -32,10 +32,12 @@ Array = NDArray[np.float64]
 
 
 def time_grid(system: CoupledSystem) -> Array:
-    """t_k = k dt from 0 to the end of the analysis (:func:`vbipem.kinematics.analysis_end`)."""
+    """t_k = k dt from 0 to the end of the analysis (:func:`vbipem.kinematics.analysis_end`)
+    of the system's case: ``system.kinematics.t_end_s`` for a system built from, or set to
+    (:func:`vbipem.coupling.system.with_case`), the case it runs."""
     case = system.case
     dt = case.analysis.dt_s
-    t_end = analysis_end(case, system.train.x_w0, system.structure.x_supports)
+    t_end = analysis_end(case, system.kinematics.x_w0, system.structure.x_supports)
     n_steps = max(1, math.ceil(t_end / dt - 1e-9))
     return np.asarray(np.arange(n_steps + 1) * dt, dtype=np.float64)
 

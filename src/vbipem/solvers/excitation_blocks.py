@@ -30,6 +30,7 @@ from vbipem.excitation.seismic import (
     pseudo_ground_motion,
 )
 from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
+from vbipem.kinematics import Kinematics
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -213,9 +214,24 @@ class TrackPseudoBlock:
     omega: Array
     amp: Array  # √(S_t Δω), m (or rad for cross-level after /G)
     dof: int
-    x_w0: Array
-    speed: float
-    run_in: float = 0.0  # s: taper w(t) over −run_in ≤ t < 0 (run_in_taper)
+    #: speed, start positions and run-in of the run (decisions.md D-34), the coupled
+    #: system's object; the input is tapered in over −run_in ≤ t < 0 (run_in_taper)
+    kinematics: Kinematics
+
+    @property
+    def x_w0(self) -> Array:
+        """Wheelset positions at t = 0, m (``kinematics.x_w0``)."""
+        return self.kinematics.x_w0
+
+    @property
+    def speed(self) -> float:
+        """Train speed V, m/s (``kinematics.speed_m_s``)."""
+        return self.kinematics.speed_m_s
+
+    @property
+    def run_in(self) -> float:
+        """Run-in T, s (``kinematics.run_in_s``)."""
+        return self.kinematics.run_in_s
 
     @property
     def m(self) -> int:
@@ -226,8 +242,7 @@ class TrackPseudoBlock:
         return dataclasses.replace(self, omega=self.omega[idx], amp=self.amp[idx])
 
     def _phase(self, t: float) -> Any:
-        nw = self.x_w0.size
-        tau = (self.x_w0[0] - self.x_w0) / self.speed if nw else self.x_w0
+        tau = self.kinematics.lags()
         return np.exp(1j * self.omega[None, :] * (t - tau[:, None])) * self.amp[None, :]
 
     def wheel_inputs(self, t: float) -> tuple[Any, Any, Any]:
@@ -269,13 +284,17 @@ def run_in_taper(t: float, run_in: float) -> tuple[float, float, float]:
     return float(w), float(w1), float(w2)
 
 
-def make_track_blocks(case: Case, x_w0: Array, n: int, kind: str = "log") -> list[TrackPseudoBlock]:
+def make_track_blocks(
+    case: Case, kinematics: Kinematics, n: int, kind: str = "log"
+) -> list[TrackPseudoBlock]:
+    """The PEM blocks of the case's irregularity components on an n-point ``kind`` grid, each
+    holding ``kinematics`` (the system's, over the run's window)."""
     irr = case.track.irregularity
     spec = track_spectrum(case)
-    v = case.train.speed_m_s
+    v = kinematics.speed_m_s
     lo, hi = track_band_rad_s(case)
     if kind == "hybrid":
-        omega, w = hybrid_grid(lo, hi, n, track_crossover(np.asarray(x_w0), v))
+        omega, w = hybrid_grid(lo, hi, n, track_crossover(kinematics.x_w0, v))
     else:
         omega, w = frequency_grid(lo, hi, n, kind)
     blocks = []
@@ -285,11 +304,7 @@ def make_track_blocks(case: Case, x_w0: Array, n: int, kind: str = "log") -> lis
         amp = np.sqrt(s_t * w)
         if scale is None:  # cross-level is an elevation difference: roll = r_c / G
             amp = amp / case.track.gauge_m
-        blocks.append(
-            TrackPseudoBlock(
-                f"track_{comp}", omega, amp, dof, np.asarray(x_w0), v, case.analysis.run_in_s
-            )
-        )
+        blocks.append(TrackPseudoBlock(f"track_{comp}", omega, amp, dof, kinematics))
     return blocks
 
 

@@ -21,7 +21,12 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, require_same_model, seismic_directions
+from vbipem.coupling.system import (
+    CoupledSystem,
+    require_same_model,
+    seismic_directions,
+    with_case,
+)
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths
@@ -36,7 +41,7 @@ from vbipem.solvers.excitation_blocks import (
 )
 from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
-from vbipem.solvers.step import build_system
+from vbipem.solvers.step import build_system, prepare
 
 log = logging.getLogger(__name__)
 
@@ -104,9 +109,10 @@ def sample_block(
         irr = case.track.irregularity
         spec = track_spectrum(case)
         band = band_from_wavelengths(*irr.wavelength_m)
-        x_w0 = system.train.x_w0
-        x_lo = float(x_w0.min()) - system.speed * case.analysis.run_in_s - 1.0
-        x_hi = float(x_w0.max()) + system.speed * float(times[-1]) + 1.0
+        kin = system.kinematics.with_window(case)  # the system's object for its own case
+        x_w0 = kin.x_w0
+        x_lo = float(x_w0.min()) - kin.speed_m_s * kin.run_in_s - 1.0
+        x_hi = float(x_w0.max()) + kin.speed_m_s * float(times[-1]) + 1.0
         h = irr.wavelength_m[0] * PROFILE_STEP_PER_WAVELENGTH
         n_x = int(np.ceil((x_hi - x_lo) / h)) + 1
         x = np.asarray(x_lo + h * np.arange(n_x), dtype=np.float64)
@@ -114,9 +120,7 @@ def sample_block(
             comp: track_profiles(spec, comp, x_lo, h, n_x, band, rngs, n_terms)
             for comp in irr.components
         }
-        parts.append(
-            TrackProfiles(x, prof, system.speed, x_w0, system.gauge, run_in=case.analysis.run_in_s)
-        )
+        parts.append(TrackProfiles(x, prof, kin, system.gauge))
     if "seismic" in sources and case.seismic.intensity != "0":
         disp, vel, acc = seismic_histories(case, system.structure.x_supports, times, rngs, n_terms)
         dirs = seismic_directions(case)
@@ -276,9 +280,12 @@ def run_mcm_nested(
     if not counts or counts[0] < 2:
         raise ValueError(f"MCM sample counts must be >= 2, got {counts}")
     n = counts[-1]
-    if system is not None:
+    # a prebuilt system runs this case: its window, time step and run-in (with_case, D-34)
+    if system is None:
+        sys_ = build_system(case)
+    else:  # the step's constants stay with the caller's system for reuse
         require_same_model(system, case)
-    sys_ = system if system is not None else build_system(case)
+        sys_ = with_case(prepare(system, case.analysis.dt_s), case)
     times = time_grid(sys_)
     rngs = sample_rngs(case.analysis.seed, n)
     tracker = PeakTracker.for_case(case, sys_, times, n, peak_offset) if peaks else None

@@ -8,7 +8,6 @@ the spectral moments λ0, λ1, λ2 (weights 1, ω, ω²). Nothing is stored per 
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time as _time
 from collections.abc import Callable
@@ -18,7 +17,7 @@ import numpy as np
 import xarray as xr
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, require_same_model
+from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.deterministic import self_weight_block
@@ -37,7 +36,8 @@ def pem_blocks(case: Case, system: CoupledSystem) -> tuple[list[Any], list[Any]]
     wheel: list[Any] = []
     ground: list[Any] = []
     if "track" in case.analysis.sources and system.n_wheelsets:
-        wheel = list(make_track_blocks(case, system.train.x_w0, nf, case.analysis.track_grid))
+        kin = system.kinematics.with_window(case)  # the system's object for its own case
+        wheel = list(make_track_blocks(case, kin, nf, case.analysis.track_grid))
     if "seismic" in case.analysis.sources and case.seismic.intensity != "0":
         ground = [make_seismic_block(case, system.structure.x_supports, nf)]
     return wheel, ground
@@ -68,7 +68,7 @@ def run_pem(
     t0 = _time.perf_counter()
     if system is not None:  # the step's constants stay with the caller's system for reuse
         require_same_model(system, case)
-        sys_ = dataclasses.replace(prepare(system, case.analysis.dt_s), case=case)
+        sys_ = with_case(prepare(system, case.analysis.dt_s), case)
     else:
         sys_ = build_system(case)
     t_build = _time.perf_counter() - t0

@@ -10,14 +10,21 @@ from vbipem.config import Case
 if TYPE_CHECKING:
     import xarray as xr
 
+    from vbipem.coupling.system import CoupledSystem
 
-def run_case(case: Case, progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+
+def run_case(
+    case: Case,
+    progress: Callable[[int, int], None] | None = None,
+    system: CoupledSystem | None = None,
+) -> xr.Dataset:
     """Run ``case`` by ``analysis.method``: PEM (:func:`vbipem.solvers.pem.run_pem`) or
-    MCM (:func:`vbipem.solvers.mcm.run_mcm`, ``analysis.samples`` and ``analysis.seed``)."""
+    MCM (:func:`vbipem.solvers.mcm.run_mcm`, ``analysis.samples`` and ``analysis.seed``),
+    on ``system`` where given (built from a case of the same model, decisions.md D-34)."""
     if case.analysis.method == "mcm":
         from vbipem.solvers.mcm import run_mcm
 
-        return run_mcm(case, progress=progress)
+        return run_mcm(case, system=system, progress=progress)
     from vbipem.solvers.pem import run_pem
 
-    return run_pem(case, progress=progress)
+    return run_pem(case, system=system, progress=progress)

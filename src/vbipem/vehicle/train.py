@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import G_ACC, Case
-from vbipem.kinematics import start_positions, wheelset_positions
+from vbipem.kinematics import Kinematics
 from vbipem.vehicle.car import (
     BODY_DOFS,
     BOGIE_DOFS,
@@ -50,8 +50,9 @@ class TrainModel:
         One model per car, front car first (cars of one type share a model).
     car_types : tuple of str
         Vehicle type name of each car (``case.train.cars``).
-    speed_m_s : float
-        Train speed V, m/s.
+    kinematics : Kinematics
+        Speed and wheelset start positions (decisions.md D-34), shared with the coupled
+        system; ``speed_m_s`` and ``x_w0`` read it.
     gauge_m : float
         Track gauge G used for the wheel loads, m.
     M_v, K_vv, C_vv : ndarray, shape (15n, 15n)
@@ -62,9 +63,6 @@ class TrainModel:
         Body/bogie rows, wheelset columns.
     K_wv, C_wv : ndarray, shape (12n, 15n)
         Wheelset rows, body/bogie columns (transposes of the above).
-    x_w0 : ndarray, shape (4n,)
-        x of every wheelset at t = 0, front first (decreasing), m:
-        ``case.train.front_position_m + case.wheelset_offsets_m()``.
     F_g_v : ndarray, shape (15n,)
         Gravity on the v DOFs (−m·g on z DOFs), N.
     F_g_w : ndarray, shape (12n,)
@@ -90,7 +88,7 @@ class TrainModel:
 
     cars: tuple[CarModel, ...]
     car_types: tuple[str, ...]
-    speed_m_s: float
+    kinematics: Kinematics
     gauge_m: float
     M_v: FloatArray
     M_w: FloatArray
@@ -102,7 +100,6 @@ class TrainModel:
     C_vw: FloatArray
     C_wv: FloatArray
     C_ww: FloatArray
-    x_w0: FloatArray
     F_g_v: FloatArray
     F_g_w: FloatArray
     F_static_w: FloatArray
@@ -116,6 +113,17 @@ class TrainModel:
     wheelset_car: IntArray
     v_labels: tuple[str, ...]
     w_labels: tuple[str, ...]
+
+    @property
+    def speed_m_s(self) -> float:
+        """Train speed V, m/s (``kinematics.speed_m_s``)."""
+        return self.kinematics.speed_m_s
+
+    @property
+    def x_w0(self) -> FloatArray:
+        """x of every wheelset at t = 0, front first (decreasing), m, shape (4n,):
+        ``case.train.front_position_m + case.wheelset_offsets_m()`` (``kinematics.x_w0``)."""
+        return self.kinematics.x_w0
 
     @property
     def n_cars(self) -> int:
@@ -154,7 +162,7 @@ class TrainModel:
 
     def wheelset_x(self, t: float | FloatArray) -> FloatArray:
         """Wheelset positions x_w0 + V t, m; t in s (scalar or (n_t,) -> (n_t, 4n))."""
-        return wheelset_positions(self.x_w0, self.speed_m_s, t)
+        return self.kinematics.positions(t)
 
 
 def _frozen(arr: NDArray[Any]) -> NDArray[Any]:
@@ -171,7 +179,7 @@ def _block_diag(blocks: Sequence[FloatArray], rows: int, cols: int) -> FloatArra
     return out
 
 
-def build_train(case: Case) -> TrainModel:
+def build_train(case: Case, kinematics: Kinematics | None = None) -> TrainModel:
     """Assemble the train of ``case`` (``case.train.cars`` from ``case.vehicles``).
 
     Parameters
@@ -179,6 +187,9 @@ def build_train(case: Case) -> TrainModel:
     case : Case
         The analysis case; uses ``train`` (cars, speed, front position, car spacing),
         ``vehicles`` and ``track.gauge_m``.
+    kinematics : Kinematics, optional
+        The case's kinematics to hold (the coupled system passes its own); default
+        ``Kinematics.from_case(case)``.
 
     Returns
     -------
@@ -214,7 +225,7 @@ def build_train(case: Case) -> TrainModel:
     return TrainModel(
         cars=cars,
         car_types=types,
-        speed_m_s=case.train.speed_m_s,
+        kinematics=Kinematics.from_case(case) if kinematics is None else kinematics,
         gauge_m=gauge,
         M_v=_frozen(_block_diag(blocks("M_v"), N_V, N_V)),
         M_w=_frozen(_block_diag(blocks("M_w"), N_W, N_W)),
@@ -226,7 +237,6 @@ def build_train(case: Case) -> TrainModel:
         C_vw=_frozen(_block_diag(blocks("C_vw"), N_V, N_W)),
         C_wv=_frozen(_block_diag(blocks("C_wv"), N_W, N_V)),
         C_ww=_frozen(_block_diag(blocks("C_ww"), N_W, N_W)),
-        x_w0=_frozen(start_positions(case.train.front_position_m, case.wheelset_offsets_m())),
         F_g_v=_frozen(cat("F_g_v")),
         F_g_w=_frozen(cat("F_g_w")),
         F_static_w=_frozen(F_static_w),
