@@ -185,3 +185,17 @@ def test_random_values_never_traceback(paper, key, value):
         assert str(exc)
     else:
         assert c.to_toml()
+
+
+def test_differing_keys_names_exactly_the_changed_leaves(paper_case):
+    other = paper_case.with_overrides(
+        {"bridge.pier.height_m": 12.0, "seismic.v_app_m_s": 500.0, "name": "other"}
+    )
+    assert paper_case.differing_keys(other) == [
+        "bridge.pier.height_m",
+        "name",
+        "seismic.v_app_m_s",
+    ]
+    assert paper_case.differing_keys(other, ignore=("name", "seismic.")) == ["bridge.pier.height_m"]
+    assert paper_case.differing_keys(paper_case) == []
+    assert "vehicles.motor.body_mass_kg" in paper_case.key_values()

@@ -160,6 +160,29 @@ class Case(_Model):
             node[parts[-1]] = value
         return case_from_dict(data)
 
+    def key_values(self) -> dict[str, Any]:
+        """Every leaf case key, dotted (``bridge.pier.height_m``), with its value as JSON
+        would write it (``inf`` as the string ``"inf"``, tuples as lists)."""
+        out: dict[str, Any] = {}
+
+        def walk(node: dict[str, Any], prefix: str) -> None:
+            for k, v in node.items():
+                if isinstance(v, dict):
+                    walk(v, f"{prefix}{k}.")
+                else:
+                    out[f"{prefix}{k}"] = v
+
+        walk(self.model_dump(mode="json"), "")
+        return out
+
+    def differing_keys(self, other: Case, ignore: tuple[str, ...] = ()) -> list[str]:
+        """The dotted keys whose values differ between this case and ``other``, sorted;
+        keys that start with one of ``ignore`` (prefixes) are left out."""
+        a, b = self.key_values(), other.key_values()
+        return sorted(
+            k for k in a.keys() | b.keys() if not k.startswith(ignore) and a.get(k) != b.get(k)
+        )
+
     def to_toml(self) -> str:
         """The case as TOML text (loads back to an equal case)."""
         data = self.model_dump(mode="python", exclude_none=True)

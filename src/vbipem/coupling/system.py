@@ -513,26 +513,12 @@ MODEL_FREE_KEYS = (
 )
 
 
-def _leaves(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_leaves(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 def model_differences(built: Case, wanted: Case) -> list[str]:
     """The case keys (dotted) in which ``wanted`` needs another coupled system than the one
     built from ``built``: the train, vehicles, track (not its irregularity), bridge, mode
     basis, contact and seismic formulation, and the approach lengths the time window needs
     (``"auto"`` approaches grow with the run-in and the end of the analysis)."""
-    a = _leaves(built.model_dump(mode="json"))
-    b = _leaves(wanted.model_dump(mode="json"))
-    keys = sorted(
-        k for k in a.keys() | b.keys() if not k.startswith(MODEL_FREE_KEYS) and a.get(k) != b.get(k)
-    )
+    keys = built.differing_keys(wanted, ignore=MODEL_FREE_KEYS)
     if built.approach_lengths_m() != wanted.approach_lengths_m():
         keys.append("track.left_approach_m/right_approach_m (resolved)")
     return keys

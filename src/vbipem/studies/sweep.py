@@ -235,23 +235,10 @@ class SweepLock:
             self._fh = None
 
 
-def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 def case_differences(stored: Case, wanted: Case) -> list[str]:
     """Dotted keys whose values differ between two cases (``name`` and ``description``
     excluded: they do not change a result)."""
-    a = _flatten(stored.model_dump(mode="json"))
-    b = _flatten(wanted.model_dump(mode="json"))
-    skip = {"name", "description"}
-    return sorted(k for k in a.keys() | b.keys() if k not in skip and a.get(k) != b.get(k))
+    return stored.differing_keys(wanted, ignore=("name", "description"))
 
 
 def _stored_case(path: Path) -> Case | None:
