@@ -76,7 +76,7 @@ def test_one_kinematics_object_holds_speed_positions_and_window(small_case):
     assert kin.t_start_s == -small_case.analysis.run_in_s
     for t in (-0.3, 0.0, 1.7):
         np.testing.assert_array_equal(kin.positions(t), wheelset_positions(x0, kin.speed_m_s, t))
-    np.testing.assert_array_equal(kin.lags(), (x0[0] - x0) / kin.speed_m_s)
+    np.testing.assert_array_equal(kin.lags, (x0[0] - x0) / kin.speed_m_s)
     # the window follows the case run; speed and positions stay the same objects
     assert kin.with_window(small_case) is kin
     short = kin.with_window(small_case.with_overrides({"analysis.t_end_s": 0.5}))

@@ -18,6 +18,7 @@ This is a base module: it reads a case's fields but imports nothing of the packa
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -191,9 +192,10 @@ class Kinematics:
         """x(t) = x_w0 + V t of every wheelset, m (:func:`wheelset_positions`)."""
         return wheelset_positions(self.x_w0, self.speed_m_s, t)
 
+    @functools.cached_property
     def lags(self) -> Array:
         """τ_l = (x_1,0 − x_l,0)/V, s: when wheelset l reaches the front wheelset's start
-        (Eqs. 50–51)."""
+        (Eqs. 50–51); computed once (the track blocks read it every time step)."""
         x0 = self.x_w0
         return np.asarray((x0[0] - x0) / self.speed_m_s if x0.size else x0, dtype=np.float64)
 

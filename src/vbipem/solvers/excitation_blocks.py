@@ -242,7 +242,7 @@ class TrackPseudoBlock:
         return dataclasses.replace(self, omega=self.omega[idx], amp=self.amp[idx])
 
     def _phase(self, t: float) -> Any:
-        tau = self.kinematics.lags()
+        tau = self.kinematics.lags
         return np.exp(1j * self.omega[None, :] * (t - tau[:, None])) * self.amp[None, :]
 
     def wheel_inputs(self, t: float) -> tuple[Any, Any, Any]:

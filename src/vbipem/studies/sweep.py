@@ -15,7 +15,7 @@ import logging
 import math
 import re
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +25,7 @@ import numpy as np
 
 from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
+from vbipem.io import check_writable_dir
 from vbipem.response.outputs import SD_VARIABLES
 from vbipem.solvers.forked import die_with_parent, stop_pool
 
@@ -275,15 +276,6 @@ def check_resume(case: Case, points: list[Point], out: Path) -> list[Point]:
     return bad
 
 
-def existing_results(out: Path) -> list[Path]:
-    """Result files (and the index) a sweep folder already holds."""
-    if not out.is_dir():
-        return []
-    return sorted(
-        f for f in out.iterdir() if f.suffix in (".nc", ".csv") and not f.name.startswith(".")
-    )
-
-
 def run_sweep(
     case: Case,
     vary: list[str],
@@ -312,12 +304,7 @@ def run_sweep(
     kind, arg = parse_scheduler(scheduler)
     if workers is not None and kind == "pool" and scheduler == "pool":
         arg = workers
-    if existing_results(out) and not (resume or overwrite):
-        raise CaseError(
-            f"--out {str(out)!r} already holds results; pass --resume to complete that sweep "
-            "or --overwrite to recompute every point",
-            "out",
-        )
+    check_writable_dir(out, overwrite=resume or overwrite)  # writable, and not used unasked
     out.mkdir(parents=True, exist_ok=True)
     with SweepLock(out):
         for stale in out.glob(".*.part"):  # left by a killed run: never a result (locked)
@@ -354,6 +341,17 @@ def run_sweep(
     return [out / f"{p.stem}.nc" for p in points]
 
 
+def _collect(
+    finished: Iterable[Any], progress: Callable[[int, int], None] | None, done: int, total: int
+) -> None:
+    """Wait for the points' futures as they finish (re-raising a point's error), counting."""
+    for f in finished:
+        f.result()
+        done += 1
+        if progress:
+            progress(done, total)
+
+
 def _run_pool(
     n: int,
     toml: str,
@@ -366,11 +364,7 @@ def _run_pool(
     ex = ProcessPoolExecutor(max_workers=n, initializer=_pool_initializer)
     try:
         futs = [ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc")) for p in todo]
-        for f in as_completed(futs):
-            f.result()
-            done += 1
-            if progress:
-                progress(done, total)
+        _collect(as_completed(futs), progress, done, total)
     except BaseException:
         # interrupted or a point failed: stop the workers now instead of letting them finish
         # the queue (their half-written files are removed by the next sweep into the folder)
@@ -419,11 +413,7 @@ def _run_dask(
             client.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), pure=False)
             for p in todo
         ]
-        for f in d_completed(futs):
-            f.result()
-            done += 1
-            if progress:
-                progress(done, total)
+        _collect(d_completed(futs), progress, done, total)
     except BaseException:
         client.cancel(futs)
         raise
