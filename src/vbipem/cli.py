@@ -254,15 +254,13 @@ def sweep(
         )
     if recompute and not resume:
         raise CaseError("--recompute applies only with --resume", "recompute")
-    from vbipem.io import check_writable_dir
     from vbipem.studies.sweep import parse_scheduler, run_sweep, sweep_points
 
     c = resolve_case(
         case, set_, _run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
     points = sweep_points(c, vary)  # every point validated before any work
-    parse_scheduler(scheduler)
-    check_writable_dir(out, overwrite=True)  # existing results: run_sweep decides
+    parse_scheduler(scheduler)  # run_sweep checks the folder before any point runs
     for p in points:
         _warn_plausibility(c.with_overrides(p.overrides))
     from vbipem.progress import bars
@@ -491,18 +489,20 @@ def _show_usage_error(exc: Any) -> None:
     _err(" ".join(str(message).split()) + hint)
 
 
-class _Terminated(BaseException):
-    """SIGTERM, raised in the main thread so that ``finally`` blocks clean up."""
+_SIGNAL = {"terminated": False}
 
 
 def _on_sigterm(signum: int, frame: object) -> None:
-    raise _Terminated
+    """SIGTERM takes Ctrl-C's path (the same clean-up), remembered for the exit code."""
+    _SIGNAL["terminated"] = True
+    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: maps errors to exit codes (2 bad input, 1 internal failure, 130/143
     interrupted/terminated)."""
     _GLOBAL["verbose"] = 0
+    _SIGNAL["terminated"] = False
     configure_logging()
     previous = signal.getsignal(signal.SIGTERM)
     try:
@@ -521,9 +521,6 @@ def main(argv: list[str] | None = None) -> int:
         rv = int(exc.exit_code or 0)
     except (typer.Abort, KeyboardInterrupt):
         rv = 130
-    except _Terminated:
-        _err("terminated; no partial output was kept")
-        return 143
     except MemoryError:
         _err("out of memory: reduce the case (spans, modes, frequencies, time steps)")
         return 1
@@ -542,6 +539,9 @@ def main(argv: list[str] | None = None) -> int:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
     code = rv if isinstance(rv, int) else 0
+    if code == 130 and _SIGNAL["terminated"]:
+        _err("terminated; no partial output was kept")
+        return 143
     if code == 130:
         _err("interrupted; no partial output was kept")
     return code
