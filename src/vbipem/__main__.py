@@ -1,7 +1,5 @@
 """``python -m vbipem`` = the ``vbipem`` command."""
 
-import sys
+from vbipem.cli import entry
 
-from vbipem.cli import main
-
-sys.exit(main())
+entry()

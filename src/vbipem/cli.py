@@ -547,5 +547,19 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
+def entry() -> None:
+    """The ``vbipem`` program: :func:`main`, then exit with its code. An interrupted or
+    terminated run leaves at once (``os._exit`` once the streams and logs are flushed): its
+    outputs are already removed, and a library thread still waiting on a stopped worker
+    must not hold the process up in the interpreter's exit."""
+    code = main()
+    if code in (130, 143):
+        logging.shutdown()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()

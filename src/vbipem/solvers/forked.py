@@ -8,11 +8,13 @@ counter lets the parent report progress while it waits.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import logging
 import multiprocessing as mp
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 T = TypeVar("T")
+log = logging.getLogger(__name__)
 
 
 def fork_available() -> bool:
@@ -55,7 +57,9 @@ def die_with_parent() -> None:
     threading.Thread(target=watch, daemon=True).start()  # pragma: no cover
 
 
-def _child_init() -> None:
+def worker_init() -> None:
+    """Set up a worker process (forked or a pool's): Ctrl-C is left to the parent, SIGTERM
+    ends it, and it dies with its parent."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
@@ -68,11 +72,43 @@ def stop_pool(ex: cf.ProcessPoolExecutor) -> None:
     ``shutdown`` would let them finish the work they hold)."""
     procs = list((getattr(ex, "_processes", None) or {}).values())
     ex.shutdown(wait=False, cancel_futures=True)
+    _end_all(procs)
+    # the executor's manager thread notices the dead workers and ends; wait for it here,
+    # bounded, rather than in the interpreter's exit (which waits without a limit)
+    manager = getattr(ex, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(timeout=5)
+
+
+def _run_one(fn: Callable[[int], Any], j: int, conn: Any) -> None:
+    """A worker's body: ``fn(j)`` sent back through ``conn`` as ``(True, value)``, or the
+    failure as ``(False, exception, formatted traceback)``."""
+    import traceback
+
+    worker_init()
+    try:
+        message: tuple[Any, ...] = (True, fn(j))
+    except BaseException as exc:  # reported to the parent, which re-raises it
+        message = (False, exc, traceback.format_exc())
+    try:
+        conn.send(message)
+    except Exception as exc:  # the exception itself would not pickle
+        conn.send((False, RuntimeError(f"worker {j}: {message[1]!r} ({exc})"), ""))
+    finally:
+        conn.close()
+
+
+def _end_all(procs: list[Any]) -> None:
+    """Terminate the worker processes still running and reap them all (SIGKILL for one
+    that does not end within a few seconds)."""
     for proc in procs:
         if proc.is_alive():
             proc.terminate()
     for proc in procs:
         proc.join(timeout=5)
+        if proc.is_alive():  # pragma: no cover - ignores SIGTERM
+            proc.kill()
+            proc.join(timeout=5)
 
 
 def map_forked(
@@ -85,21 +121,50 @@ def map_forked(
     """``[fn(0), …, fn(workers − 1)]``, each in its own forked process; while they run,
     ``progress(counter.value, total)`` every 0.5 s.
 
-    The workers end with the caller: if it is interrupted (Ctrl-C, SIGTERM) or one worker
-    fails, the others are terminated at once; if it is killed, they receive SIGTERM."""
+    Plain processes with one pipe each, no executor: nothing but the caller's own thread
+    waits on them, so nothing can hold up the caller's exit. The workers end with the
+    caller: if it is interrupted (Ctrl-C, SIGTERM) or one worker fails, the others are
+    terminated at once; if it is killed, they receive SIGTERM."""
+    from multiprocessing.connection import wait
+
     ctx = mp.get_context("fork")
-    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_child_init)
+    procs: list[Any] = []
+    pending: dict[Any, int] = {}
+    results: dict[int, T] = {}
     try:
-        futures = [ex.submit(fn, j) for j in range(workers)]
-        while not all(f.done() for f in futures):
-            done, _ = cf.wait(futures, timeout=0.5, return_when=cf.FIRST_EXCEPTION)
-            if any(f.exception() is not None for f in done):
-                break
+        for j in range(workers):
+            receiver, sender = ctx.Pipe(duplex=False)
+            pending[receiver] = j
+            proc = ctx.Process(target=_run_one, args=(fn, j, sender), name=f"vbipem-{j}")
+            proc.start()
+            procs.append(proc)
+            sender.close()  # the child holds the only sending end: EOF if it dies
+        while pending:
+            ready: list[Any] = wait(list(pending), timeout=0.5)
+            for conn in ready:
+                j = pending.pop(conn)
+                try:
+                    message: tuple[Any, ...] = conn.recv()
+                except EOFError:
+                    procs[j].join(timeout=5)
+                    raise RuntimeError(
+                        f"worker {j} ended without a result (exit code {procs[j].exitcode})"
+                    ) from None
+                finally:
+                    conn.close()
+                if not message[0]:
+                    if message[2]:
+                        log.debug("worker %d failed:\n%s", j, message[2])
+                    raise message[1]
+                results[j] = message[1]
             if progress is not None and counter is not None:
                 progress(int(counter.value), total)
-        results = [f.result() for f in futures]
+        for proc in procs:
+            proc.join()
     except BaseException:
-        stop_pool(ex)
+        _end_all(procs)
         raise
-    ex.shutdown(wait=True)
-    return results
+    finally:
+        for conn in pending:
+            conn.close()
+    return [results[j] for j in range(workers)]

@@ -27,7 +27,7 @@ from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
 from vbipem.io import check_writable_dir
 from vbipem.response.outputs import SD_VARIABLES
-from vbipem.solvers.forked import die_with_parent, stop_pool
+from vbipem.solvers.forked import stop_pool, worker_init
 
 log = logging.getLogger(__name__)
 
@@ -182,15 +182,6 @@ def _run_point(
     ds.attrs["sweep_overrides"] = repr(overrides)
     write_dataset(ds, path)
     return path
-
-
-def _pool_initializer() -> None:
-    """Pool workers end with the sweep: they die with their parent and leave Ctrl-C to it."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's cleanup handler
-    die_with_parent()
 
 
 LOCK_NAME = ".sweep.lock"
@@ -361,7 +352,7 @@ def _run_pool(
     done: int,
     total: int,
 ) -> None:
-    ex = ProcessPoolExecutor(max_workers=n, initializer=_pool_initializer)
+    ex = ProcessPoolExecutor(max_workers=n, initializer=worker_init)
     try:
         futs = [ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc")) for p in todo]
         _collect(as_completed(futs), progress, done, total)
