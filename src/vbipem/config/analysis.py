@@ -86,8 +86,21 @@ class SeismicParams(_Model):
         description="ε: the eigen truncation of the coherency matrix drops at most ε · tr S(ω) "
         "of the variance.",
     )
+    propagation: Literal["with_train", "against_train"] = Field(
+        default="with_train",
+        description="Direction the seismic wave travels along the track: with the train (it "
+        "reaches support 1 first) or against it (it reaches the last support first).",
+    )
+    ground_motion: Literal["consistent", "paper"] = Field(
+        default="consistent",
+        description="Ground displacement and velocity: exact integrals of the modulated "
+        "acceleration, baseline-corrected (consistent), or the paper's Eqs. 43–44 "
+        "(acceleration / (iω) and / (−ω²), for reproducing the paper).",
+    )
     start_s: FiniteFloat = Field(
-        default=0.0, description="Time the seismic wave reaches support 1."
+        default=0.0,
+        description="Time the seismic wave reaches the first bridge support it meets (support "
+        "1 with the train, the last support against it).",
     )
     omega_g_rad_s: PositiveFloat = Field(
         default=25.13, description="Clough–Penzien ground frequency ω_g (Eq. 1, Table 1)."

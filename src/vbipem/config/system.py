@@ -255,10 +255,10 @@ class TrackParams(_Model):
         description="Track on subgrade right of the bridge; auto = holds the front of the "
         "train to the end of the analysis with 5 m to spare.",
     )
-    approach_ground: Literal["abutment", "fixed"] = Field(
-        default="abutment",
-        description="Ground under the approach fasteners: moves with the adjacent abutment, "
-        "or fixed.",
+    approach_ground: Literal["travelling", "abutment", "fixed"] = Field(
+        default="travelling",
+        description="Ground under the approach track: moves at its own arrival time x/V_app "
+        "(travelling), exactly with the adjacent abutment, or fixed.",
     )
     irregularity: IrregularityParams = Field(default_factory=IrregularityParams)
 

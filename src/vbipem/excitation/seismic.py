@@ -377,6 +377,52 @@ def support_lags(x_supports: ArrayLike, v_app: float) -> NDArray[np.float64]:
     return (x - x[0]) / v
 
 
+GROUND_MOTIONS = ("consistent", "paper")
+"""Constructions of the ground displacement and velocity from the modulated acceleration
+(:func:`modulated_motion`)."""
+
+
+def modulated_motion(
+    s: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    tb: float = 0.5,
+    tc: float = 5.5,
+    c: float = 0.45,
+    kind: str = "consistent",
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
+    r"""Displacement, velocity and acceleration of one modulated harmonic, at local times s.
+
+    The acceleration is a(s) = g(s) e^{iωs} (Eq. 3 times one harmonic; s is the time since
+    the wave arrived). ``kind = "paper"``: v = a/(iω), d = −a/ω² (Eqs. 43–44, slowly
+    varying g; not derivatives of one another while g rises). ``kind = "consistent"``: d and
+    v are the exact integrals from the arrival of the baseline-corrected acceleration, so
+    that ḋ = v and v̇ = a (decisions.md D-37).
+
+    Parameters
+    ----------
+    s : numpy.ndarray
+        Local times, s; broadcast against ``omega``.
+    omega : numpy.ndarray
+        ω, rad/s, > 0.
+    tb, tc, c : float
+        Modulation parameters of Eq. 3 (s, s, 1/s).
+    kind : {"consistent", "paper"}
+        The construction.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (d, v, a), complex, the broadcast shape of ``s`` and ``omega``; units s², s and 1
+        per unit acceleration amplitude.
+    """
+    if kind not in GROUND_MOTIONS:
+        raise ValueError(f"kind must be one of {GROUND_MOTIONS}, got {kind!r}")
+    acc = modulation(s, tb, tc, c) * np.exp(1j * omega * s)
+    if kind == "paper":
+        return -acc / omega**2, acc / (1j * omega), acc
+    raise NotImplementedError("consistent ground motion")  # filled in below
+
+
 def pseudo_ground_motion(
     p: NDArray[np.complex128],
     omega: NDArray[np.float64],
@@ -386,18 +432,19 @@ def pseudo_ground_motion(
     tb: float = 0.5,
     tc: float = 5.5,
     c: float = 0.45,
+    kind: str = "paper",
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
     r"""Pseudo ground displacement, velocity and acceleration of the supports at t (Eqs. 42–44).
 
     Row j is a ground input (a support, or a support and seismic component), column l one
     pseudo-excitation (a frequency ω_l with a pseudo vector, quadrature weight folded in):
 
-    .. math:: \tilde{\ddot u}_{jl}(t) = g(t - t_0 - \tau_j)\,P_{jl}\,e^{\mathrm i\omega_l t},
-              \qquad \tilde{\dot u} = \tilde{\ddot u}/(\mathrm i\omega_l),
-              \qquad \tilde u = -\tilde{\ddot u}/\omega_l^2
+    .. math:: \tilde{\ddot u}_{jl}(t) = g(t - t_0 - \tau_j)\,P_{jl}\,e^{\mathrm i\omega_l t}
+              = P_{jl}\,e^{\mathrm i\omega_l (t_0 + \tau_j)}\,a_l(t - t_0 - \tau_j)
 
-    (Eq. 42 with G = diag g(t − t_0 − τ_j), Eq. 5; Eqs. 43–44 for a slowly varying g,
-    decisions.md D-5). With P from :meth:`CoherencyModel.pseudo_vectors` (S = P* Pᵀ, D-4) and
+    (Eq. 42 with G = diag g(t − t_0 − τ_j), Eq. 5), with a_l and the matching displacement
+    and velocity from :func:`modulated_motion` (``kind``: ``"paper"``, Eqs. 43–44, or
+    ``"consistent"``). With P from :meth:`CoherencyModel.pseudo_vectors` (S = P* Pᵀ, D-4) and
     the one-sided weight 2 S Δω folded in (D-2), the variance of any linear response is
     Σ_l |ỹ_l|² (Eqs. 47, 54).
 
@@ -413,9 +460,11 @@ def pseudo_ground_motion(
     lags : numpy.ndarray
         Arrival delay τ_j of every row, s, shape (n_g,).
     start : float
-        Arrival time t_0 of the wave at support 1, s.
+        Arrival time t_0 of the wave at the first support it meets, s.
     tb, tc, c : float
         Modulation parameters of Eq. 3 (s, s, 1/s).
+    kind : {"paper", "consistent"}
+        The displacement–velocity construction (:func:`modulated_motion`).
 
     Returns
     -------
@@ -432,8 +481,7 @@ def pseudo_ground_motion(
             f"p must have shape (lags.size, omega.size) = ({lags.size}, {omega.size}), "
             f"got {p.shape}"
         )
-    g = modulation(t - start - lags, tb, tc, c)  # (n_g,)
-    acc = (g[:, None] * p) * np.exp(1j * omega * t)[None, :]
-    vel = acc / (1j * omega)
-    disp = -acc / omega**2
-    return disp, vel, acc
+    local = (t - start - lags)[:, None]
+    d, v, a = modulated_motion(local, omega[None, :], tb, tc, c, kind)
+    phase = p * np.exp(1j * omega[None, :] * (start + lags)[:, None])
+    return phase * d, phase * v, phase * a

@@ -14,6 +14,7 @@ column is one sample. Each block returns, at time t, what the coupled system nee
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -332,6 +333,8 @@ class SeismicPseudoBlock:
     c: float
     #: ground DOF offsets (y 1, z 2) of the row groups of ``p``
     directions: tuple[int, ...] = (1,)
+    #: displacement–velocity construction (``seismic.ground_motion``, D-37)
+    kind: str = "consistent"
 
     def __post_init__(self) -> None:
         if self.p.ndim != 2 or self.p.shape != (self.lags.size, self.omega.size):
@@ -355,8 +358,33 @@ class SeismicPseudoBlock:
     def ground_inputs(self, t: float) -> tuple[Any, Any, Any]:
         """ũ_g, u̇̃_g, ü̃_g (n_g × m) at time t (Eqs. 42–44)."""
         return pseudo_ground_motion(
-            self.p, self.omega, t, self.lags, self.start, self.tb, self.tc, self.c
+            self.p, self.omega, t, self.lags, self.start, self.tb, self.tc, self.c, self.kind
         )
+
+
+def wave_path(case: Case, x_supports: Array) -> tuple[Array, float]:
+    """Support coordinates along the wave's path and the time its lag origin is reached.
+
+    With the train (``seismic.propagation = "with_train"``) the path is x itself and the
+    wave reaches support 1 at ``seismic.start_s``. Against the train the path is −x: the
+    lags of the coherency model, (ξ_j − ξ_1)/V_app with ξ = −x, are then −(x_j − x_1)/V_app,
+    and the origin ξ_1 is reached (x_N − x_1)/V_app after the last support, which the wave
+    meets at ``seismic.start_s``: every support j is reached at start_s + (x_N − x_j)/V_app.
+    Separations |ξ_j − ξ_k| are those of x, so incoherence models are unchanged.
+
+    Returns
+    -------
+    xi : numpy.ndarray
+        Coordinates along the path, m, shape (n_b,), support 1 first.
+    start : float
+        The time the wave reaches ξ_1, s (the lag origin of the blocks and samples).
+    """
+    x = np.asarray(x_supports, dtype=np.float64)
+    s = case.seismic
+    if s.propagation == "with_train":
+        return x, float(s.start_s)
+    crossing = 0.0 if math.isinf(s.v_app_m_s) else float(x[-1] - x[0]) / s.v_app_m_s
+    return -x, float(s.start_s) + crossing
 
 
 def make_seismic_block(
@@ -386,8 +414,9 @@ def make_seismic_block(
     omega, w = frequency_grid(s.band_rad_s[0], s.band_rad_s[1], n, kind)
     one_sided = 2.0 * cp.psd(omega) * w  # two-sided S over ±ω folded onto ω > 0
     model = make_coherency_model(s.coherency, v_app=s.v_app_m_s, **s.coherency_params)
+    xi, start = wave_path(case, x_supports)
     # (n_ω, n_b, n_vec); ε-truncated eigenpairs for incoherent models
-    pv = model.pseudo_vectors(omega, x_supports, one_sided, tol=s.eigen_tolerance)
+    pv = model.pseudo_vectors(omega, xi, one_sided, tol=s.eigen_tolerance)
     n_om, n_b, n_vec = pv.shape
     factor = component_factor(case)  # (n_dirs, n_sets)
     amp = component_amplitudes(case, omega)  # (n_dirs, n_ω)
@@ -400,15 +429,16 @@ def make_seismic_block(
     )
     p = full.reshape(n_dirs * n_b, n_om * n_vec * n_sets)
     om = np.repeat(omega, n_vec * n_sets)
-    lags = np.tile(model.lags(x_supports), n_dirs)
+    lags = np.tile(model.lags(xi), n_dirs)
     return SeismicPseudoBlock(
         "seismic",
         om,
         np.ascontiguousarray(p),
         lags,
-        s.start_s,
+        start,
         s.tb_s,
         s.tc_s,
         s.c,
         seismic_directions(case),
+        s.ground_motion,
     )

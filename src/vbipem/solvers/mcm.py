@@ -38,6 +38,7 @@ from vbipem.solvers.excitation_blocks import (
     component_factor,
     seismic_psd_ref,
     track_spectrum,
+    wave_path,
 )
 from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
@@ -76,14 +77,15 @@ def seismic_histories(
     :func:`~vbipem.solvers.excitation_blocks.component_amplitudes`."""
     s = case.seismic
     model = make_coherency_model(s.coherency, v_app=s.v_app_m_s, **s.coherency_params)
+    xi, start = wave_path(case, x_supports)
     return support_histories(
         seismic_psd_ref(case).psd,
         model,
-        x_supports,
+        xi,
         times,
         rngs,
         s.band_rad_s,
-        start=s.start_s,
+        start=start,
         tb=s.tb_s,
         tc=s.tc_s,
         c=s.c,

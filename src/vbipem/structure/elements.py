@@ -229,7 +229,7 @@ def _seat_terms(
             coef[r, 1, on_bridge, 1:5] = -wz
             cols[r, 1, on_bridge, 5:7] = ct
             coef[r, 1, on_bridge, 5:7] = -rail_y[r] * wt
-    if tr.approach_ground == "abutment":
+    if tr.approach_ground in ("abutment", "travelling"):  # travelling: see coupling.approach
         off = ~on_bridge
         # support index (0-based) of the adjacent abutment
         g_sup = np.where(fast_x[off] <= 0.0, 0, mesh.n_spans)
