@@ -1,0 +1,150 @@
+"""Tests of the consistent ground motion (decisions.md D-37): the baseline-corrected
+modulated harmonic of :func:`vbipem.excitation.seismic.modulated_motion`.
+
+a_c(s) = g(s) e^{iωs} − β g(s) − γ ġ(s), v = ∫_0^s a_c, d = ∫_0^s v, with β, γ such that v
+and d return to zero after the motion. What the tests prove:
+
+* the closed forms are integrals of one another: central differences of d and v on a fine
+  grid equal v and a_c (the paper's Eqs. 43–44 fail the same check during the rise);
+* v and d vanish far in the decay, and ∫ a_c = ∫ s a_c = 0 by quadrature (the defining
+  conditions of β and γ, checked independently of their formulas);
+* d and v are continuous at t_b and t_c; a_c jumps there by −γ times the jump of ġ;
+* on the plateau the acceleration and velocity approach the paper's as ω grows (relative
+  differences ~ 1/(ω t_b)); the displacement keeps a smooth baseline residual of order
+  t_c/(t_b ω²), the size of the harmonic part itself (documented, not a convergence);
+* small ωs (series branch) is free of cancellation; shapes broadcast; s < 0 gives zeros;
+  c = 0 and t_b = 0 are refused.
+
+Tolerances: the central difference (f(s+h) − f(s−h))/(2h) has the error h² f'''/6, with
+|f'''| <= (ω + 2/t_b)² |f'| up to the modulation's own derivatives; with h = 1e-4 s the
+bound 1e-9 + (h (ω + 4))² of the scale is far below the O(1) error of an inconsistent triple.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from vbipem.excitation.seismic import baseline_coefficients, modulated_motion
+
+TB, TC, C = 0.5, 5.5, 0.45
+OMEGAS = [1e-3, 0.05, 0.6, 4.4, 30.0, 314.0]
+#: local times away from the kinks at 0, t_b and t_c: rise, plateau, decay
+POINTS = np.array([0.13, 0.37, 0.84, 2.0, 5.2, 6.3, 9.0, 17.0])
+
+
+def triple(s: object, w: object, kind: str = "consistent") -> tuple[np.ndarray, ...]:
+    return modulated_motion(np.asarray(s), np.asarray(w), TB, TC, C, kind)
+
+
+@pytest.mark.parametrize("w", OMEGAS)
+def test_closed_forms_are_integrals_of_one_another(w: float) -> None:
+    h = 1e-4
+    s = POINTS[:, None] + h * np.array([-1.0, 0.0, 1.0])
+    d, v, a = triple(s, w)
+    for lo, hi in [(d, v), (v, a)]:
+        diff = (lo[:, 2] - lo[:, 0]) / (2 * h)
+        scale = np.abs(hi[:, 1]).max()
+        tol = (1e-9 + (h * (w + 4.0)) ** 2) * scale
+        np.testing.assert_allclose(diff, hi[:, 1], rtol=0, atol=tol)
+
+
+def test_paper_triple_fails_the_same_check_during_the_rise() -> None:
+    h, w = 1e-4, 4.4
+    s = np.array([0.2, 0.4])[:, None] + h * np.array([-1.0, 0.0, 1.0])
+    d, v, _ = triple(s, w, "paper")
+    diff = (d[:, 2] - d[:, 0]) / (2 * h)
+    assert np.max(np.abs(diff - v[:, 1])) > 0.1 * np.max(np.abs(v[:, 1]))
+
+
+@pytest.mark.parametrize("w", OMEGAS)
+def test_motion_returns_to_rest(w: float) -> None:
+    """v, d → 0 in the decay (tails: g times a bracket that grows at most like ωs), where
+    g < 1e-6; ∫a_c = ∫s a_c = 0 by quadrature."""
+    s = np.arange(0.0, TC + 50.0 / C, 5e-4)
+    d, v, a = triple(s, w)
+    far = s > TC + math.log(1e6) / C
+    assert np.max(np.abs(v[far])) <= 1e-4 * np.max(np.abs(v))
+    assert np.max(np.abs(d[far])) <= 1e-4 * np.max(np.abs(d))
+    # the defining integrals, Simpson's rule (a_c jumps at t_b, t_c: O(h) error there)
+    a_scale = np.max(np.abs(a)) * s[-1]
+    assert abs(integrate.simpson(a, x=s)) <= 1e-3 * a_scale
+    assert abs(integrate.simpson(s * a, x=s)) <= 1e-3 * a_scale * s[-1]
+    # and the closed forms against the same quadrature of a_c
+    v_num = integrate.cumulative_simpson(a, x=s, initial=0.0)
+    np.testing.assert_allclose(v_num, v, rtol=0, atol=2e-3 * np.max(np.abs(v)) + 1e-12)
+
+
+@pytest.mark.parametrize("w", OMEGAS)
+def test_continuity_at_tb_and_tc(w: float) -> None:
+    eps = 1e-9
+    _, gamma = baseline_coefficients(w, TB, TC, C)
+    for knot, rate_jump in [(TB, -2.0 / TB), (TC, -C)]:
+        d, v, a = triple(knot + np.array([-eps, eps]), w)
+        for y, rate in [(d, v), (v, a)]:  # a step of 2ε moves y by at most 2ε |rate|
+            tol = 1e-7 * np.max(np.abs(y)) + 4 * eps * np.max(np.abs(rate))
+            assert abs(y[1] - y[0]) <= tol
+        np.testing.assert_allclose(
+            a[1] - a[0], -gamma * rate_jump, rtol=1e-5, atol=1e-9 + 4 * eps * (w + C)
+        )
+
+
+def test_plateau_approaches_the_paper_at_high_frequency() -> None:
+    """On the plateau a_c − a and (v_c − v) ω shrink like 1/ω; β, γ are O(1/ω²).
+
+    The displacement does not converge: the velocity left by the rise,
+    −(1/iω) ∫_0^{t_b} ġ e^{iωu} du ≈ 2 e^{iωt_b}/(t_b ω²), integrates to a smooth residual
+    of order t_c/(t_b ω²) that the baseline correction bends back to zero only after the
+    motion; |d_c − d_paper| ω² stays between 1 and 5 for these parameters."""
+    s = np.linspace(2.0, 4.0, 9)
+    rel_a, rel_v = [], []
+    for w in (30.0, 100.0, 300.0, 1000.0):
+        dc, vc, ac = triple(s, w)
+        dp, vp, ap = triple(s, w, "paper")
+        beta, gamma = baseline_coefficients(w, TB, TC, C)
+        assert abs(beta) * w**2 < 1.0 and abs(gamma) * w**2 < 3.0
+        rel_a.append(np.max(np.abs(ac - ap)))
+        rel_v.append(np.max(np.abs(vc - vp)) * w)
+        assert 1.0 < np.max(np.abs(dc - dp)) * w**2 < 5.0
+    assert rel_a[-1] < 1e-5 and rel_v[-1] < 2e-3
+    assert np.all(np.diff(rel_a) < 0) and np.all(np.diff(rel_v) < 0)
+
+
+def test_small_omega_is_free_of_cancellation() -> None:
+    """ω → 0: the corrected harmonic vanishes linearly in ω (β → 1, γ → 0), so d/ω, v/ω
+    and a/ω converge; at ω = 1e-6 they agree with ω = 1e-5 to 1e-4 (O(ω) differences)."""
+    s = np.array([0.2, 0.7, 3.0, 6.0, 12.0])
+    lo = [y / 1e-6 for y in triple(s, 1e-6)]
+    hi = [y / 1e-5 for y in triple(s, 1e-5)]
+    for a, b in zip(lo, hi, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.max(np.abs(b)))
+    beta, gamma = baseline_coefficients(np.array([1e-8, 1e-3]), TB, TC, C)
+    np.testing.assert_allclose(beta, 1.0, atol=2e-2)
+    assert np.all(np.abs(gamma) < 1e-1)
+
+
+def test_shapes_broadcast_and_zero_before_arrival() -> None:
+    s = np.linspace(-2.0, 12.0, 15).reshape(3, 1, 5)
+    w = np.array([0.7, 3.0, 40.0, 250.0]).reshape(1, 4, 1)
+    out = triple(s, w)
+    for y in out:
+        assert y.shape == (3, 4, 5) and y.dtype == np.complex128
+        assert np.all(y[np.broadcast_to(s < 0.0, y.shape)] == 0.0)
+    # elementwise: the same values one (s, ω) pair at a time
+    for idx in [(0, 0, 0), (1, 2, 3), (2, 3, 4)]:
+        single = triple(s[idx[0], 0, idx[2]], w[0, idx[1], 0])
+        for y, z in zip(out, single, strict=True):
+            np.testing.assert_allclose(y[idx], z, rtol=1e-13)
+    d, v, a = triple(0.0, 5.0)
+    assert d == 0.0 and v == 0.0 and a == 0.0
+
+
+@pytest.mark.parametrize(("kw", "fragment"), [({"c": 0.0}, "c"), ({"tb": 0.0}, "tb")])
+def test_zero_decay_or_rise_is_refused(kw: dict[str, float], fragment: str) -> None:
+    args = {"tb": TB, "tc": TC, "c": C, **kw}
+    with pytest.raises(ValueError, match=fragment):
+        modulated_motion(np.array([1.0]), np.array([2.0]), kind="consistent", **args)
+    modulated_motion(np.array([1.0]), np.array([2.0]), kind="paper", **args)  # allowed
