@@ -19,11 +19,8 @@ import numpy as np
 from _report import report
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from vbipem.config import load_case, parse_set_option
-from vbipem.solvers.deterministic import self_weight_block
-from vbipem.solvers.engine import run_in_steps, time_grid
-from vbipem.solvers.pem import pem_blocks, run_pem
-from vbipem.solvers.step import build_system
+import vbipem
+from vbipem.config import parse_set_option
 
 
 def best_product_time(n: int, m: int, repeats: int, threads: int | None = 1) -> float:
@@ -80,21 +77,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default="benchmarks/out/pem.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    case = load_case(args.case)
+    case = vbipem.load_case(args.case)
     over = dict(parse_set_option(s) for s in args.sets)
     if over:
         case = case.with_overrides(over)
     t0 = time.perf_counter()
-    system = build_system(case)
+    model = vbipem.build_model(case)
     t_build = time.perf_counter() - t0
-    wheel, ground = pem_blocks(case, system)
-    m_complex = sum(b.m for b in [*wheel, *ground])
-    sw = self_weight_block(case, system)
+    system = model.system
+    size = model.pem_size()
+    m_complex = size.columns
     # steps integrated: the output steps plus the run-in (analysis.run_in_s) where it is run
-    n_out_steps = time_grid(system).size - 1
-    n_steps = n_out_steps + run_in_steps(
-        case, [*wheel, *ground, *([sw] if sw is not None else [])], case.analysis.dt_s
-    )
+    n_out_steps = size.steps
+    n_steps = n_out_steps + size.run_in_steps
     n = system.n
     # the product rate before and after the run: the best of both is the reference (a
     # slower phase of a shared machine during one of them must not flatter the ratio)
@@ -139,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         last.update(k=done, t=time.perf_counter(), ref=ref)
 
     t1 = time.perf_counter()
-    ds = run_pem(case, system=system, progress=progress)
+    ds = model.run_pem(progress=progress)
     t_pem = time.perf_counter() - t1
     # the output steps alone: the stretches between the reference checks (no run-in, set-up
     # or write-up, and not the checks themselves)

@@ -22,15 +22,13 @@ from typing import Any
 
 import numpy as np
 
-from vbipem.config import load_case
-from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+import vbipem
 
 CARS = ["motor", "trailer", "motor", "motor", "trailer", "motor"]
 
 
 def base_case(quick: bool) -> Any:
-    return load_case("paper").with_overrides(
+    return vbipem.load_case("paper").with_overrides(
         {
             "bridge.n_spans": 3,
             "train.cars": CARS[:2],
@@ -43,11 +41,11 @@ def base_case(quick: bool) -> Any:
     )
 
 
-def timed(case: Any, system: Any = None) -> tuple[float, float]:
+def timed(case: Any, model: Any = None) -> tuple[float, float]:
     t0 = time.perf_counter()
-    sys_ = system if system is not None else build_system(case)
+    model = model if model is not None else vbipem.build_model(case)
     t1 = time.perf_counter()
-    run_pem(case, system=sys_)
+    model.run_pem(case, progress=False)
     return time.perf_counter() - t1, t1 - t0
 
 
@@ -62,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="smaller base, for a smoke run")
     args = ap.parse_args(argv)
     base = base_case(args.quick)
-    system = build_system(base)
+    model = vbipem.build_model(base)
     nf0, te0 = base.analysis.n_frequencies, base.analysis.t_end_s
     studies: dict[str, tuple[str, list[Any], bool]] = {
         "frequencies": ("analysis.n_frequencies", [nf0 // 2, nf0, 2 * nf0, 4 * nf0], True),
@@ -71,14 +69,14 @@ def main(argv: list[str] | None = None) -> int:
         "cars": ("train.cars", [CARS[:1], CARS[:2], CARS[:4], CARS[:6]], False),
         "spans": ("bridge.n_spans", [2, 3, 5], False),
     }
-    timed(base, system)  # warm-up: imports, first-touch allocations, BLAS initialisation
+    timed(base, model)  # warm-up: imports, first-touch allocations, BLAS initialisation
     res: dict[str, Any] = {"base": base.to_toml(), "studies": {}}
     print(f"{'study':12s} {'value':>10s} {'run s':>8s} {'build s':>8s}")
     for name, (key, values, reuse) in studies.items():
         rows = []
         for v in values:
             case = base.with_overrides({key: v})
-            run_s, build_s = timed(case, system if reuse else None)
+            run_s, build_s = timed(case, model if reuse else None)
             x = len(v) if isinstance(v, list) else float(v)
             if name == "steps":
                 x = round(float(v) / case.analysis.dt_s)

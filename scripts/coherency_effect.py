@@ -26,9 +26,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from vbipem.config import load_case, parse_set_option
-from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+import vbipem
+from vbipem.config import parse_set_option
 
 #: (label, registry name, coherency_params)
 MODELS: list[tuple[str, str, dict[str, Any]]] = [
@@ -73,12 +72,12 @@ def main(argv: list[str] | None = None) -> int:
         overrides.update(QUICK)
     if args.v_app is not None:
         overrides["seismic.v_app_m_s"] = args.v_app
-    case = load_case("paper").with_overrides(overrides)
+    case = vbipem.load_case("paper").with_overrides(overrides)
     if args.sets:
         case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
     span = min(args.span, case.bridge.n_spans)
     t0 = time.perf_counter()
-    system = build_system(case, with_seismic=True)
+    model = vbipem.build_model(case)
     print(f"system built in {time.perf_counter() - t0:.1f} s", flush=True)
 
     fig = Figure(figsize=(7.0, 4.0), layout="constrained")
@@ -98,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     for label, name, params in MODELS:
         c = case.with_overrides({"seismic.coherency": name, "seismic.coherency_params": params})
         t1 = time.perf_counter()
-        ds = run_pem(c, system=system)
+        ds = model.run_pem(c)
         wall = time.perf_counter() - t1
         sd = ds[VARIABLE].sel(span=span)
         t = ds["time"].values

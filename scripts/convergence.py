@@ -17,9 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-from vbipem.config import load_case, parse_set_option
-from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+import vbipem
+from vbipem.config import parse_set_option
 
 KEYS = {
     "freq": "analysis.n_frequencies",
@@ -60,23 +59,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
-    base = load_case("paper")
+    base = vbipem.load_case("paper")
     if args.sets:
         base = base.with_overrides(dict(parse_set_option(s) for s in args.sets))
     key = KEYS[args.study]
     values = args.values or DEFAULTS[args.study]
     rows = []
-    system = None
+    model = None
     for val in values:
         v = float(val) if args.study in ("dt", "runin") else int(val)
         case = base.with_overrides({key: v})
-        if args.study not in REBUILD and system is not None:
-            sys_ = system
-        else:
-            sys_ = build_system(case)
-            system = sys_
+        if args.study in REBUILD or model is None:
+            model = vbipem.build_model(case)
         t0 = time.perf_counter()
-        ds = run_pem(case, system=sys_)
+        ds = model.run_pem(case)
         row = {key: v, "wall_s": time.perf_counter() - t0}
         sizes = {"span": ds.sizes["span"], "car": ds.sizes["car"], "wheelset": ds.sizes["wheelset"]}
         late = ds.time >= args.after

@@ -11,15 +11,13 @@ import json
 import sys
 import time
 
-from vbipem.config import load_case
-from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+import vbipem
 
 CARS = ["motor", "trailer", "motor", "motor", "trailer", "motor"]
 
 
 def main(argv: list[str]) -> int:
-    base = load_case("paper").with_overrides(
+    base = vbipem.load_case("paper").with_overrides(
         {
             "bridge.n_spans": 4,
             "train.cars": CARS,
@@ -29,12 +27,12 @@ def main(argv: list[str]) -> int:
             "analysis.dt_s": 0.004,
         }
     )
-    system = build_system(base)
+    model = vbipem.build_model(base)
     for spec in argv:
         kind, n = spec.split(":")
         case = base.with_overrides({"analysis.n_frequencies": int(n), "analysis.track_grid": kind})
         t0 = time.perf_counter()
-        ds = run_pem(case, system=system)
+        ds = model.run_pem(case)
         row = {"grid": kind, "n": int(n), "wall_s": round(time.perf_counter() - t0, 1)}
         row["span2_vertical_acceleration"] = float(
             ds["bridge_vertical_acceleration"].sel(span=2).max()

@@ -16,9 +16,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from vbipem.config import load_case
-from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+import vbipem
 
 PANELS = [
     ("bridge_lateral_acceleration", {"span": 1}, "m s$^{-2}$"),
@@ -32,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default="docs/figures/seismic_components.png")
     args = ap.parse_args(argv)
-    base = load_case("paper").with_overrides(
+    base = vbipem.load_case("paper").with_overrides(
         {
             "bridge.n_spans": 2,
             "train.cars": ["motor"],
@@ -45,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
             "seismic.direction": "lateral+vertical",
         }
     )
-    system = build_system(base)
+    model = vbipem.build_model(base)
     runs = [
         ("lateral", {"seismic.direction": "lateral"}),
         ("vertical", {"seismic.direction": "vertical"}),
@@ -56,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     fig = Figure(figsize=(10, 7), layout="constrained")
     axes = fig.subplots(2, 2)
     for label, over in runs:
-        ds = run_pem(base.with_overrides(over), system=system)
+        ds = model.run_pem(base.with_overrides(over))
         for ax, (v, sel, unit) in zip(axes.ravel(), PANELS, strict=True):
             da = ds[v] if v in ds else (ds[f"{v}_variance"].sum("source") ** 0.5)
             ax.plot(ds["time"], da.sel(sel), label=label)

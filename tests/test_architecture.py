@@ -322,3 +322,90 @@ def test_function_level_and_type_checking_imports_are_seen() -> None:
     assert any(not i.typing_only for i in IMPORTS["vbipem.api"])  # function-level ones
     typing_only = {i.target for m in MODULES for i in IMPORTS[m] if i.typing_only}
     assert any(t.startswith("vbipem.config") for t in typing_only)
+
+
+# ---- sizes: functions and modules -------------------------------------------------------------
+#: the packages whose functions are held to :data:`MAX_FUNCTION_LINES`
+SIZE_CHECKED = ("solvers", "coupling", "structure", "excitation", "vehicle", "response")
+#: lines of a function or method, from its ``def`` line to its last line (docstring included)
+MAX_FUNCTION_LINES = 80
+#: lines of any module of the package
+MAX_MODULE_LINES = 600
+#: the functions allowed over the limit, as ``<path under src/vbipem>::<qualified name>``;
+#: each must still exceed it, so the list shrinks as they are split
+LONG_FUNCTIONS = frozenset(
+    {
+        # being split
+        "excitation/samples.py::support_histories",
+        "solvers/results.py::build_dataset",
+        "solvers/mcm.py::run_mcm_nested",
+        # over the limit, to be split
+        "response/first_passage.py::crossing_rate",
+        "response/first_passage.py::add_safety",
+    }
+)
+
+
+def _function_lengths(path: Path) -> dict[str, int]:
+    """Lines of every function and method of a module by qualified name (``Class.method``,
+    ``outer.inner``)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    out: dict[str, int] = {}
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+                name = f"{prefix}{child.name}"
+                if not isinstance(child, ast.ClassDef):
+                    out[name] = (child.end_lineno or child.lineno) - child.lineno + 1
+                visit(child, name + ".")
+            else:
+                visit(child, prefix)
+
+    visit(tree, "")
+    return out
+
+
+def _long_functions() -> dict[str, int]:
+    found: dict[str, int] = {}
+    for package in SIZE_CHECKED:
+        for path in sorted((SRC / ROOT / package).rglob("*.py")):
+            rel = path.relative_to(SRC / ROOT).as_posix()
+            for name, n in _function_lengths(path).items():
+                if n > MAX_FUNCTION_LINES:
+                    found[f"{rel}::{name}"] = n
+    return found
+
+
+def test_no_function_exceeds_the_line_limit() -> None:
+    found = _long_functions()
+    over = {k: n for k, n in found.items() if k not in LONG_FUNCTIONS}
+    assert not over, (
+        f"functions over {MAX_FUNCTION_LINES} lines (split them along what they compute): "
+        + ", ".join(f"{k} ({n})" for k, n in sorted(over.items()))
+    )
+
+
+def test_the_long_function_list_is_current() -> None:
+    stale = sorted(LONG_FUNCTIONS - set(_long_functions()))
+    assert not stale, (
+        f"no longer over {MAX_FUNCTION_LINES} lines (or gone): remove from LONG_FUNCTIONS: "
+        + ", ".join(stale)
+    )
+
+
+def test_no_module_exceeds_the_line_limit() -> None:
+    over = {
+        m: n
+        for m, path in MODULES.items()
+        if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
+    }
+    assert not over, f"modules over {MAX_MODULE_LINES} lines: {over}"
+
+
+def test_the_size_checks_measure_what_they_say(tmp_path: Path) -> None:
+    body = "\n".join(f"    x{i} = {i}" for i in range(3))
+    nested = "class C:\n    def m(self):\n        def inner():\n            pass\n"
+    path = tmp_path / "m.py"
+    path.write_text(f"def f():\n{body}\n\n\n{nested}")
+    assert _function_lengths(path) == {"f": 4, "C.m": 3, "C.m.inner": 2}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 from vbipem.config import Case
 
@@ -126,6 +126,35 @@ class Model:
         """:func:`run_mcm` of ``case`` (default the model's) on the model."""
         run = self._built.case_for(case, _mcm_overrides(samples, seed))
         return _run(run, progress, self._built.system)
+
+    def pem_size(self, case: Case | None = None) -> PemSize:
+        """The size of a PEM run of ``case`` (default the model's) before it runs
+        (:class:`PemSize`); builds the pseudo-excitations, not the run."""
+        from vbipem.coupling.system import with_case
+        from vbipem.solvers.deterministic import self_weight_block
+        from vbipem.solvers.engine import run_in_steps, time_grid
+        from vbipem.solvers.pem import pem_blocks
+
+        run = self._built.case_for(case, {"analysis.method": "pem"})
+        system = with_case(self._built.system, run)
+        wheel, ground = pem_blocks(run, system)
+        blocks = [*wheel, *ground]
+        sw = self_weight_block(run, system) if blocks else None
+        k0 = run_in_steps(run, [*blocks, *([sw] if sw is not None else [])], run.analysis.dt_s)
+        return PemSize(sum(b.m for b in blocks), time_grid(system).size - 1, k0)
+
+
+class PemSize(NamedTuple):
+    """What a PEM run integrates (:meth:`Model.pem_size`)."""
+
+    #: complex pseudo-excitation columns carried together (paper §3): one per frequency and
+    #: excitation eigenvector of each source; the result's ``n_columns`` attribute
+    columns: int
+    #: time steps of the output window (the result's time points less one)
+    steps: int
+    #: steps integrated before the window (``analysis.run_in_s``; 0 where nothing moves
+    #: before it)
+    run_in_steps: int
 
 
 def build_model(case: Case) -> Model:

@@ -182,33 +182,89 @@ def trapezoid_operator(
     with B̂ = [B_v, B]. ``out`` (optional) is a buffer of T's shape to write T into.
     """
     _require_perfect_contact(system, "the trapezoidal operator")
-    nv, n, nq = system.n_v, system.n, system.n_q
     k = trapezoid_constants(system, dt)
-    O = np.zeros((0, nq)) if out_rows is None else out_rows
-    no = O.shape[0]
-    # [W; Ẇ; Ẅ] of Φ and of Φ P in one gather (P symmetric: W P = (P Wᵀ)ᵀ)
+    O = np.zeros((0, system.n_q)) if out_rows is None else out_rows
+    rows = _wheel_rows(system, k, t)
+    inv = _block_inverse(rows, k, system.n_v, system.n)
+    T = _assemble_operator(rows, inv, k, O, system.n_v, system.n, out)
+    return TrapezoidOperator(
+        W=rows.W,
+        s_rows=np.vstack([rows.G, rows.H]),
+        hv=k.hv,
+        p_rows=rows.MwW,
+        B=rows.B,
+        Bv=k.Bv,
+        T=T,
+    )
+
+
+@dataclass(frozen=True)
+class _WheelRows:
+    """The wheel-local rows of one step at t (r = 3 N_w): W (r × n_q); M_w W, G (r × n_q),
+    H (on the vehicle DOFs ``hv``), B, A_vq acting on q; B P, A_vq P; U = P Wᵀ."""
+
+    W: Array
+    MwW: Array
+    G: Array
+    H: Array
+    B: Array
+    Avq: Array
+    BP: Array
+    AvqP: Array
+    U: Array
+
+
+def _wheel_rows(system: CoupledSystem, k: TrapezoidConstants, t: float) -> _WheelRows:
+    """[W; Ẇ; Ẅ] of Φ and of Φ P in one gather (P symmetric: W P = (P Wᵀ)ᵀ) and the rows
+    built from them by the constant coefficients."""
+    nq = system.n_q
     w3 = system.contact_rows_stacked(t, k.basis)  # (3 r, 2 n_q)
     r = w3.shape[0] // 3
-    W = w3[:r]
     rows = np.asarray(k.row_coef @ w3[:, :nq])  # [M_w W; G; H; B; A_vq]
     prow = np.asarray(k.prow_coef @ w3[:, nq:])  # [B P; A_vq P]
     nh = k.hv.size
-    MwW, G, H = rows[:r], rows[r : 2 * r], rows[2 * r : 2 * r + nh]
-    B, Avq = rows[2 * r + nh : 3 * r + nh], rows[3 * r + nh :]
-    BP, AvqP = prow[:r], prow[r:]
-    Bv, Avv, P = k.Bv, k.Avv, k.P
+    return _WheelRows(
+        W=w3[:r][:, :nq],
+        MwW=rows[:r],
+        G=rows[r : 2 * r],
+        H=rows[2 * r : 2 * r + nh],
+        B=rows[2 * r + nh : 3 * r + nh],
+        Avq=rows[3 * r + nh :],
+        BP=prow[:r],
+        AvqP=prow[r:],
+        U=w3[:r, nq:].T,
+    )
+
+
+@dataclass(frozen=True)
+class _BlockInverse:
+    """The pieces of A⁻¹ and of the contact-force rows (:func:`_block_inverse`): cap⁻¹,
+    Uc = U cap⁻¹, S⁻¹, SY = S⁻¹ A_vq A_qq⁻¹, V = S⁻¹ A_vq A_qq⁻¹ Wᵀ and Q."""
+
+    ci: NDArray[np.floating[Any]]
+    Uc: Array
+    S_inv: NDArray[np.floating[Any]]
+    SY: Array
+    V: Array
+    Q: Array
+
+
+def _block_inverse(rows: _WheelRows, k: TrapezoidConstants, nv: int, n: int) -> _BlockInverse:
+    """Woodbury on A_qq = A0 + Wᵀ B and the Schur complement on the vehicle block."""
+    Bv, Avv = k.Bv, k.Avv
+    B, U, BP = rows.B, rows.U, rows.BP
+    r = B.shape[0]
     # Woodbury on A_qq = A0 + Wᵀ B: A_qq⁻¹ = P − U cap⁻¹ B P with U = P Wᵀ and
     # cap = I + B U; A_qq⁻¹ Wᵀ = U cap⁻¹ =: Uc and B A_qq⁻¹ = cap⁻¹ B P
-    U = w3[:r, nq:].T
     cap = B @ U
     cap[np.diag_indices(r)] += 1.0
     ci = np.linalg.inv(cap)
     Uc = U @ ci
     # the vehicle block by its Schur complement S = A_vv − A_vq A_qq⁻¹ A_qv, A_qv = Wᵀ B_v,
     # with A_qq⁻¹ A_qv = Uc B_v
-    AvqUc = Avq @ Uc
+    AvqUc = rows.Avq @ Uc
     S_inv = np.linalg.inv(Avv - AvqUc @ Bv)
-    SY = S_inv @ (AvqP - AvqUc @ BP)  # S⁻¹ A_vq A_qq⁻¹
+    SY = S_inv @ (rows.AvqP - AvqUc @ BP)  # S⁻¹ A_vq A_qq⁻¹
     V = S_inv @ AvqUc  # S⁻¹ A_vq A_qq⁻¹ Wᵀ
     # block inverse: A⁻¹ = [S⁻¹, −SY; −Uc B_v S⁻¹, A_qq⁻¹ + Uc B_v SY], and the columns
     # −A⁻¹ [0; Wᵀ] = [V; −Uc (I + B_v V)]. Every q row is [0, P, 0] − Uc Q and every
@@ -219,27 +275,35 @@ def trapezoid_operator(
     np.subtract(BP, Bv @ SY, out=Q[:, nv:n])
     np.matmul(Bv, V, out=Q[:, n:])
     Q[:, n:][np.diag_indices(r)] += 1.0
+    return _BlockInverse(ci=ci, Uc=Uc, S_inv=S_inv, SY=SY, V=V, Q=Q)
+
+
+def _assemble_operator(
+    rows: _WheelRows,
+    inv: _BlockInverse,
+    k: TrapezoidConstants,
+    O: Array,
+    nv: int,
+    n: int,
+    out: Array | None,
+) -> Array:
+    """T = [A⁻¹, −A⁻¹ [0; Wᵀ]; cap⁻¹ Q; O A⁻¹_q, ...], written into ``out`` where it has
+    T's shape."""
+    r, no = rows.B.shape[0], O.shape[0]
+    Q, Uc = inv.Q, inv.Uc
     shape = (n + r + no, n + r)
     T = out if out is not None and out.shape == shape else np.empty(shape)
-    T[:nv, :nv] = S_inv
-    np.negative(SY, out=T[:nv, nv:n])
-    T[:nv, n:] = V
+    T[:nv, :nv] = inv.S_inv
+    np.negative(inv.SY, out=T[:nv, nv:n])
+    T[:nv, n:] = inv.V
     np.matmul(-Uc, Q, out=T[nv:n])
-    T[nv:n, nv:n] += P
-    np.matmul(ci, Q, out=T[n : n + r])
+    T[nv:n, nv:n] += k.P
+    np.matmul(inv.ci, Q, out=T[n : n + r])
     if no:  # O y_q: O [0, P, 0] − (O Uc) Q
         oq = T[n + r :]
         np.matmul(-(O @ Uc), Q, out=oq)
         oq[:, nv:n] += k.rows_p(O)
-    return TrapezoidOperator(
-        W=W[:, :nq],
-        s_rows=np.vstack([G, H]),
-        hv=k.hv,
-        p_rows=MwW,
-        B=B,
-        Bv=Bv,
-        T=T,
-    )
+    return T
 
 
 def uses_trapezoid(system: CoupledSystem) -> bool:
@@ -376,107 +440,154 @@ def run_trapezoid(
             "the trapezoidal run needs perfect contact and a train on the structure "
             f"(contact {sys_.contact!r}, {sys_.n_wheelsets} wheelsets)"
         )
-    tr = sys_.train
-    nv = sys_.n_v
-    nr = 3 * sys_.n_wheelsets
-    c2 = 4.0 / (dt * dt)
-    cplx = engine.complex
-
-    def real(z: Any) -> Any:
-        return np.ascontiguousarray(z).view(np.float64) if cplx else z
-
-    def back(z: Any) -> Any:
-        return z.view(np.complex128) if cplx else z
-
+    run = _TrapezoidRun(engine, dt)
     # t_0: at rest, ẍ from M ẍ = F (as newmark.integrate)
-    c = engine.inputs(0, -k0 * dt)
-    F0 = real(c["F"])
-    s = np.zeros_like(F0)
-    p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+    run.start(engine.inputs(0, -k0 * dt))
     if k0 == 0:
-        reduce(0, engine.outputs(0, 0.0, back(s), back(s), back(p)))
-    omega2 = (sys_.modes.omega**2)[:, None]
-    Oyz = engine.Oyz
-    n, no = sys_.n, Oyz.shape[0]
-    w = s.shape[1]
-    R = np.empty((n + nr, w))  # [b; Z]
-    out = np.empty((n + nr + no, w))  # [y; F_c; O y_q]
-    rt, rb, Z = R[:nv], R[nv:n], R[n:]
-    y, Fc, oy = out[:n], out[n : n + nr], out[n + nr :]
-    # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
-    exc = sp.csr_matrix(
-        np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
-    )
-    Mv, Kvv, Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
-    gi = engine.seismic_idx
-    if isinstance(gi, slice) and cplx:  # complex column j is real columns 2j, 2j + 1
-        start, stop, _ = gi.indices(engine.m)
-        gcols: Any = slice(2 * start, 2 * stop)
-    elif cplx:
-        gcols = np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
-    else:
-        gcols = gi
-    body_y, body_z = engine.body_y, engine.body_z
-    # the bridge output rows follow the state's recursion: O s_q, O p_q (O constant)
-    o_s, o_p = np.zeros((no, w)), Oyz @ p[nv:]
-    # p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one
-    # pass (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one
-    # product gives g y, g F_c, g O y_q (only small arrays take the sign)
-    g = 1.0
-    om2 = {1.0: omega2, -1.0: -omega2}
-    s1, p1, y1 = s.ravel(), p.ravel(), y.ravel()  # views for the BLAS updates
+        reduce(0, run.initial_outputs())
     T_buf: Any = None  # the step operator's buffer, rewritten every step
     for k in range(1, n_steps + 1):
         t = (k - k0) * dt
-        op = trapezoid_operator(sys_, t, dt, Oyz, out=T_buf)
+        op = trapezoid_operator(sys_, t, dt, engine.Oyz, out=T_buf)
         T_buf = op.T
         ex = engine.excitation(t, reuse=True)
-        ev = np.asarray(exc @ real(ex["r3"]).reshape(3 * nr, w))
+        run.form_load(op, ex)
+        if k < k0:  # run-in: the state only, no contact-force or output rows
+            run.solve_state(op)
+        else:
+            if k == k0:  # the output rows of the state at the end of the run-in
+                run.start_output_rows()
+            reduce(k - k0, run.solve_with_outputs(op, ex))
+        run.advance()
+        tick(k)
+
+
+def _seismic_columns(gi: Any, cplx: bool, m: int) -> Any:
+    """The real columns of the seismic blocks' columns ``gi`` (complex column j is real
+    columns 2j, 2j + 1)."""
+    if isinstance(gi, slice) and cplx:
+        start, stop, _ = gi.indices(m)
+        return slice(2 * start, 2 * stop)
+    if cplx:
+        return np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
+    return gi
+
+
+class _TrapezoidRun:
+    """The state of :func:`run_trapezoid` and its three parts of a step: the load
+    g [b; Z] (:meth:`form_load`), the solve with the outputs it gives
+    (:meth:`solve_with_outputs`, :meth:`solve_state` in the run-in) and the state update
+    (:meth:`advance`).
+
+    p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one pass
+    (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one product
+    gives g y, g F_c, g O y_q (only small arrays take the sign). The bridge output rows
+    follow the state's recursion: O s_q, O p_q (O constant)."""
+
+    def __init__(self, engine: SteppedEngine, dt: float) -> None:
+        sys_ = engine.sys
+        tr = sys_.train
+        self.engine = engine
+        self.cplx = engine.complex
+        self.nv, self.n, self.nr = sys_.n_v, sys_.n, 3 * sys_.n_wheelsets
+        self.c2 = 4.0 / (dt * dt)
+        omega2 = (sys_.modes.omega**2)[:, None]
+        self.om2 = {1.0: omega2, -1.0: -omega2}
+        # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
+        self.exc = sp.csr_matrix(
+            np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
+        )
+        self.Mv, self.Kvv, self.Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
+        self.gcols = _seismic_columns(engine.seismic_idx, self.cplx, engine.m)
+        self.g = 1.0
+
+    def real(self, z: Any) -> Any:
+        return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
+
+    def back(self, z: Any) -> Any:
+        return z.view(np.complex128) if self.cplx else z
+
+    def start(self, c: dict[str, Any]) -> None:
+        """The state at rest at t_0 (ẍ from M ẍ = F) and the step's buffers."""
+        F0 = self.real(c["F"])
+        self.s = s = np.zeros_like(F0)
+        self.p = p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        n, nv, nr = self.n, self.nv, self.nr
+        Oyz = self.engine.Oyz
+        no, w = Oyz.shape[0], s.shape[1]
+        self.w = w
+        self.R = R = np.empty((n + nr, w))  # [b; Z]
+        self.out = out = np.empty((n + nr + no, w))  # [y; F_c; O y_q]
+        self.rt, self.rb, self.Z = R[:nv], R[nv:n], R[n:]
+        self.y, self.Fc, self.oy = out[:n], out[n : n + nr], out[n + nr :]
+        self.o_s, self.o_p = np.zeros((no, w)), Oyz @ p[nv:]
+        self.s1, self.p1, self.y1 = s.ravel(), p.ravel(), self.y.ravel()  # for BLAS updates
+
+    def initial_outputs(self) -> Any:
+        """The outputs of the state at rest."""
+        s, p = self.back(self.s), self.back(self.p)
+        return self.engine.outputs(0, 0.0, s, s, p)
+
+    def form_load(self, op: TrapezoidOperator, ex: dict[str, Any]) -> None:
+        """g [b; Z] into R: the predicted contact force Z and the right-hand side b."""
+        nv, nr, g = self.nv, self.nr, self.g
+        s, p, Z, rt, rb = self.s, self.p, self.Z, self.rt, self.rb
+        ev = np.asarray(self.exc @ self.real(ex["r3"]).reshape(3 * nr, self.w))
         e, top = ev[:nr], ev[nr:]
         if ex["loads"] is not None:
-            e += real(ex["loads"])
+            e += self.real(ex["loads"])
         sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]  # pv, pq hold g p
         so = op.s_rows @ sq  # [G s_q; H s_q]
         # g Z = g (G s_q + K_wv s_v + e) − M_w W (g p_q)
         np.matmul(op.p_rows, pq, out=Z)
-        zs = so[:nr] + Kwv @ sv
+        zs = so[:nr] + self.Kwv @ sv
         zs += e
         if g < 0:
             zs *= -1.0
         np.subtract(zs, Z, out=Z)
         # g b_v = M_v (g p_v) − g (K_vv s_v + H s_q − top)
-        bv = Kvv @ sv
+        bv = self.Kvv @ sv
         bv[op.hv] += so[nr:]
         bv -= top
-        rt[...] = Mv @ pv
+        rt[...] = self.Mv @ pv
         if g < 0:
             rt += bv
         else:
             rt -= bv
         # g b_q = g p_q − g ω² s_q + g f_g
-        np.multiply(om2[g], sq, out=rb)
+        np.multiply(self.om2[g], sq, out=rb)
         np.subtract(pq, rb, out=rb)
         if ex["fg"] is not None:
-            rb[:, gcols] += g * real(ex["fg"])
-        if k < k0:  # run-in: the state only, no contact-force or output rows
-            np.matmul(op.T[:n], R, out=y)
-        else:
-            if k == k0:  # the output rows of the state at the end of the run-in
-                o_s, o_p = Oyz @ sq, g * (Oyz @ pq)
-            np.matmul(op.T, R, out=out)  # g [y; F_c; O y_q]
-            oy_ = g * oy
-            d_yz = o_s + oy_
-            a_yz = c2 * oy_
-            a_yz -= o_p
-            car_y = g * (c2 * y[body_y] - p[body_y])
-            car_z = g * (c2 * y[body_z] - p[body_z])
-            Y = engine.stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * Fc))
-            reduce(k - k0, Y)
-            o_s += 2.0 * oy_  # O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q
-            o_p *= -1.0
-            o_p += 2.0 * c2 * oy_
-        # s ← s + 2 y = s + 2 g (g y); g p ← −g (2 c2 y − p) = g p − 2 c2 (g y), g ← −g
-        blas.daxpy(y1, s1, a=2.0 * g)
-        blas.daxpy(y1, p1, a=-2.0 * c2)
-        g = -g
-        tick(k)
+            rb[:, self.gcols] += g * self.real(ex["fg"])
+
+    def solve_state(self, op: TrapezoidOperator) -> None:
+        """g y alone (the run-in)."""
+        np.matmul(op.T[: self.n], self.R, out=self.y)
+
+    def start_output_rows(self) -> None:
+        """O s_q, O p_q of the current state (the end of the run-in)."""
+        Oyz, nv = self.engine.Oyz, self.nv
+        self.o_s, self.o_p = Oyz @ self.s[nv:], self.g * (Oyz @ self.p[nv:])
+
+    def solve_with_outputs(self, op: TrapezoidOperator, ex: dict[str, Any]) -> Any:
+        """g [y; F_c; O y_q] in one product, the step's stacked outputs from them, and the
+        output rows' recursion O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q."""
+        eng, g, c2, p, y, back = self.engine, self.g, self.c2, self.p, self.y, self.back
+        np.matmul(op.T, self.R, out=self.out)  # g [y; F_c; O y_q]
+        oy_ = g * self.oy
+        d_yz = self.o_s + oy_
+        a_yz = c2 * oy_
+        a_yz -= self.o_p
+        car_y = g * (c2 * y[eng.body_y] - p[eng.body_y])
+        car_z = g * (c2 * y[eng.body_z] - p[eng.body_z])
+        Y = eng.stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * self.Fc))
+        self.o_s += 2.0 * oy_
+        self.o_p *= -1.0
+        self.o_p += 2.0 * c2 * oy_
+        return Y
+
+    def advance(self) -> None:
+        """s ← s + 2 y = s + 2 g (g y); g p ← −g (2 c2 y − p) = g p − 2 c2 (g y), g ← −g."""
+        blas.daxpy(self.y1, self.s1, a=2.0 * self.g)
+        blas.daxpy(self.y1, self.p1, a=-2.0 * self.c2)
+        self.g = -self.g

@@ -307,106 +307,132 @@ def car_assembly(params: VehicleParams) -> Assembly:
         Seven bodies in :data:`CAR_BODY_NAMES` order and 24 spring–dashpot elements
         (8 secondary, 16 primary).
     """
-    p = params
-    s, d = p.half_bogie_spacing_m, p.half_wheelbase_m
-    a, b = p.primary_half_span_m, p.secondary_half_span_m
-    z_bogie = p.bogie_cg_above_wheelset_m
-    z_sec = z_bogie + p.secondary_above_bogie_cg_m
-    z_body = z_sec + p.body_cg_above_secondary_m
-    x_bogie = (s, -s)
-    x_ws = np.array([s + d, s - d, -s + d, -s - d])
+    geo = _CarGeometry.of(params)
+    return Assembly(
+        _car_bodies(params, geo),
+        [*_secondary_elements(params, geo), *_primary_elements(params, geo)],
+    )
 
-    bodies = [
+
+_EY, _EZ = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+_SIDES = ((1.0, "L"), (-1.0, "R"))
+
+
+@dataclass(frozen=True)
+class _CarGeometry:
+    """The attachment geometry of the module docstring: bogie and wheelset x positions
+    (front first), the heights of the bogie CG, the secondary springs and the body CG, and
+    the lateral half spans a (primary) and b (secondary), m."""
+
+    x_bogie: tuple[float, float]
+    x_ws: FloatArray
+    z_bogie: float
+    z_sec: float
+    z_body: float
+    a: float
+    b: float
+
+    @classmethod
+    def of(cls, p: VehicleParams) -> _CarGeometry:
+        s, d = p.half_bogie_spacing_m, p.half_wheelbase_m
+        z_bogie = p.bogie_cg_above_wheelset_m
+        z_sec = z_bogie + p.secondary_above_bogie_cg_m
+        return cls(
+            x_bogie=(s, -s),
+            x_ws=np.array([s + d, s - d, -s + d, -s - d]),
+            z_bogie=z_bogie,
+            z_sec=z_sec,
+            z_body=z_sec + p.body_cg_above_secondary_m,
+            a=p.primary_half_span_m,
+            b=p.secondary_half_span_m,
+        )
+
+
+def _car_bodies(p: VehicleParams, geo: _CarGeometry) -> list[RigidBody]:
+    """The car body, the two bogies and the four wheelsets, in :data:`CAR_BODY_NAMES` order."""
+    body = RigidBody(
+        "body",
+        p.body_mass_kg,
+        (p.body_roll_inertia_kg_m2, p.body_pitch_inertia_kg_m2, p.body_yaw_inertia_kg_m2),
+        np.array([0.0, 0.0, geo.z_body]),
+        BODY_5,
+    )
+    bogie_inertia = (
+        p.bogie_roll_inertia_kg_m2,
+        p.bogie_pitch_inertia_kg_m2,
+        p.bogie_yaw_inertia_kg_m2,
+    )
+    bogies = [
         RigidBody(
-            "body",
-            p.body_mass_kg,
-            (p.body_roll_inertia_kg_m2, p.body_pitch_inertia_kg_m2, p.body_yaw_inertia_kg_m2),
-            np.array([0.0, 0.0, z_body]),
+            f"bogie{j + 1}",
+            p.bogie_mass_kg,
+            bogie_inertia,
+            np.array([geo.x_bogie[j], 0.0, geo.z_bogie]),
             BODY_5,
-        ),
-        *(
-            RigidBody(
-                f"bogie{j + 1}",
-                p.bogie_mass_kg,
-                (
-                    p.bogie_roll_inertia_kg_m2,
-                    p.bogie_pitch_inertia_kg_m2,
-                    p.bogie_yaw_inertia_kg_m2,
-                ),
-                np.array([x_bogie[j], 0.0, z_bogie]),
-                BODY_5,
-            )
-            for j in range(2)
-        ),
-        *(
-            # wheelset pitch/yaw inertia is irrelevant: those DOFs are not modelled
-            RigidBody(
-                f"wheelset{i + 1}",
-                p.wheelset_mass_kg,
-                (p.wheelset_roll_inertia_kg_m2, 0.0, 0.0),
-                np.array([x_ws[i], 0.0, 0.0]),
-                WHEELSET_3,
-            )
-            for i in range(4)
-        ),
+        )
+        for j in range(2)
     ]
-    ey, ez = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
-    sides = ((1.0, "L"), (-1.0, "R"))
-    elements: list[SpringDamper] = []
+    # wheelset pitch/yaw inertia is irrelevant: those DOFs are not modelled
+    wheelsets = [
+        RigidBody(
+            f"wheelset{i + 1}",
+            p.wheelset_mass_kg,
+            (p.wheelset_roll_inertia_kg_m2, 0.0, 0.0),
+            np.array([geo.x_ws[i], 0.0, 0.0]),
+            WHEELSET_3,
+        )
+        for i in range(4)
+    ]
+    return [body, *bogies, *wheelsets]
+
+
+def _spring_pair(
+    tag: str,
+    upper: str,
+    lower: str,
+    pt: FloatArray,
+    vertical: tuple[float, float],
+    lateral: tuple[float, float],
+) -> list[SpringDamper]:
+    """The vertical (``tag.z``) and lateral (``tag.y``) spring–dashpots between ``upper``
+    and ``lower`` at ``pt``; ``vertical`` and ``lateral`` are (stiffness, damping)."""
+    return [
+        SpringDamper(f"{tag}.z", upper, pt, lower, pt, _EZ, *vertical),
+        SpringDamper(f"{tag}.y", upper, pt, lower, pt, _EY, *lateral),
+    ]
+
+
+def _secondary_elements(p: VehicleParams, geo: _CarGeometry) -> list[SpringDamper]:
+    """Per bogie and side, the secondary springs between the car body and the bogie."""
+    vertical = (p.secondary_vertical_stiffness_n_m, p.secondary_vertical_damping_ns_m)
+    lateral = (p.secondary_lateral_stiffness_n_m, p.secondary_lateral_damping_ns_m)
+    out: list[SpringDamper] = []
     for j in range(2):
-        for sign, side in sides:
-            pt = np.array([x_bogie[j], sign * b, z_sec])
-            tag = f"secondary{j + 1}{side}"
-            elements += [
-                SpringDamper(
-                    f"{tag}.z",
-                    "body",
-                    pt,
-                    f"bogie{j + 1}",
-                    pt,
-                    ez,
-                    p.secondary_vertical_stiffness_n_m,
-                    p.secondary_vertical_damping_ns_m,
-                ),
-                SpringDamper(
-                    f"{tag}.y",
-                    "body",
-                    pt,
-                    f"bogie{j + 1}",
-                    pt,
-                    ey,
-                    p.secondary_lateral_stiffness_n_m,
-                    p.secondary_lateral_damping_ns_m,
-                ),
-            ]
+        for sign, side in _SIDES:
+            pt = np.array([geo.x_bogie[j], sign * geo.b, geo.z_sec])
+            out += _spring_pair(
+                f"secondary{j + 1}{side}", "body", f"bogie{j + 1}", pt, vertical, lateral
+            )
+    return out
+
+
+def _primary_elements(p: VehicleParams, geo: _CarGeometry) -> list[SpringDamper]:
+    """Per axle box, the primary springs between the bogie and the wheelset."""
+    vertical = (p.primary_vertical_stiffness_n_m, p.primary_vertical_damping_ns_m)
+    lateral = (p.primary_lateral_stiffness_n_m, p.primary_lateral_damping_ns_m)
+    out: list[SpringDamper] = []
     for i in range(4):
-        for sign, side in sides:
-            pt = np.array([x_ws[i], sign * a, 0.0])
-            tag = f"primary{i + 1}{side}"
-            bogie = f"bogie{i // 2 + 1}"
-            elements += [
-                SpringDamper(
-                    f"{tag}.z",
-                    bogie,
-                    pt,
-                    f"wheelset{i + 1}",
-                    pt,
-                    ez,
-                    p.primary_vertical_stiffness_n_m,
-                    p.primary_vertical_damping_ns_m,
-                ),
-                SpringDamper(
-                    f"{tag}.y",
-                    bogie,
-                    pt,
-                    f"wheelset{i + 1}",
-                    pt,
-                    ey,
-                    p.primary_lateral_stiffness_n_m,
-                    p.primary_lateral_damping_ns_m,
-                ),
-            ]
-    return Assembly(bodies, elements)
+        for sign, side in _SIDES:
+            pt = np.array([geo.x_ws[i], sign * geo.a, 0.0])
+            out += _spring_pair(
+                f"primary{i + 1}{side}",
+                f"bogie{i // 2 + 1}",
+                f"wheelset{i + 1}",
+                pt,
+                vertical,
+                lateral,
+            )
+    return out
 
 
 def build_car(params: VehicleParams) -> CarModel:
