@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import logging
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -11,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
+from vbipem.response.on_bridge import element_maxima
 from vbipem.response.outputs import SD_VARIABLES
 
 if TYPE_CHECKING:
@@ -27,7 +29,11 @@ class Difference:
     """How far curve A is from the reference curve B for one output element.
 
     ``max_rel``: max over time of |σ_A − σ_B| / max_t σ_B; ``peak_rel``: (σ_A − σ_B)/σ_B at
-    the time where σ_B peaks; ``peak_time_s``: that time.
+    the time where σ_B peaks; ``peak_time_s``: that time. For a car or wheelset output, the
+    maxima of the element's SD in A and in B over the whole record (``max_a``, ``max_b``) and
+    over the time it is on the bridge (``bridge_max_a``, ``bridge_max_b``; NaN where it is
+    not on the bridge within the record); NaN for other outputs and for results without
+    on-bridge times.
     """
 
     variable: str
@@ -36,6 +42,16 @@ class Difference:
     peak_rel: float
     peak_time_s: float
     peak_b: float
+    max_a: float = math.nan
+    max_b: float = math.nan
+    bridge_max_a: float = math.nan
+    bridge_max_b: float = math.nan
+
+
+def _maxima(ds: xr.Dataset, variable: str, element: int) -> tuple[float, float]:
+    """Whole-record and on-bridge maximum of the SD of one car or wheelset (NaN: none)."""
+    m = element_maxima(ds, variable, element)
+    return m if m is not None else (math.nan, math.nan)
 
 
 def differences(a: xr.Dataset, b: xr.Dataset) -> list[Difference]:
@@ -59,30 +75,53 @@ def differences(a: xr.Dataset, b: xr.Dataset) -> list[Difference]:
         j = int(np.argmax(rel))
         k = int(np.argmax(arr_b[:, j]))
         pb = float(arr_b[k, j])
+        element = int(db[dim].values[j])
+        max_a, bridge_a = _maxima(a, v, element)
+        max_b, bridge_b = _maxima(b, v, element)
         out.append(
             Difference(
                 variable=v,
-                element=int(db[dim].values[j]),
+                element=element,
                 max_rel=float(rel[j]),
                 peak_rel=float((arr_a[k, j] - pb) / pb) if pb > 0 else 0.0,
                 peak_time_s=float(db["time"].values[k]),
                 peak_b=pb,
+                max_a=max_a,
+                max_b=max_b,
+                bridge_max_a=bridge_a,
+                bridge_max_b=bridge_b,
             )
         )
     return out
 
 
+#: columns of the maxima in :func:`report` and :func:`write_csv`
+MAXIMA_COLUMNS = ("max_a", "max_b", "bridge_max_a", "bridge_max_b")
+
+
+def _number(x: float) -> str:
+    return f"{x:11.4g}" if math.isfinite(x) else f"{'–':>11s}"
+
+
 def report(diffs: list[Difference], name_a: str, name_b: str) -> str:
+    """The comparison as a text table: per variable the element of largest difference and,
+    for car and wheelset outputs, the maxima of its SD in A and B over the whole record and
+    over the time it is on the bridge ("–" where there is none), in the variable's units."""
     lines = [
         f"A = {name_a}",
         f"B = {name_b} (reference)",
         f"{'variable':32s} {'elem':>4s} {'max|A-B|/maxB':>14s} {'(A-B)/B@peak':>13s} "
-        f"{'t_peak s':>9s}",
+        f"{'t_peak s':>9s} {'max A':>11s} {'max B':>11s} {'bridge A':>11s} {'bridge B':>11s}",
     ]
     lines += [
-        f"{d.variable:32s} {d.element:4d} {d.max_rel:14.4%} {d.peak_rel:13.4%} {d.peak_time_s:9.3f}"
+        f"{d.variable:32s} {d.element:4d} {d.max_rel:14.4%} {d.peak_rel:13.4%} "
+        f"{d.peak_time_s:9.3f} " + " ".join(_number(getattr(d, c)) for c in MAXIMA_COLUMNS)
         for d in diffs
     ]
+    lines.append(
+        "max A/B: maximum over the record of the element's SD; bridge A/B: maximum over the "
+        "time the car or wheelset is on the bridge"
+    )
     return "\n".join(lines)
 
 
@@ -90,9 +129,14 @@ def write_csv(diffs: list[Difference], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["variable", "element", "max_rel", "peak_rel", "peak_time_s", "peak_b"])
+        w.writerow(
+            ["variable", "element", "max_rel", "peak_rel", "peak_time_s", "peak_b", *MAXIMA_COLUMNS]
+        )
         for d in diffs:
-            w.writerow([d.variable, d.element, d.max_rel, d.peak_rel, d.peak_time_s, d.peak_b])
+            w.writerow(
+                [d.variable, d.element, d.max_rel, d.peak_rel, d.peak_time_s, d.peak_b]
+                + [getattr(d, c) for c in MAXIMA_COLUMNS]
+            )
 
 
 def figures(

@@ -15,6 +15,7 @@ from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
 from vbipem.errors import CaseError
+from vbipem.response.on_bridge import element_maxima, on_bridge_interval
 from vbipem.response.outputs import SD_VARIABLES
 
 log = logging.getLogger(__name__)
@@ -178,6 +179,60 @@ def _element_title(variable: str, dim: str, number: int, reason: str) -> str:
     return f"{variable.replace('_', ' ')}, {dim} {number} ({reason})"
 
 
+#: opacity of the band that marks the time a car or wheelset is on the bridge
+ON_BRIDGE_ALPHA = 0.15
+
+
+def maxima_label(label: str, ds: xr.Dataset, variable: str, number: int) -> str:
+    """``label`` with a second line giving the maxima of the SD of car or wheelset ``number``
+    over the whole record and over the time it is on the bridge (``"max 0.135, on bridge
+    0.131 m s$^{-2}$"``, "–" where it is not on the bridge within the record); ``label``
+    alone for other outputs and results without on-bridge times."""
+    m = element_maxima(ds, variable, number)
+    if m is None:
+        return label
+    on = f"{m[1]:.3g}" if math.isfinite(m[1]) else "–"
+    unit = LABELS[variable][1]
+    return f"{label}\nmax {m[0]:.3g}, on bridge {on}" + ("" if unit == "–" else f" {unit}")
+
+
+def _element_curves(
+    ax: Axes,
+    datasets: Sequence[xr.Dataset],
+    labels: Sequence[str],
+    variable: str,
+    dim: str,
+    number: int,
+) -> bool:
+    """The SD curves of one element, one per result; for a car or wheelset with a few curves
+    each label gives both maxima (:func:`maxima_label`), and the time the element is on the
+    bridge is marked: shaded in grey where it is the same in every result that has it, else
+    by dashed lines at its start and end in each curve's colour. Whether a label gives the
+    maxima (the panel's legend should then be shown)."""
+    many = len(labels) > MANY_CURVES
+    bands: list[tuple[tuple[float, float], object]] = []
+    marked = False
+    for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
+        if variable not in ds or number not in ds[dim].values:
+            continue
+        label = lab if many else maxima_label(lab, ds, variable, number)
+        marked = marked or label != lab
+        y = ds[variable].sel({dim: number}).values
+        (line,) = ax.plot(ds["time"].values, y, label=label, color=color)
+        band = on_bridge_interval(ds, dim, number)
+        if band is not None:
+            bands.append((band, line.get_color()))
+    text = "_nolegend_" if many else f"{dim} {number} on the bridge"
+    if bands and len({band for band, _ in bands}) == 1:
+        ax.axvspan(*bands[0][0], color="0.5", alpha=ON_BRIDGE_ALPHA, lw=0, label=text)
+        return marked
+    for i, (band, color) in enumerate(bands):
+        label = f"{text} (between dashed lines)" if i == 0 and not many else "_nolegend_"
+        for j, x in enumerate(band):
+            ax.axvline(x, color=color, ls="--", lw=0.9, label=label if j == 0 else "_nolegend_")
+    return marked
+
+
 def sd_curves(
     datasets: Sequence[xr.Dataset],
     labels: Sequence[str] | None,
@@ -191,16 +246,15 @@ def sd_curves(
     ``element``: the element number (or a number per dimension, see :data:`ElementChoice`);
     by default the element of largest SD over time and over the results. The panel title
     names the element and why it is shown: ``reason`` when given (e.g. "largest difference"),
-    else "largest SD" or "selected". ``labels``: one per result; ``None`` labels the curves
-    by what differs between the results' cases. The figure title is the case they share."""
+    else "largest SD" or "selected". For a car or wheelset the time it is on the bridge is
+    shaded and the legend gives its maxima over the record and over that time. ``labels``:
+    one per result; ``None`` labels the curves by what differs between the results' cases.
+    The figure title is the case they share."""
     dim, number, why = pick_element(datasets, variable, element, strict=True)
     labels = _curve_labels(datasets, labels)
     fig = Figure(figsize=(6.4, 3.8), layout="constrained")
     ax = fig.subplots()
-    for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
-        if variable not in ds or number not in ds[dim].values:
-            continue
-        ax.plot(ds["time"].values, ds[variable].sel({dim: number}).values, label=lab, color=color)
+    _element_curves(ax, datasets, labels, variable, dim, number)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(_ylabel(variable))
     ax.set_title(_element_title(variable, dim, number, reason or why), fontsize="medium")
@@ -272,7 +326,8 @@ def study_time_curves(
 ) -> Figure:
     """SD time curves of the span-midpoint lateral acceleration, the car-body lateral
     acceleration, the lateral wheel–rail force and the offload factor, one curve per result
-    (the layout of the paper's V_app study).
+    (the layout of the paper's V_app study); in the car and wheelset panels the time the
+    element is on the bridge is shaded and the legend gives both maxima (:func:`sd_curves`).
 
     Each panel shows one element, named in its title with the reason: by default the element
     of largest SD over time and over the results; ``element`` chooses (see
@@ -287,10 +342,8 @@ def study_time_curves(
         have = [ds for ds in datasets if v in ds and ds[v].size > 0]
         if have:
             dim, number, why = pick_element(have, v, element, strict=False)
-            for ds, lab, color in zip(datasets, labels, _colors(len(labels)), strict=True):
-                if v not in ds or number not in ds[dim].values:
-                    continue
-                ax.plot(ds["time"].values, ds[v].sel({dim: number}).values, label=lab, color=color)
+            if _element_curves(ax, datasets, labels, v, dim, number) and ax is not axes[0, 0]:
+                ax.legend(fontsize="x-small")  # the maxima of this panel's element
             ax.set_title(_element_title(v, dim, number, why), fontsize="medium")
         else:
             ax.set_title(f"{v.replace('_', ' ')} (no data)", fontsize="medium")

@@ -28,6 +28,29 @@ DIRECT_SD = tuple(n for n in OUTPUTS if not n.startswith("wheel_") or "force" in
 #: every SD variable of a result file (docs/result-files.md)
 SD_VARIABLES = (*DIRECT_SD, "offload_factor")
 
+#: what the offload factor is, in words (its SD variable's long name is "standard deviation
+#: of" this)
+OFFLOAD_FACTOR_NAME = "offload factor (Eq. 61, larger of the two wheels)"
+
+#: the per-car and per-wheelset outputs whose SD a result also gives as its maximum over the
+#: time the car or wheelset is on the bridge (docs/result-files.md, decisions.md D-35)
+ON_BRIDGE_OUTPUTS = (
+    *(n for n, (dim, _, _) in OUTPUTS.items() if dim in ("car", "wheelset")),
+    "offload_factor",
+)
+
+
+def on_bridge_max_name(name: str) -> str:
+    """The variable of the maximum over the time on the bridge of the SD of output ``name``
+    (``"car_lateral_acceleration"`` → ``"car_lateral_acceleration_max_on_bridge"``)."""
+    return f"{name}_max_on_bridge"
+
+
+def on_bridge_interval_names(dim: str) -> tuple[str, str]:
+    """The variables of the time each element of dimension ``dim`` (``"car"`` or
+    ``"wheelset"``) enters and leaves the bridge, s."""
+    return f"{dim}_bridge_entry_time", f"{dim}_bridge_exit_time"
+
 
 @dataclass
 class OutputLayout:

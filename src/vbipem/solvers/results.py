@@ -13,7 +13,19 @@ from numpy.typing import NDArray
 from vbipem._version import __version__
 from vbipem.config import Case, effective_sources, plausibility_warnings
 from vbipem.coupling.system import CoupledSystem
-from vbipem.response.outputs import DIRECT_SD, OUTPUTS, OutputLayout, output_layout
+from vbipem.response.on_bridge import (
+    bridge_entry_exit_times,
+    car_entry_exit_times,
+    on_bridge_maxima,
+)
+from vbipem.response.outputs import (
+    DIRECT_SD,
+    OFFLOAD_FACTOR_NAME,
+    OUTPUTS,
+    OutputLayout,
+    on_bridge_interval_names,
+    output_layout,
+)
 
 Array = NDArray[np.float64]
 
@@ -89,7 +101,8 @@ def build_dataset(
     extra_attrs: dict[str, Any],
     layout: OutputLayout | None = None,
 ) -> xr.Dataset:
-    """Assemble the result Dataset.
+    """Assemble the result Dataset (docs/result-files.md): SDs, per-source variances and
+    moments, the times each wheelset and car is on the bridge and the SD maxima over them.
 
     Parameters
     ----------
@@ -102,8 +115,19 @@ def build_dataset(
     lay = layout or output_layout(case.bridge.n_spans, len(case.train.cars), nw)
     total = variance.sum(axis=0) if sources else np.zeros((times.size, lay.size))
     sd = np.sqrt(np.maximum(total, 0.0))
-    dims_of = {name: dim for name, (dim, _, _) in OUTPUTS.items()}
-    coords: dict[str, Any] = {
+    pbar = system.train.P_bar if nw else np.zeros(0)
+    data = {
+        **_sd_variables(sd, lay, pbar),
+        **_variance_variables(variance, moments, lay),
+        **_on_bridge_intervals(system, len(case.train.cars)),
+    }
+    coords = _coordinates(case, times, nw, sources)
+    ds = xr.Dataset(data, coords=coords, attrs=_global_attrs(case, system, method, extra_attrs))
+    return ds.assign(on_bridge_maxima(ds))
+
+
+def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
+    return {
         "time": ("time", times, {"units": "s", "long_name": "time since t = 0"}),
         "span": ("span", np.arange(1, case.bridge.n_spans + 1), {"long_name": "span number"}),
         "car": ("car", np.arange(1, len(case.train.cars) + 1), {"long_name": "car number"}),
@@ -114,22 +138,26 @@ def build_dataset(
         ),
         "source": ("source", np.array(sources, dtype=object) if sources else np.array([], "U1")),
     }
+
+
+def _sd_variables(sd: Array, lay: OutputLayout, pbar: Array) -> dict[str, Any]:
+    """The SD variables (``SD_VARIABLES``) and the static wheel load behind the offload factor;
+    ``sd``: (n_t, n_out) in the layout ``lay``."""
     data: dict[str, Any] = {}
     for name in DIRECT_SD:
         units = OUTPUTS[name][1]
         data[name] = (
-            ("time", dims_of[name]),
+            ("time", OUTPUTS[name][0]),
             sd[:, lay.slices[name]],
             {"units": units, "long_name": sd_long_name(name), "statistic": "standard deviation"},
         )
-    pbar = system.train.P_bar if nw else np.zeros(0)
     sl, sr = sd[:, lay.slices["wheel_left_load"]], sd[:, lay.slices["wheel_right_load"]]
     data["offload_factor"] = (
         ("time", "wheelset"),
-        np.maximum(sl, sr) / pbar[None, :] if nw else np.zeros((times.size, 0)),
+        np.maximum(sl, sr) / pbar[None, :] if pbar.size else np.zeros((sd.shape[0], 0)),
         {
             "units": "1",
-            "long_name": "standard deviation of offload factor (Eq. 61, larger of the two wheels)",
+            "long_name": f"standard deviation of {OFFLOAD_FACTOR_NAME}",
             "statistic": "standard deviation",
         },
     )
@@ -138,9 +166,17 @@ def build_dataset(
         pbar,
         {"units": "N", "long_name": "mean static wheel load P̄ of the wheelset"},
     )
+    return data
+
+
+def _variance_variables(
+    variance: Array, moments: Array | None, lay: OutputLayout
+) -> dict[str, Any]:
+    """``<output>_variance`` per source and, from PEM, ``<output>_lambda1``/``_lambda2``."""
+    data: dict[str, Any] = {}
     for name in (*DIRECT_SD, "wheel_left_load", "wheel_right_load"):
         units, long = OUTPUTS[name][1], quantity_name(name)
-        d = dims_of[name]
+        d = OUTPUTS[name][0]
         data[f"{name}_variance"] = (
             ("source", "time", d),
             variance[:, :, lay.slices[name]],
@@ -156,6 +192,12 @@ def build_dataset(
                         "long_name": f"spectral moment lambda{order} of {long}, per source",
                     },
                 )
+    return data
+
+
+def _global_attrs(
+    case: Case, system: CoupledSystem, method: str, extra_attrs: dict[str, Any]
+) -> dict[str, Any]:
     v_app = case.seismic.v_app_m_s
     attrs: dict[str, Any] = {
         "method": method,
@@ -177,4 +219,45 @@ def build_dataset(
     if warnings:  # values that run but defeat the model (also logged by the command line)
         attrs["warnings"] = "; ".join(warnings)
     attrs.update(extra_attrs)
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return attrs
+
+
+# ---- the time each car and wheelset is on the bridge (decisions.md D-35) ---------------------
+
+
+def _on_bridge_intervals(system: CoupledSystem, n_cars: int) -> dict[str, Any]:
+    """Entry and exit times of every wheelset and car (the bridge: first to last support)."""
+    xs = system.structure.x_supports
+    entry, exit_ = bridge_entry_exit_times(
+        system.kinematics.x_w0, system.kinematics.speed_m_s, float(xs[0]), float(xs[-1])
+    )
+    wheelset_car = np.asarray(system.train.wheelset_car if n_cars else [], dtype=np.intp)
+    car = car_entry_exit_times(entry, exit_, wheelset_car, n_cars)
+    what = {
+        "wheelset": ("the wheelset", "the wheelset"),
+        "car": ("the first wheelset of the car", "the last wheelset of the car"),
+    }
+    data: dict[str, Any] = {}
+    for dim, (t_in, t_out) in (("wheelset", (entry, exit_)), ("car", car)):
+        first, last = what[dim]
+        name_in, name_out = on_bridge_interval_names(dim)
+        note = "from x(t) = x_w0 + V t; may lie outside the time axis"
+        data[name_in] = (
+            (dim,),
+            t_in,
+            {
+                "units": "s",
+                "long_name": f"time {first} reaches the first support of the bridge",
+                "comment": note,
+            },
+        )
+        data[name_out] = (
+            (dim,),
+            t_out,
+            {
+                "units": "s",
+                "long_name": f"time {last} passes the last support of the bridge",
+                "comment": note,
+            },
+        )
+    return data

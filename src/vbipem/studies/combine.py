@@ -15,7 +15,8 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from vbipem.response.outputs import DIRECT_SD
+from vbipem.response.on_bridge import on_bridge_maxima
+from vbipem.response.outputs import DIRECT_SD, on_bridge_interval_names
 
 __all__ = ["combine_sources", "intensity_scale"]
 
@@ -49,7 +50,8 @@ def combine_sources(
     -------
     xarray.Dataset
         The SD variables of docs/result-files.md (``offload_factor`` included) and
-        ``<name>_variance`` with one ``source`` entry per combined (dataset, source).
+        ``<name>_variance`` with one ``source`` entry per combined (dataset, source); with
+        the first result's on-bridge times, the SD maxima over them (``*_max_on_bridge``).
     """
     if not parts:
         raise ValueError("combine_sources needs at least one part")
@@ -79,6 +81,11 @@ def combine_sources(
     out["offload_factor"] = np.sqrt(np.maximum(var_l, var_r).clip(min=0.0)) / pbar
     out["offload_factor"].attrs = dict(ref["offload_factor"].attrs)
     out["static_wheel_load"] = pbar
+    for dim in ("wheelset", "car"):
+        for name in on_bridge_interval_names(dim):
+            if name in ref:
+                out[name] = ref[name]
+    out = out.assign(on_bridge_maxima(out))
     out.attrs = {k: v for k, v in ref.attrs.items() if k != "case_toml"}
     out.attrs.update(attrs)
     return out
