@@ -34,6 +34,7 @@ def tiny(paper_case):
             "train.cars": ["motor"],
             "train.speed_kmh": 120.0,
             "track.left_approach_m": 22.0,
+            "track.approach_ground": "abutment",  # supports-only ground histories below
             "track.right_approach_m": 23.0,
             "track.fastener_spacing_m": 2.0,
             "analysis.sources": ["seismic"],

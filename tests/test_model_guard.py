@@ -35,6 +35,15 @@ def test_another_model_is_refused(system, override, key):
     assert exc.value.key == key
 
 
+def test_wave_with_the_train_needs_longer_approach(system):
+    """A finite V_app with the train starts the window before t = 0, when the wave front
+    catches the last wheelset on the left approach (D-36): the train starts further back."""
+    case = system.case.with_overrides({"seismic.v_app_m_s": 500.0})
+    assert any("approach" in k for k in model_differences(system.case, case))
+    with pytest.raises(CaseError):
+        run_pem(case, system=system)
+
+
 def test_longer_run_in_needs_longer_approach(system):
     case = system.case.with_overrides({"analysis.run_in_s": 2.0})
     assert any("approach" in k for k in model_differences(system.case, case))
@@ -45,7 +54,13 @@ def test_longer_run_in_needs_longer_approach(system):
 @pytest.mark.parametrize(
     "override",
     [
-        {"seismic.intensity": "VIII", "seismic.v_app_m_s": 500.0},
+        # against the train the wave reaches the left approach last: the window and the
+        # approaches stay as they are (with the train, a finite V_app starts it earlier)
+        {
+            "seismic.intensity": "VIII",
+            "seismic.v_app_m_s": 500.0,
+            "seismic.propagation": "against_train",
+        },
         {"analysis.n_frequencies": 8, "analysis.dt_s": 0.01, "analysis.method": "mcm"},
         {"track.irregularity.grade": 5, "safety.offload_limit": 0.5, "name": "other"},
     ],

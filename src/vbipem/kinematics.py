@@ -31,6 +31,7 @@ Array = NDArray[np.float64]
 __all__ = [
     "Kinematics",
     "analysis_end",
+    "analysis_start",
     "front_position_at_end",
     "start_positions",
     "wheelset_positions",
@@ -98,6 +99,54 @@ def analysis_end(
     return float(s.start_s + lag_last + s.tc_s + math.log(100.0) / s.c + a.end_margin_s)
 
 
+def seismic_acts(case: Any) -> bool:
+    """Whether the case has a seismic source that moves anything (``analysis.sources`` holds
+    it and the intensity is not 0)."""
+    return "seismic" in case.analysis.sources and case.seismic.intensity != "0"
+
+
+def analysis_start(
+    case: Any, x_w0: ArrayLike | None = None, x_supports: ArrayLike | None = None
+) -> float:
+    """Start of the analysis window, s (≤ 0; decisions.md D-36).
+
+    t = 0 is the moment the wave reaches the first bridge support it meets. The window starts
+    earlier where something modelled moves before: a negative ``seismic.start_s``, or, with
+    the wave travelling with the train over approaches whose ground moves at its own arrival
+    time (``track.approach_ground = "travelling"``), the moment the wave front catches the
+    first wheelset on the left approach. Ground at x < x_1 is reached at
+    t_0 + (x − x_1)/V_app; wheelset l, at x_l0 + V t, is reached at
+    t_l* = (V_app t_0 + x_l0 − x_1)/(V_app − V), which needs V_app > V (the case refuses
+    otherwise: the train would outrun the wave and be on moving ground forever before).
+    0 without a seismic source, under uniform motion, against the train, or without a train.
+    A start before 0 is a whole number of time steps ``analysis.dt_s`` (t = 0 stays on the
+    time grid), rounded outwards.
+    """
+    if not seismic_acts(case):
+        return 0.0
+    s = case.seismic
+    t_first = min(0.0, float(s.start_s))
+    v_app = float(s.v_app_m_s)
+    if (
+        math.isinf(v_app)
+        or s.propagation != "with_train"
+        or case.track.approach_ground != "travelling"
+    ):
+        return t_first
+    if x_w0 is None:
+        x_w0 = start_positions(case.train.front_position_m, case.wheelset_offsets_m())
+    x0 = np.asarray(x_w0, dtype=float)
+    v = float(case.train.speed_m_s)
+    if not x0.size or v_app <= v:
+        return t_first
+    x1 = 0.0 if x_supports is None else float(np.asarray(x_supports, dtype=float)[0])
+    caught = min(t_first, float(np.min((v_app * s.start_s + x0 - x1) / (v_app - v))))
+    # whole time steps before t = 0, so that t = 0 stays on the grid (a lead below a
+    # millionth of a step counts as none: V_app → ∞ gives the uniform window)
+    dt = float(case.analysis.dt_s)
+    return -math.ceil(-caught / dt - 1e-6) * dt
+
+
 def front_position_at_end(case: Any) -> float:
     """x of the front wheelset at the end of the analysis (:func:`analysis_end`), m: how far
     the right approach must reach (decisions.md D-11).
@@ -118,7 +167,8 @@ def front_position_at_end(case: Any) -> float:
 @dataclass(frozen=True, eq=False)
 class Kinematics:
     """How the train moves through one analysis: x_l(t) = x_l0 + V t (Eq. 30's wheel
-    positions) over the window −run_in ≤ t ≤ t_end (D-24).
+    positions) over the window t_first ≤ t ≤ t_end, after a run-in from t_first − run_in
+    (D-24, D-36).
 
     Built once per model (:meth:`from_case`) and held by reference by the train, the coupled
     system and the track blocks. The window follows the case run, not the model (a run-in or
@@ -132,7 +182,9 @@ class Kinematics:
     x_w0 : ndarray, shape (n_w,)
         x of every wheelset at t = 0, front first, m (read-only).
     run_in_s : float
-        Run-in T before t = 0 (``analysis.run_in_s``), s.
+        Run-in T before the window (``analysis.run_in_s``), s.
+    t_first_s : float
+        Start of the analysis window (:func:`analysis_start`), s, ≤ 0.
     t_end_s : float
         End of the analysis window (:func:`analysis_end`), s; ``inf`` where unbounded.
     x_supports : tuple of float
@@ -143,6 +195,7 @@ class Kinematics:
     x_w0: Array
     run_in_s: float = 0.0
     t_end_s: float = math.inf
+    t_first_s: float = 0.0
     x_supports: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
@@ -166,6 +219,7 @@ class Kinematics:
             x_w0=x0,
             run_in_s=case.analysis.run_in_s,
             t_end_s=analysis_end(case, x0, ends),
+            t_first_s=analysis_start(case, x0, ends),
             x_supports=ends,
         )
 
@@ -173,10 +227,11 @@ class Kinematics:
         """The same motion over the window of ``case`` (its run-in and end); ``self`` where
         the window is the same. ``case`` must imply the same speed and start positions."""
         t_end = analysis_end(case, self.x_w0, self.x_supports)
+        t_first = analysis_start(case, self.x_w0, self.x_supports)
         run_in = case.analysis.run_in_s
-        if t_end == self.t_end_s and run_in == self.run_in_s:
+        if t_end == self.t_end_s and run_in == self.run_in_s and t_first == self.t_first_s:
             return self
-        return dataclasses.replace(self, run_in_s=run_in, t_end_s=t_end)
+        return dataclasses.replace(self, run_in_s=run_in, t_end_s=t_end, t_first_s=t_first)
 
     @property
     def n_wheelsets(self) -> int:
@@ -185,8 +240,9 @@ class Kinematics:
 
     @property
     def t_start_s(self) -> float:
-        """Start of the integration, −run_in, s (the window proper starts at t = 0)."""
-        return -self.run_in_s
+        """Start of the integration, t_first − run_in, s (the window proper starts at
+        t_first)."""
+        return self.t_first_s - self.run_in_s
 
     def positions(self, t: float | ArrayLike) -> Array:
         """x(t) = x_w0 + V t of every wheelset, m (:func:`wheelset_positions`)."""

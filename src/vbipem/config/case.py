@@ -15,7 +15,7 @@ from vbipem.config.plausibility import plausibility_warnings
 from vbipem.config.size import _check_size
 from vbipem.config.system import BridgeParams, TrackParams, TrainParams, VehicleParams
 from vbipem.errors import CaseError
-from vbipem.kinematics import front_position_at_end
+from vbipem.kinematics import analysis_start, front_position_at_end, seismic_acts
 
 
 class Case(_Model):
@@ -79,6 +79,28 @@ class Case(_Model):
         return self
 
     @model_validator(mode="after")
+    def _wave_catches_train(self) -> Case:
+        """With the wave travelling with the train over travelling approach ground, the wave
+        must be faster than the train (kinematics.analysis_start, D-36)."""
+        s = self.seismic
+        if (
+            seismic_acts(self)
+            and self.train.cars
+            and s.propagation == "with_train"
+            and self.track.approach_ground == "travelling"
+            and s.v_app_m_s <= self.train.speed_m_s
+        ):
+            raise CaseError(
+                f"seismic.v_app_m_s={s.v_app_m_s:g} m/s does not exceed the train speed "
+                f"{self.train.speed_m_s:.4g} m/s ({self.train.speed_kmh:g} km/h): a wave "
+                "travelling with the train never catches it, so the train would be on moving "
+                'ground since ever; use seismic.propagation = "against_train", a faster '
+                'wave, or track.approach_ground = "abutment"',
+                key="seismic.v_app_m_s",
+            )
+        return self
+
+    @model_validator(mode="after")
     def _fits(self) -> Case:
         _check_size(self)
         return self
@@ -115,8 +137,10 @@ class Case(_Model):
         train_len = -min(offs)
         x_front0 = self.train.front_position_m
         v = self.train.speed_m_s
-        # the run-in starts the train v·T earlier, further back on the left approach
-        left = max(train_len - x_front0, 0.0) + v * self.analysis.run_in_s + 1.0
+        # the run-in starts the train v·T earlier, further back on the left approach, and
+        # the window itself may start before t = 0 (kinematics.analysis_start, D-36)
+        early = self.analysis.run_in_s - analysis_start(self)
+        left = max(train_len - x_front0, 0.0) + v * early + 1.0
         x_front_end = front_position_at_end(self)
         one_car = max(self.vehicles[c].length_over_wheelsets_m for c in self.train.cars)
         right = max(x_front_end - self.bridge.length_m, one_car) + 1.0

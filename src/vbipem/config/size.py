@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from vbipem.config.limits import MAX_MEMORY_BYTES, MAX_STRUCTURE_DOFS, MAX_TIME_STEPS
 from vbipem.config.plausibility import _active_sources
 from vbipem.errors import CaseError
-from vbipem.kinematics import analysis_end
+from vbipem.kinematics import analysis_end, analysis_start
 
 if TYPE_CHECKING:  # the case's validator calls _check_size: no import at run time
     from vbipem.config.case import Case
@@ -57,13 +57,15 @@ class AnalysisSize:
 
 
 def analysis_window_s(case: Case) -> float:
-    """End of the analysis (t = 0 to it), s, as the engine computes it from the case alone.
+    """Length of the analysis window (from its start, ≤ 0, to its end), s, as the engine
+    computes it from the case alone.
 
-    ``analysis.t_end_s`` if set; else the time the last wheelset leaves the bridge (+ margin);
-    with no train, the time the modulation of the last support falls below 1 % (+ margin).
-    ``inf`` where the window is unbounded (a vanishing speed or decay rate).
+    The end: ``analysis.t_end_s`` if set; else the time the last wheelset leaves the bridge
+    (+ margin); with no train, the time the modulation of the last support falls below 1 %
+    (+ margin). ``inf`` where the window is unbounded (a vanishing speed or decay rate). The
+    start: :func:`vbipem.kinematics.analysis_start`.
     """
-    return analysis_end(case)
+    return analysis_end(case) - analysis_start(case)
 
 
 def analysis_size(case: Case) -> AnalysisSize:

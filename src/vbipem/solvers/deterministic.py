@@ -38,7 +38,7 @@ class TrackProfiles:
     x: Array
     profiles: dict[str, tuple[Array, Array, Array]]
     #: speed, start positions and run-in (decisions.md D-34), the coupled system's object;
-    #: the input is tapered in over −run_in ≤ t < 0 (as PEM)
+    #: the input is tapered in over the run-in before the window starts (as PEM)
     kinematics: Kinematics
     gauge: float
     name: str = "track"
@@ -89,23 +89,26 @@ class TrackProfiles:
             r[dof::3] += sc * at(p)
             rd[dof::3] += sc * self.speed * at(px)
             rdd[dof::3] += sc * self.speed**2 * at(pxx)
-        if t < 0.0:
-            w, w1, w2 = run_in_taper(t, self.run_in)
+        t_first = self.kinematics.t_first_s
+        if t < t_first:
+            w, w1, w2 = run_in_taper(t - t_first, self.run_in)
             return w * r, w * rd + w1 * r, w * rdd + 2.0 * w1 * rd + w2 * r
         return r, rd, rdd
 
 
 @dataclass
 class GroundHistories:
-    """Support motions of the seismic components on the analysis time grid.
+    """Support motions of the seismic components on a uniform time grid.
 
-    ``disp, vel, acc``: (n_g, n_t, m) (m, m/s, m/s²) at t_k = k dt, n_g = n_b · n_dirs rows,
-    direction-major: rows i · n_b … (i + 1) · n_b − 1 move the supports' ground DOF
+    ``disp, vel, acc``: (n_g, n_t, m) (m, m/s, m/s²) at t_k = t0 + k dt, n_g = n_b · n_dirs
+    rows, direction-major: rows i · n_b … (i + 1) · n_b − 1 move the supports' ground DOF
     ``directions[i]`` (y 1, z 2). ``directions = None``: the system's
-    ``seismic_directions`` (from ``seismic.direction``; lateral only by default).
+    ``seismic_directions`` (from ``seismic.direction``; lateral only by default). The grid
+    starts at the analysis window (before it the ground is at rest, D-36) and may run past
+    its end, for the approach ground that moves later than the abutments (:meth:`ground_at`).
     """
 
-    #: the ground is at rest before t = 0: a run-in has nothing to integrate
+    #: the ground is at rest before the window starts: a run-in has nothing to integrate
     at_rest_before_zero: ClassVar[bool] = True
     dt: float
     disp: Array
@@ -114,17 +117,46 @@ class GroundHistories:
     name: str = "seismic"
     complex: bool = False
     directions: tuple[int, ...] | None = None
+    t0: float = 0.0
 
     @property
     def m(self) -> int:
         return int(self.acc.shape[2])
 
     def ground_inputs(self, t: float) -> tuple[Array, Array, Array]:
-        k = round(t / self.dt)
-        if k < 0:  # run-in before t = 0: the ground is at rest (the earthquake starts at 0)
+        k = round((t - self.t0) / self.dt)
+        if k < 0:  # run-in before the window: the ground is at rest
             z = np.zeros_like(self.acc[:, 0])
             return z, z, z
         return self.disp[:, k], self.vel[:, k], self.acc[:, k]
+
+    def ground_at(self, times: Array, rows: NDArray[np.intp]) -> tuple[Array, Array, Array]:
+        """Rows ``rows`` (n,) of the motions, each at its own time ``times`` (n,), s, off the
+        grid: cubic Hermite interpolation of u from (u, u̇) and of u̇ from (u̇, ü), linear of
+        ü (n × m each; zero before the grid)."""
+        s = (np.asarray(times, dtype=float) - self.t0) / self.dt
+        n_t = self.acc.shape[1]
+        if np.any(s > n_t - 1 + 1e-9):
+            raise ValueError(
+                f"ground histories end at t = {self.t0 + (n_t - 1) * self.dt:.4g} s; "
+                f"asked for {float(np.max(times)):.4g} s"
+            )
+        before = s < 0.0
+        s = np.clip(s, 0.0, n_t - 1 - 1e-12)
+        i = np.minimum(s.astype(np.intp), n_t - 2)
+        f = (s - i)[:, None]
+        h = self.dt
+        d0, d1 = self.disp[rows, i], self.disp[rows, i + 1]
+        v0, v1 = self.vel[rows, i], self.vel[rows, i + 1]
+        a0, a1 = self.acc[rows, i], self.acc[rows, i + 1]
+        h00, h10 = 2 * f**3 - 3 * f**2 + 1, f**3 - 2 * f**2 + f
+        h01, h11 = -2 * f**3 + 3 * f**2, f**3 - f**2
+        d = h00 * d0 + h10 * h * v0 + h01 * d1 + h11 * h * v1
+        v = h00 * v0 + h10 * h * a0 + h01 * v1 + h11 * h * a1
+        a = (1.0 - f) * a0 + f * a1
+        if np.any(before):
+            d[before], v[before], a[before] = 0.0, 0.0, 0.0
+        return d, v, a
 
 
 @dataclass
@@ -227,6 +259,8 @@ class _Merged:
             self.ground_inputs = self._ground
             ground = next(b for b in blocks if hasattr(b, "ground_inputs"))
             self.directions = getattr(ground, "directions", None)
+            if hasattr(ground, "ground_at"):
+                self.ground_at = ground.ground_at
         if any(hasattr(b, "wheel_loads") for b in blocks):
             self.wheel_loads = self._loads
 

@@ -21,9 +21,10 @@ from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
-from vbipem.kinematics import analysis_end
+from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
 from vbipem.response.outputs import output_layout
+from vbipem.solvers.approach import ApproachGround
 from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
 
 log = logging.getLogger(__name__)
@@ -32,20 +33,25 @@ Array = NDArray[np.float64]
 
 
 def time_grid(system: CoupledSystem) -> Array:
-    """t_k = k dt from 0 to the end of the analysis (:func:`vbipem.kinematics.analysis_end`)
-    of the system's case: ``system.kinematics.t_end_s`` for a system built from, or set to
+    """t_k = t_first + k dt from the start of the analysis window
+    (:func:`vbipem.kinematics.analysis_start`, ≤ 0) to its end
+    (:func:`vbipem.kinematics.analysis_end`) for the system's case: the window of
+    ``system.kinematics`` for a system built from, or set to
     (:func:`vbipem.coupling.system.with_case`), the case it runs."""
     case = system.case
     dt = case.analysis.dt_s
-    t_end = analysis_end(case, system.kinematics.x_w0, system.structure.x_supports)
-    n_steps = max(1, math.ceil(t_end / dt - 1e-9))
-    return np.asarray(np.arange(n_steps + 1) * dt, dtype=np.float64)
+    x_w0, x_s = system.kinematics.x_w0, system.structure.x_supports
+    t_end = analysis_end(case, x_w0, x_s)
+    t_first = analysis_start(case, x_w0, x_s)
+    n_steps = max(1, math.ceil((t_end - t_first) / dt - 1e-9))
+    return np.asarray(t_first + np.arange(n_steps + 1) * dt, dtype=np.float64)
 
 
 def run_in_steps(case: Case, blocks: Sequence[Any], dt: float) -> int:
-    """Steps integrated before t = 0: ``analysis.run_in_s / dt``, or 0 when every block is
-    at rest before t = 0 (seismic blocks: ``at_rest_before_zero``) and the system starts at
-    rest there anyway."""
+    """Steps integrated before the window starts: ``analysis.run_in_s / dt``, or 0 when
+    every block is at rest before the window (seismic blocks: ``at_rest_before_zero``: the
+    window starts before anything seismic moves, D-36) and the system starts at rest there
+    anyway."""
     if all(getattr(b, "at_rest_before_zero", False) for b in blocks):
         return 0
     return round(case.analysis.run_in_s / dt)
@@ -73,21 +79,7 @@ class Engine:
         self.has_ground = any(hasattr(b, "ground_inputs") for b in self.blocks)
         self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
         self.complex = any(getattr(b, "complex", True) for b in self.blocks)
-        self.load_cols: list[slice] = []
-        seismic: list[Any] = []
-        col = 0
-        for b in self.blocks:
-            if hasattr(b, "wheel_loads"):
-                self.load_cols.append(slice(col, col + b.m))
-            if hasattr(b, "ground_inputs"):
-                seismic.append(np.arange(col, col + b.m))
-            col += b.m
-        #: the columns that carry ground motion (the seismic blocks'): the ground terms are
-        #: formed there only, not on the track columns where they are zero (a slice: all)
-        sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
-        self.seismic_idx: Any = slice(None) if sc.size == self.m else sc
-        if sc.size and sc.size < self.m and np.all(np.diff(sc) == 1):
-            self.seismic_idx = slice(int(sc[0]), int(sc[-1]) + 1)  # one block: a view
+        self.load_cols, self.seismic_idx = self._column_groups()
         case = system.case
         st = system.structure
         phi = system.modes.phi
@@ -129,6 +121,10 @@ class Engine:
                 self.Lk = -np.asarray(phi.T @ st.K_fg[:, self.ground_cols])
                 self.Lc = -np.asarray(phi.T @ st.C_fg[:, self.ground_cols])
                 self.Lm = -np.asarray(phi.T @ st.M_fg[:, self.ground_cols])
+        #: start of the output window, s (the time grid's first point)
+        self.t0 = system.kinematics.t_first_s
+        #: the travelling ground under the approaches at the wheels (D-36), or None
+        self.approach = self._approach_ground()
         tr = system.train
         self.body_y = np.asarray(tr.body_lateral_v_index, dtype=int)
         self.body_z = np.asarray(tr.body_vertical_v_index, dtype=int)
@@ -139,6 +135,43 @@ class Engine:
         self._cache: dict[str, Any] = {}
         self._constant: tuple[Any, ...] | None = None
         self._ex_buf: tuple[Any, Any, Any] | None = None
+
+    def _column_groups(self) -> tuple[list[slice], Any]:
+        """The columns of the blocks that carry wheel loads (slices), and those that carry
+        ground motion (the seismic blocks'): the ground terms are formed there only, not on
+        the track columns where they are zero (a slice where they are one run)."""
+        load_cols: list[slice] = []
+        seismic: list[Any] = []
+        col = 0
+        for b in self.blocks:
+            if hasattr(b, "wheel_loads"):
+                load_cols.append(slice(col, col + b.m))
+            if hasattr(b, "ground_inputs"):
+                seismic.append(np.arange(col, col + b.m))
+            col += b.m
+        sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
+        idx: Any = slice(None) if sc.size == self.m else sc
+        if sc.size and sc.size < self.m and np.all(np.diff(sc) == 1):
+            idx = slice(int(sc[0]), int(sc[-1]) + 1)  # one block: a view
+        return load_cols, idx
+
+    def _approach_ground(self) -> ApproachGround | None:
+        """The travelling approach ground at the wheels (D-36), or None where it vanishes;
+        every ground block must then give its motions off the support grid (``ground_at``)."""
+        if not self.has_ground:
+            return None
+        sys_ = self.sys
+        ag = ApproachGround.from_case(
+            sys_.case, sys_.kinematics, sys_.structure.x_supports, self.directions
+        )
+        missing = [
+            b.name
+            for b in self.blocks
+            if hasattr(b, "ground_inputs") and not hasattr(b, "ground_at")
+        ]
+        if ag is not None and missing:
+            raise ValueError(f"ground blocks without ground_at (approach ground): {missing}")
+        return ag
 
     # ---- per-step evaluation ---------------------------------------------------------------
     def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]:
@@ -170,6 +203,8 @@ class Engine:
                 r3[:, :, self.seismic_idx] = 0.0
         r, rd, rdd = r3[0], r3[1], r3[2]
         ug, ugd, ugdd = ug3[0], ug3[1], ug3[2]
+        approach = self.approach.state(t) if self.approach is not None else None
+        approach_blocks: list[tuple[Any, slice]] = []
         col = 0
         for b in self.blocks:
             sl = slice(col, col + b.m)
@@ -179,9 +214,15 @@ class Engine:
                 r[:, sl], rd[:, sl], rdd[:, sl] = b.wheel_inputs(t)
             if hasattr(b, "ground_inputs"):
                 ug[:, sl], ugd[:, sl], ugdd[:, sl] = b.ground_inputs(t)
+                if approach is not None:
+                    approach_blocks.append((b, sl))
             if loads is not None and hasattr(b, "wheel_loads"):
                 loads[:, sl] = b.wheel_loads(t)
             col += b.m
+        if self.approach is not None and approach is not None:
+            for b, sl in approach_blocks:
+                ground = (ug[:, sl], ugd[:, sl], ugdd[:, sl])
+                self.approach.add_to(t, b, ground, (r[:, sl], rd[:, sl], rdd[:, sl]), approach)
         fq = fg = None
         if self.has_ground:
             gi = self.seismic_idx
@@ -294,7 +335,8 @@ class Engine:
         progress: Callable[[int], None] | None = None,
         state: Callable[[int, Any, Any, Any], None] | None = None,
     ) -> None:
-        """Integrate over ``times`` (uniform, from 0) and call ``reduce(k, Y)`` every step.
+        """Integrate over ``times`` (uniform, from the window start ``t0``) and call
+        ``reduce(k, Y)`` every step.
 
         ``state(k, x, v, a)``, if given, also receives the raw state blocks. With
         ``analysis.run_in_s`` = T > 0 the integration starts at t = −T (the train further
@@ -309,7 +351,7 @@ class Engine:
         def observe(k: int, x: Any, v: Any, a: Any) -> None:
             if k < k0:
                 return
-            reduce(k - k0, self.outputs(k, (k - k0) * dt, x, v, a))
+            reduce(k - k0, self.outputs(k, self.t0 + (k - k0) * dt, x, v, a))
             if state is not None:
                 state(k - k0, x, v, a)
 

@@ -216,7 +216,8 @@ class TrackPseudoBlock:
     amp: Array  # √(S_t Δω), m (or rad for cross-level after /G)
     dof: int
     #: speed, start positions and run-in of the run (decisions.md D-34), the coupled
-    #: system's object; the input is tapered in over −run_in ≤ t < 0 (run_in_taper)
+    #: system's object; the input is tapered in over the run-in before the window starts
+    #: (run_in_taper)
     kinematics: Kinematics
 
     @property
@@ -258,15 +259,17 @@ class TrackPseudoBlock:
         ph = self._phase(t)
         d = self.dof
         ph1, ph2 = 1j * self.omega * ph, -(self.omega**2) * ph
-        if t < 0.0:
-            w, w1, w2 = run_in_taper(t, self.run_in)
+        t_first = self.kinematics.t_first_s
+        if t < t_first:
+            w, w1, w2 = run_in_taper(t - t_first, self.run_in)
             ph, ph1, ph2 = w * ph, w * ph1 + w1 * ph, w * ph2 + 2.0 * w1 * ph1 + w2 * ph
         r[d::3], rd[d::3], rdd[d::3] = ph, ph1, ph2
 
 
 def run_in_taper(t: float, run_in: float) -> tuple[float, float, float]:
     """w, ẇ, ẅ of the track-input taper over the run-in T: 0 before −T, 1 from t = 0, and
-    the C² "smootherstep" w = 10s³ − 15s⁴ + 6s⁵, s = (t + T)/T, in between.
+    the C² "smootherstep" w = 10s³ − 15s⁴ + 6s⁵, s = (t + T)/T, in between (t counted from
+    the start of the analysis window).
 
     Starting the train at rest under the full irregularity gives the wheelsets a step input
     (a start transient in the car and wheel SDs); tapering it in over the run-in lets the
@@ -321,7 +324,8 @@ class SeismicPseudoBlock:
     −ω² (Eqs. 43–44, slowly varying modulation): :func:`vbipem.excitation.pseudo_ground_motion`.
     """
 
-    #: the modulated ground is at rest before t = 0: a run-in has nothing to integrate
+    #: the modulated ground is at rest before the window starts (D-36): a run-in has
+    #: nothing to integrate
     at_rest_before_zero: ClassVar[bool] = True
     name: str
     omega: Array  # per column, rad/s
@@ -359,6 +363,21 @@ class SeismicPseudoBlock:
         """ũ_g, u̇̃_g, ü̃_g (n_g × m) at time t (Eqs. 42–44)."""
         return pseudo_ground_motion(
             self.p, self.omega, t, self.lags, self.start, self.tb, self.tc, self.c, self.kind
+        )
+
+    def ground_at(self, times: Array, rows: NDArray[np.intp]) -> tuple[Any, Any, Any]:
+        """The motions of ground rows ``rows`` (n,) each at its own time ``times`` (n,), s:
+        (n × m) each (the approach ground, :mod:`vbipem.solvers.approach`)."""
+        return pseudo_ground_motion(
+            self.p[rows],
+            self.omega,
+            np.asarray(times, dtype=float),  # type: ignore[arg-type]
+            self.lags[rows],
+            self.start,
+            self.tb,
+            self.tc,
+            self.c,
+            self.kind,
         )
 
 

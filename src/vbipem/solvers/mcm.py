@@ -12,6 +12,7 @@ generator spawned from ``SeedSequence(seed)``: results do not depend on the bloc
 from __future__ import annotations
 
 import logging
+import math
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -113,7 +114,7 @@ def sample_block(
         band = band_from_wavelengths(*irr.wavelength_m)
         kin = system.kinematics.with_window(case)  # the system's object for its own case
         x_w0 = kin.x_w0
-        x_lo = float(x_w0.min()) - kin.speed_m_s * kin.run_in_s - 1.0
+        x_lo = float(x_w0.min()) + kin.speed_m_s * kin.t_start_s - 1.0
         x_hi = float(x_w0.max()) + kin.speed_m_s * float(times[-1]) + 1.0
         h = irr.wavelength_m[0] * PROFILE_STEP_PER_WAVELENGTH
         n_x = int(np.ceil((x_hi - x_lo) / h)) + 1
@@ -124,10 +125,25 @@ def sample_block(
         }
         parts.append(TrackProfiles(x, prof, kin, system.gauge))
     if "seismic" in sources and case.seismic.intensity != "0":
-        disp, vel, acc = seismic_histories(case, system.structure.x_supports, times, rngs, n_terms)
+        grid = _ground_grid(case, times)
+        disp, vel, acc = seismic_histories(case, system.structure.x_supports, grid, rngs, n_terms)
         dirs = seismic_directions(case)
-        parts.append(GroundHistories(float(times[1] - times[0]), disp, vel, acc, directions=dirs))
+        dt = float(times[1] - times[0])
+        parts.append(GroundHistories(dt, disp, vel, acc, directions=dirs, t0=float(times[0])))
     return _Merged(parts, m)
+
+
+def _ground_grid(case: Case, times: Array) -> Array:
+    """The time grid of the support histories: the analysis window, extended past its end by
+    the longest wave-passage delay across an approach where its ground moves at its own
+    arrival time (the approach ground is an abutment's motion shifted in time, D-36)."""
+    v_app = case.seismic.v_app_m_s
+    if case.track.approach_ground != "travelling" or math.isinf(v_app):
+        return times
+    extra = max(case.approach_lengths_m()) / v_app
+    dt = float(times[1] - times[0])
+    n_extra = int(np.ceil(extra / dt)) + 2
+    return np.asarray(times[0] + dt * np.arange(times.size + n_extra), dtype=np.float64)
 
 
 def _block_edges(n: int, block_size: int, checkpoints: Sequence[int]) -> list[int]:

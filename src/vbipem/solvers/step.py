@@ -365,6 +365,8 @@ class SteppedEngine(Protocol):
     complex: bool
     m: int
     seismic_idx: Any
+    #: start of the output window, s (≤ 0; step k of the window is at t0 + k Δt)
+    t0: float
     Oyz: Array
     body_y: NDArray[np.intp]
     body_z: NDArray[np.intp]
@@ -389,13 +391,13 @@ def run_newmark(
     tick: Callable[[int], None],
 ) -> None:
     """The general path: :func:`vbipem.solvers.newmark.integrate` on the engine's M, C, K
-    and F at t_k = (k − k0) Δt, with the structured M u + C w (:func:`mc_apply`) where the
+    and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w (:func:`mc_apply`) where the
     operator changes with the train under perfect contact; a structure without a train has
     a constant operator, factorised once."""
     constant = engine.sys.n_wheelsets == 0
 
     def t_of(k: int) -> float:
-        return (k - k0) * dt
+        return engine.t0 + (k - k0) * dt
 
     class _Step:
         def matrices(self, k: int) -> tuple[Array, Array, Array]:
@@ -432,7 +434,7 @@ def run_trapezoid(
     s ← s + 2 y, p ← 8/Δt² y − p. The contact forces reuse the load's wheel-local rows:
     F_c = Z + B y_q + B_v y_v with Z = G s_q − M_w W p_q + K_wv s_v + excitation, which
     is also what the rails feel (−Wᵀ Z). Exactly the textbook step, in fewer flops.
-    ``reduce(k, Y)`` receives the outputs of t_k = (k − k0) Δt ≥ 0, ``tick(k)`` every step.
+    ``reduce(k, Y)`` receives the outputs of t_k = t0 + (k − k0) Δt ≥ t0, ``tick(k)`` every step.
     """
     sys_ = engine.sys
     if not uses_trapezoid(sys_):
@@ -442,12 +444,12 @@ def run_trapezoid(
         )
     run = _TrapezoidRun(engine, dt)
     # t_0: at rest, ẍ from M ẍ = F (as newmark.integrate)
-    run.start(engine.inputs(0, -k0 * dt))
+    run.start(engine.inputs(0, engine.t0 - k0 * dt))
     if k0 == 0:
         reduce(0, run.initial_outputs())
     T_buf: Any = None  # the step operator's buffer, rewritten every step
     for k in range(1, n_steps + 1):
-        t = (k - k0) * dt
+        t = engine.t0 + (k - k0) * dt
         op = trapezoid_operator(sys_, t, dt, engine.Oyz, out=T_buf)
         T_buf = op.T
         ex = engine.excitation(t, reuse=True)
