@@ -128,7 +128,14 @@ def build_dataset(
 
 def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
     return {
-        "time": ("time", times, {"units": "s", "long_name": "time since t = 0"}),
+        "time": (
+            "time",
+            times,
+            {
+                "units": "s",
+                "long_name": "time since the wave reaches the first bridge support it meets (may start before 0)",
+            },
+        ),
         "span": ("span", np.arange(1, case.bridge.n_spans + 1), {"long_name": "span number"}),
         "car": ("car", np.arange(1, len(case.train.cars) + 1), {"long_name": "car number"}),
         "wheelset": (
