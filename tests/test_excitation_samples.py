@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import pytest
@@ -52,8 +53,9 @@ from vbipem.excitation.coherency import CoherencyModel
 
 CP = CloughPenzien.from_intensity("VI")
 N_SIGMA = 5.0
-#: Eq. 3 with t_b = 0, no decay: g ≡ 1 from t = 0 (stationary motions)
-STATIONARY = {"tb": 0.0, "tc": 1e9, "c": 0.0}
+#: Eq. 3 with t_b = 0, no decay: g ≡ 1 from t = 0 (stationary motions; the term-by-term
+#: integrals of Eqs. 43–44, since a motion that never ends has no baseline correction)
+STATIONARY: dict[str, Any] = {"tb": 0.0, "tc": 1e9, "c": 0.0, "ground_motion": "paper"}
 
 ArrayFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
@@ -129,7 +131,7 @@ def test_seismic_strong_phase_variances() -> None:
     t = 0.6 + 0.01 * np.arange(486)  # t_b + τ_max <= t <= t_c
     every = np.arange(10, 486, 43)
     n = 3000
-    out = histories(x, model, t, gens(5, n), every, band=band, n_terms=500)
+    out = histories(x, model, t, gens(5, n), every, band=band, n_terms=500, ground_motion="paper")
     assert out[0].shape == (x.size, every.size, n)
     lags = model.lags(x)
     np.testing.assert_array_equal(modulation(t[every][None, :] - lags[:, None]), 1.0)
@@ -270,11 +272,21 @@ def test_support_cross_correlation_peaks_at_lag(long_support_samples: NDArray[np
     assert r.max() == pytest.approx(CP.variance(SEISMIC_BAND_PAPER), rel=0.15)
 
 
-def test_support_motion_is_delayed_copy() -> None:
+@pytest.mark.parametrize("ground_motion", ["paper", "consistent"])
+def test_support_motion_is_delayed_copy(ground_motion: str) -> None:
     """Eq. 4: u_2(t) = u_1(t − τ) including the modulation, exactly (round-off), for the
-    acceleration, velocity and displacement."""
+    acceleration, velocity and displacement, for both constructions (the consistent one
+    integrates every support's record over the same time after its own arrival)."""
     t = 0.01 * np.arange(900)
-    out = support_histories(CP.psd, WavePassage(500.0), [0.0, 100.0], t, gens(1, 4), n_terms=500)
+    out = support_histories(
+        CP.psd,
+        WavePassage(500.0),
+        [0.0, 100.0],
+        t,
+        gens(1, 4),
+        n_terms=500,
+        ground_motion=ground_motion,
+    )
     k = 20  # τ = 0.2 s = 20 steps
     for arr in out:
         scale = np.abs(arr).max()
@@ -542,7 +554,8 @@ def test_pem_pseudo_ground_motion_matches_samples(t_now: float) -> None:
             pem_var(arr), g**2 * CP.spectral_moment(order, band), rtol=1e-5, atol=1e-300
         )
     n = 4000
-    smp = histories(x, model, t_now + np.array([0.0, 0.01]), gens(13, n), [0], n_terms=500)[2]
+    times = t_now + np.array([0.0, 0.01])
+    smp = histories(x, model, times, gens(13, n), [0], n_terms=500, ground_motion="paper")[2]
     for j, k in [(1, 0), (2, 1)]:
         var_pem = float(pem_var(acc[j] - acc[k]))
         diff = smp[j, 0] - smp[k, 0]

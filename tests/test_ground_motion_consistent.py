@@ -148,3 +148,57 @@ def test_zero_decay_or_rise_is_refused(kw: dict[str, float], fragment: str) -> N
     with pytest.raises(ValueError, match=fragment):
         modulated_motion(np.array([1.0]), np.array([2.0]), kind="consistent", **args)
     modulated_motion(np.array([1.0]), np.array([2.0]), kind="paper", **args)  # allowed
+
+
+# -- PEM (closed forms) against MCM (numerical integration of the samples) ------------------
+
+N_SAMPLES = 600
+#: 5 standard deviations of a sample variance, √(2/n) for Gaussian samples (the observed
+#: scatter over the record matches it); the maximum is taken over ~1300 correlated times
+VARIANCE_BAND = 5.0 * math.sqrt(2.0 / N_SAMPLES)
+
+
+def test_pem_ground_motion_variance_matches_consistent_samples() -> None:
+    """Σ_l |ũ_l(t)|² (closed forms, 4000 midpoint frequencies) against the sample variance
+    of 600 MCM records (numerical integration and baseline correction of each sample), at
+    every time from before the arrival through rise, plateau and decay, at two supports
+    (wave passage, τ = 0.2 s): within VARIANCE_BAND (0.29) relative, plus a floor of 1e-6 of
+    the record's largest variance for the first steps after the arrival (d ~ s⁴ there,
+    where the grid's quadrature of the first step dominates). Exactly zero before the
+    arrival. The paper's triple (Eqs. 43–44) against the same samples misses the band
+    during the rise for d, v and a."""
+    from vbipem.excitation import (
+        SEISMIC_BAND_PAPER,
+        CloughPenzien,
+        WavePassage,
+        pseudo_ground_motion,
+        support_histories,
+    )
+
+    cp = CloughPenzien.from_intensity("VI")
+    x = np.array([0.0, 60.0])
+    model = WavePassage(300.0)
+    t = -0.3 + 0.01 * np.arange(1300)
+    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(21).spawn(N_SAMPLES)]
+    smp = support_histories(cp.psd, model, x, t, rngs, n_terms=1000)
+    edges = np.linspace(*SEISMIC_BAND_PAPER, 4001)
+    w = 0.5 * (edges[1:] + edges[:-1])
+    p = np.ascontiguousarray(model.pseudo_vectors(w, x, 2 * cp.psd(w) * np.diff(edges))[:, :, 0].T)
+    lags = model.lags(x)
+    rise = (t > 0.0) & (t < TB)
+    for kind in ("consistent", "paper"):
+        times = t if kind == "consistent" else t[rise]
+        pem = np.zeros((3, x.size, times.size))
+        for i, now in enumerate(times):
+            out = pseudo_ground_motion(p, w, now, lags, kind=kind, tb=TB, tc=TC, c=C)
+            pem[:, :, i] = [np.sum(np.abs(y) ** 2, axis=-1) for y in out]
+        for k in range(3):
+            mc = np.mean(smp[k] ** 2, axis=-1)
+            if kind == "paper":
+                moving = pem[k] > 0.0
+                rel = np.abs(mc[:, rise][moving] - pem[k][moving]) / pem[k][moving]
+                assert np.max(rel) > 2 * VARIANCE_BAND
+                continue
+            assert np.all(mc[t[None, :] < lags[:, None] - 1e-9] == 0.0)  # before the arrival
+            tol = VARIANCE_BAND * pem[k] + 1e-6 * np.max(pem[k])
+            assert np.all(np.abs(mc - pem[k]) <= tol)

@@ -16,9 +16,13 @@ twice the record, so that no sample repeats within it (:func:`series_grid`, D-6)
 
 * :func:`support_histories` — ground motions at the supports (Eqs. 1–4) from the coherency
   model's pseudo vectors (S = P* Pᵀ, Eq. 15; the spectral representation of Deodatis 1996,
-  decisions.md C-8), for one seismic component or several correlated ones. Velocity and
-  displacement are the term-by-term integrals of the series times the same modulation: the
-  approximation PEM makes in Eqs. 43–44 (D-5), so that MCM and PEM see the same input.
+  decisions.md C-8), for one seismic component or several correlated ones. By default
+  (``ground_motion = "consistent"``, D-37) velocity and displacement are the numerical
+  integrals of the modulated acceleration over the whole motion, baseline-corrected from the
+  sample itself so that they end at rest: the MCM counterpart, computed independently, of
+  PEM's closed forms (:func:`vbipem.excitation.seismic.modulated_motion`). ``"paper"``: the
+  term-by-term integrals of the series times the same modulation, the approximation of
+  Eqs. 43–44 (D-5).
 * :func:`track_profiles` — irregularity profiles r, dr/dx and d²r/dx² along the track from a
   one-sided spatial spectrum.
 
@@ -32,18 +36,20 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vbipem.excitation import _checks
-from vbipem.excitation.seismic import SEISMIC_BAND_PAPER, modulation
+from vbipem.excitation.seismic import GROUND_MOTIONS, SEISMIC_BAND_PAPER, modulation
 from vbipem.excitation.spectral_matrix import DEFAULT_EIGEN_TOLERANCE, CoherencyModel
 from vbipem.excitation.track import TrackSpectrum
 
 __all__ = [
     "DEFAULT_N_TERMS",
+    "RECORD_END_MODULATION",
+    "cumulative_integral",
     "fft_series",
     "series_grid",
     "support_histories",
@@ -186,68 +192,92 @@ def support_histories(
     amplitudes: Callable[[Array], Array] | None = None,
     eigen_tolerance: float = DEFAULT_EIGEN_TOLERANCE,
     n_terms: int = DEFAULT_N_TERMS,
+    ground_motion: str = "consistent",
 ) -> tuple[Array, Array, Array]:
     r"""Ground displacement, velocity and acceleration samples at the supports (Eqs. 1–4, 62).
 
-    Component d of support j, sample s:
-
-    .. math:: \ddot u_{dj}(t) = g(t - t_0 - \tau_j)\,\operatorname{Re}\sum_l 2\sqrt{\Delta\omega}
-              \,a_d(\omega_l)\sum_c L_{dc}\sum_k P_{jk}(\omega_l)\,
-              e^{\mathrm i(\omega_l t + \phi_{sckl})},
-
-    with P the pseudo vectors of ``model`` for the two-sided auto-PSD ``psd`` (S = P* Pᵀ;
-    P_j = √S e^{−iωτ_j} for wave passage, so support j is support 1 delayed by τ_j), L the
-    factor of the components' correlation matrix, a_d(ω) = √(S_d/S) and one independent
-    phase per (set c, vector k, frequency l). Velocity and displacement divide every harmonic
-    by iω and −ω² before the same modulation g (Eq. 3) is applied (D-5).
+    Acceleration: g(t − t_0 − τ_j) times the series of :func:`_series_coefficients`.
+    ``ground_motion = "consistent"`` (D-37): integrated numerically over the whole motion
+    (:func:`_record_grid`) and baseline-corrected, a_c = ü − β g − γ ġ with β, γ of each
+    sample and row bringing velocity and displacement back to zero
+    (:func:`_baseline_corrected`). ``"paper"``: every harmonic divided by iω and −ω²
+    before the same g (Eqs. 43–44, D-5).
 
     Parameters
     ----------
-    psd : callable
-        Two-sided auto-PSD S(ω) of the (first) component's stationary acceleration,
-        m² s⁻³, vectorised (e.g. :meth:`CloughPenzien.psd`).
-    model : CoherencyModel
-        Coherency model; its :meth:`~CoherencyModel.lags` delay the modulation.
-    x_supports : array_like
-        Support coordinates x_j, m, shape (n_b,), support 1 first.
-    times : array_like
-        Uniform time grid, s, shape (n_t,), n_t >= 2.
+    psd, model : callable, CoherencyModel
+        Two-sided auto-PSD S(ω), m² s⁻³, vectorised; the coherency model (with its lags).
+    x_supports, times : array_like
+        Support coordinates x_j, m, (n_b,), support 1 first; uniform times, s, (n_t >= 2,).
     rngs : sequence of numpy.random.Generator
-        One generator per sample (m samples); generator s draws the phases of sample s,
-        shape (n_sets, n_vec, L), in one call.
+        One per sample (m samples); generator s draws the phases of sample s in one call.
     band : tuple of float
         ``(ω_lo, ω_hi)``, rad/s. Default (0.2π, 100π) (paper case).
-    start : float
-        Arrival time t_0 of the wave at support 1, s.
-    tb, tc, c : float
-        Modulation parameters of Eq. 3 (s, s, 1/s).
-    factor : numpy.ndarray, optional
-        L, shape (n_dirs, n_sets): lower Cholesky factor of the components' correlation
-        matrix. Default ``[[1]]`` (one component).
-    amplitudes : callable, optional
-        ω → a_d(ω), shape (n_dirs, L), –. Default 1 for every component.
-    eigen_tolerance : float
-        ε of the eigen truncation of incoherent models (:meth:`CoherencyModel.pseudo_vectors`).
-    n_terms : int
-        Target number of harmonics in the band (:func:`series_grid`).
+    start, tb, tc, c : float
+        Arrival t_0 at support 1 (s); Eq. 3's t_b, t_c, c (s, s, 1/s; t_b, c > 0 if consistent).
+    factor, amplitudes, eigen_tolerance, n_terms
+        As :func:`_series_coefficients`; harmonics in the band (:func:`series_grid`).
+    ground_motion : {"consistent", "paper"}
+        The displacement–velocity construction (``seismic.ground_motion``).
 
     Returns
     -------
     tuple of numpy.ndarray
-        (u_g, u̇_g, ü_g) in m, m/s and m/s², each shape (n_dirs · n_b, n_t, m): n_b rows per
-        component, component-major.
+        (u_g, u̇_g, ü_g), m, m/s, m/s², each (n_dirs · n_b, n_t, m), component-major rows.
 
     Raises
     ------
     ValueError
-        On a non-uniform time grid, an invalid band or shapes that do not agree;
-        TypeError if an entry of ``rngs`` is not a Generator.
+        On a bad grid, band, shape or ``ground_motion`` (or t_b, c <= 0 if consistent);
+        TypeError if ``rngs`` holds a non-Generator.
     """
     x = _checks.finite_1d("x_supports", x_supports)
     tt, dt = _uniform_grid(times)
     gens = _generators(rngs)
-    n_t = tt.size
-    omega, dw, n_fft = series_grid(band, dt, n_terms, n_t)
+    if ground_motion not in GROUND_MOTIONS:
+        raise ValueError(f"ground_motion must be one of {GROUND_MOTIONS}, got {ground_motion!r}")
+    delay = np.tile(model.lags(x), 1 if factor is None else np.shape(factor)[0])
+    rec = _record_grid(tt, dt, start, delay, tb, tc, c) if ground_motion == "consistent" else None
+    grid = tt if rec is None else rec[0]
+    omega, dw, n_fft = series_grid(band, dt, n_terms, grid.size)
+    coef = _series_coefficients(psd, model, x, omega, dw, gens, factor, amplitudes, eigen_tolerance)
+    coef = coef * np.exp(1j * omega * grid[0])
+    acc = fft_series(coef, omega[0], dt, grid.size, n_fft)
+    env = modulation(grid[None, :] - start - delay[:, None], tb, tc, c)
+    if rec is None:
+        vel = fft_series(coef / (1j * omega), omega[0], dt, tt.size, n_fft)
+        disp = fft_series(-coef / omega**2, omega[0], dt, tt.size, n_fft)
+        motion = (disp * env[None], vel * env[None], acc * env[None])
+    else:
+        motion = _baseline_corrected(acc * env[None], env, dt, rec[2], rec[1], tt.size)
+    logger.debug(
+        "support histories (%s): %d samples, %d rows, %d times (%d synthesized), %d harmonics",
+        *(ground_motion, len(gens), acc.shape[1], tt.size, grid.size, omega.size),
+    )
+    d_, v_, a_ = (np.ascontiguousarray(np.transpose(z, (1, 2, 0))) for z in motion)
+    return d_, v_, a_
+
+
+def _series_coefficients(
+    psd: Callable[[Array], ArrayLike],
+    model: CoherencyModel,
+    x: Array,
+    omega: Array,
+    dw: float,
+    gens: Sequence[np.random.Generator],
+    factor: Array | None,
+    amplitudes: Callable[[Array], Array] | None,
+    eigen_tolerance: float,
+) -> NDArray[np.complex128]:
+    r"""coef[s, d·n_b + j, l] = 2 √Δω a_d(ω_l) Σ_c L_dc Σ_k P_jk(ω_l) e^{iφ_sckl} (Eq. 62).
+
+    P: the pseudo vectors of ``model`` for the auto-PSD S (S = P* Pᵀ; P_j = √S e^{−iωτ_j}
+    for wave passage), truncated at ``eigen_tolerance`` (:meth:`CoherencyModel.pseudo_vectors`);
+    L = ``factor``, (n_dirs, n_sets), the lower Cholesky factor of the components'
+    correlation matrix (default ``[[1]]``, one component); a_d = ``amplitudes(ω)`` =
+    √(S_d/S), (n_dirs, L) (default 1); φ independent and uniform on [0, 2π): generator s
+    draws those of sample s, shape (n_sets, n_vec, L), in one call.
+    """
     p = model.pseudo_vectors(omega, x, psd(omega), tol=eigen_tolerance)
     n_vec = p.shape[2]
     fac = np.ones((1, 1)) if factor is None else np.asarray(factor, dtype=np.float64)
@@ -260,7 +290,6 @@ def support_histories(
     phases = np.stack([rng.uniform(0.0, 2 * np.pi, (n_sets, n_vec, omega.size)) for rng in gens])
     # e[c][s, j, l] = Σ_k P_jk(ω_l) e^{i φ_sckl}
     e = [np.einsum("ljk,skl->sjl", p, np.exp(1j * phases[:, k])) for k in range(n_sets)]
-    # coef[s, d, j, l] = 2 √Δω a_d(ω_l) Σ_c L_dc e[c][s, j, l]
     coef = np.stack(
         [
             2.0 * np.sqrt(dw) * (amp[d] * sum(fac[d, k] * e[k] for k in range(n_sets)))
@@ -268,28 +297,93 @@ def support_histories(
         ],
         axis=1,
     )
-    n_b = p.shape[1]
-    coef = coef.reshape(len(gens), n_dirs * n_b, omega.size)
-    coef = coef * np.exp(1j * omega * tt[0])
-    w0 = omega[0]
-    acc = fft_series(coef, w0, dt, n_t, n_fft)
-    vel = fft_series(coef / (1j * omega), w0, dt, n_t, n_fft)
-    disp = fft_series(-coef / omega**2, w0, dt, n_t, n_fft)
-    lags = np.tile(model.lags(x), n_dirs)
-    env = modulation(tt[None, :] - start - lags[:, None], tb, tc, c)
-    d_, v_, a_ = (
-        np.ascontiguousarray(np.transpose(z * env[None], (1, 2, 0))) for z in (disp, vel, acc)
+    logger.debug("support series: %d pseudo vectors, %d sets", n_vec, n_sets)
+    return np.asarray(coef.reshape(len(gens), n_dirs * p.shape[1], omega.size))
+
+
+RECORD_END_MODULATION: Final[float] = 1e-6
+"""The consistent record runs on until the modulation g has decayed below this value."""
+
+
+def _record_grid(
+    tt: Array, dt: float, start: float, delay: Array, tb: float, tc: float, c: float
+) -> tuple[Array, int, NDArray[np.intp]]:
+    """The grid of the whole motion: ``tt`` extended, on its own step, back to before the
+    first arrival and on until g < :data:`RECORD_END_MODULATION` at every row (delay τ_r).
+
+    Returns the grid, the index of tt[0] in it and, per row, the index that ends the row's
+    record: the same time after the row's own arrival for every row.
+    """
+    _checks.positive("tb", tb)
+    if not (math.isfinite(c) and c > 0.0):
+        raise ValueError(
+            f"c must be > 0 and finite for the consistent ground motion (the record must "
+            f"decay to rest), got c={c!r}"
+        )
+    duration = tc + math.log(1.0 / RECORD_END_MODULATION) / c
+    # >= 4 points at rest before the first arrival: the interior stencils of
+    # cumulative_integral reach there, the same for every row
+    k0 = min(0, math.floor((start + float(np.min(delay)) - tt[0]) / dt) - 4)
+    arrival = (start + delay - tt[0]) / dt
+    near = np.abs(arrival - np.rint(arrival)) < 1e-6  # lags of whole steps: exact copies
+    arrival = np.where(near, np.rint(arrival), np.ceil(arrival))
+    ends = (arrival + math.ceil(duration / dt)).astype(np.intp) - k0
+    n = max(tt.size - k0, int(np.max(ends)) + 3)  # the ends are interior points
+    grid = np.asarray(tt[0] + dt * np.arange(k0, k0 + n), dtype=np.float64)
+    return grid, -k0, ends
+
+
+def cumulative_integral(f: NDArray[Any], h: float) -> NDArray[Any]:
+    """∫ from the first point, along the last axis, of samples on a uniform grid of step h.
+
+    Interval integrals of the cubic through four neighbours, h/24 (−f₋₁ + 13 f₀ + 13 f₁ − f₂)
+    (of the quadratic through three at the two end intervals), summed: error O(h⁴) times
+    the fourth derivative inside. Needs at least 3 points.
+    """
+    n = f.shape[-1]
+    if n < 3:
+        raise ValueError(f"cumulative_integral needs at least 3 points, got {n}")
+    parts = np.empty((*f.shape[:-1], n - 1), dtype=f.dtype)
+    parts[..., 1:-1] = (h / 24.0) * (
+        -f[..., :-3] + 13.0 * f[..., 1:-2] + 13.0 * f[..., 2:-1] - f[..., 3:]
     )
-    logger.debug(
-        "support histories: %d samples, %d rows, %d times, %d harmonics (FFT %d), %d vectors",
-        len(gens),
-        n_dirs * n_b,
-        n_t,
-        omega.size,
-        n_fft,
-        n_vec,
-    )
-    return d_, v_, a_
+    parts[..., 0] = (h / 12.0) * (5.0 * f[..., 0] + 8.0 * f[..., 1] - f[..., 2])
+    parts[..., -1] = (h / 12.0) * (-f[..., -3] + 8.0 * f[..., -2] + 5.0 * f[..., -1])
+    out = np.zeros_like(f)
+    np.cumsum(parts, axis=-1, out=out[..., 1:])
+    return out
+
+
+def _baseline_corrected(
+    acc: Array, env: Array, dt: float, ends: NDArray[np.intp], first: int, n_t: int
+) -> tuple[Array, Array, Array]:
+    """(d, v, a_c) of modulated acceleration samples ``acc`` (m, rows, n) on a grid that holds
+    their whole motion: a_c = acc − β g − γ ġ, v = ∫a_c, d = ∫v (:func:`cumulative_integral`
+    from before the arrival), with β, γ of every sample and row solving v = d = 0 at the
+    row's record end ``ends[row]`` for the same quadrature; ġ by central differences of g;
+    zero before the arrival. Returned: n_t times from index ``first``."""
+    keep = slice(first, first + n_t)
+    rate = np.gradient(env, dt, axis=-1)
+    a1 = cumulative_integral(acc, dt)
+    a2 = cumulative_integral(a1, dt)
+    g1 = cumulative_integral(env, dt)
+    g2 = cumulative_integral(g1, dt)
+    r1 = cumulative_integral(rate, dt)
+    r2 = cumulative_integral(r1, dt)
+    rows = np.arange(env.shape[0])
+
+    def at_end(f: Array) -> Array:
+        return np.asarray(f[..., rows, ends])
+
+    # [g1 r1; g2 r2]_end [β; γ] = [a1; a2]_end, per row (the matrix) and sample
+    det = at_end(g1) * at_end(r2) - at_end(r1) * at_end(g2)
+    beta = ((at_end(a1) * at_end(r2) - at_end(r1) * at_end(a2)) / det)[..., None]
+    gamma = ((at_end(g1) * at_end(a2) - at_end(g2) * at_end(a1)) / det)[..., None]
+    moving = env[:, keep] > 0.0  # at rest until the arrival (the stencils reach one step back)
+    disp = (a2[..., keep] - beta * g2[:, keep] - gamma * r2[:, keep]) * moving
+    vel = (a1[..., keep] - beta * g1[:, keep] - gamma * r1[:, keep]) * moving
+    acc_c = (acc[..., keep] - beta * env[:, keep] - gamma * rate[:, keep]) * moving
+    return disp, vel, acc_c
 
 
 def track_profiles(

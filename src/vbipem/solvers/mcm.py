@@ -71,8 +71,10 @@ def seismic_histories(
     """Ground motions (m, m/s, m/s²) of the case at every support and component, each
     (n_g, n_t, m): :func:`vbipem.excitation.samples.support_histories` (Eq. 62 with the
     two-sided amplitude 2√(S Δω), the coherency model's pseudo vectors, the modulation
-    g(t − t0 − τ_j) of Eq. 4, and velocity and displacement as the term-by-term integrals
-    times the same g, as PEM's Eqs. 43–44). Rows: n_b per seismic component
+    g(t − t0 − τ_j) of Eq. 4, and velocity and displacement built as
+    ``seismic.ground_motion`` says: numerical integrals of the baseline-corrected
+    acceleration (``"consistent"``, D-37) or the term-by-term integrals times the same g of
+    Eqs. 43–44 (``"paper"``), as PEM builds them). Rows: n_b per seismic component
     (``seismic.direction``), direction-major; the components get the cross-covariance
     (L Lᵀ)_de of PEM through :func:`~vbipem.solvers.excitation_blocks.component_factor` and
     :func:`~vbipem.solvers.excitation_blocks.component_amplitudes`."""
@@ -94,6 +96,7 @@ def seismic_histories(
         amplitudes=lambda omega: component_amplitudes(case, omega),
         eigen_tolerance=s.eigen_tolerance,
         n_terms=n_terms,
+        ground_motion=s.ground_motion,
     )
 
 

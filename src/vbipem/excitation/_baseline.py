@@ -1,0 +1,181 @@
+r"""The baseline-corrected modulated harmonic of the consistent ground motion (D-37).
+
+One harmonic of the ground acceleration, a(s) = g(s) e^{iωs} with g the modulation of Eq. 3
+(s the time since the wave arrived), corrected to a_c = a − β g − γ ġ so that its velocity
+v = ∫_0^s a_c and displacement d = ∫_0^s v return to zero after the motion, with d, v in
+closed form: piecewise integrals of s^k e^{ps} over the rise (g = s²/t_b²), the plateau
+(g = 1) and the decay (g = e^{−c(s − t_c)}), written as L^{k+1} E_k(pL) with
+E_k(z) = ∫_0^1 t^k e^{zt} dt (a series at small |z|, free of the cancellation of the
+closed forms), and as tails ∫_s^∞ in the decay. Used by
+:func:`vbipem.excitation.seismic.modulated_motion`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vbipem.excitation import _checks
+
+__all__ = ["baseline_coefficients", "check_consistent", "consistent_motion"]
+
+
+#: |z| below which E_k(z) is summed as its Taylor series (the recurrence loses digits there)
+_SERIES_RADIUS: Final[float] = 1.0
+#: terms of that series: |z|^n / n! < 1e-21 for |z| < 1
+_SERIES_TERMS: Final[int] = 22
+
+
+def _unit_moments(z: NDArray[np.complex128], kmax: int) -> list[NDArray[np.complex128]]:
+    r"""E_k(z) = ∫_0^1 t^k e^{zt} dt for k = 0 … kmax, elementwise, any complex z.
+
+    |z| >= 1: the recurrence E_0 = (e^z − 1)/z, E_k = (e^z − k E_{k−1})/z (errors grow by at
+    most k/|z| <= kmax per step). |z| < 1: the series Σ_n z^n / (n! (n + k + 1)), free of the
+    cancellation of the closed forms at small z (E_k(0) = 1/(k + 1)).
+    """
+    shape = np.shape(z)
+    z = np.asarray(z, dtype=np.complex128).reshape(-1)
+    small = np.abs(z) < _SERIES_RADIUS
+    zr = np.where(small, _SERIES_RADIUS, z)
+    ez = np.exp(zr)
+    out = [(ez - 1.0) / zr]
+    for k in range(1, kmax + 1):
+        out.append((ez - k * out[-1]) / zr)
+    if np.any(small):
+        zs = z[small]
+        term = np.ones_like(zs)
+        sums = [np.zeros_like(zs) for _ in range(kmax + 1)]
+        for n in range(_SERIES_TERMS):
+            for k in range(kmax + 1):
+                sums[k] += term / (n + k + 1)
+            term = term * zs / (n + 1)
+        for k in range(kmax + 1):
+            out[k][small] = sums[k]
+    return [np.asarray(e.reshape(shape), dtype=np.complex128) for e in out]
+
+
+def _forward_moments(
+    p: NDArray[np.complex128], s: NDArray[np.float64], tb: float, tc: float
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    r"""∫_0^{s'} g(u) e^{pu} du and ∫_0^{s'} u g(u) e^{pu} du with s' = min(s, t_c).
+
+    Rise (u <= t_b, g = u²/t_b²) and plateau (t_b <= u <= t_c, g = 1) pieces, each as
+    L^{k+1} E_k(pL) over its own length L (:func:`_unit_moments`); 0 for s <= 0.
+    """
+    s1 = np.clip(s, 0.0, tb)
+    e_rise = _unit_moments(p * s1, 3)
+    m0 = s1**3 * e_rise[2] / tb**2
+    m1 = s1**4 * e_rise[3] / tb**2
+    span = np.clip(s, tb, tc) - tb
+    e_flat = _unit_moments(p * span, 1)
+    shift = np.exp(p * tb)
+    m0 = m0 + shift * span * e_flat[0]
+    m1 = m1 + shift * (tb * span * e_flat[0] + span**2 * e_flat[1])
+    return m0, m1
+
+
+def _total_moments(
+    p: NDArray[np.complex128], tb: float, tc: float, c: float
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    r"""∫_0^∞ g(u) e^{pu} du and ∫_0^∞ u g(u) e^{pu} du (Re p = 0, c > 0).
+
+    The decay piece is e^{p t_c} ∫_0^∞ (t_c + w)^k e^{qw} dw with q = p − c:
+    e^{p t_c}(−1/q) for k = 0 and e^{p t_c}(−t_c/q + 1/q²) for k = 1.
+    """
+    m0, m1 = _forward_moments(p, np.full(p.shape, tc), tb, tc)
+    q = p - c
+    shift = np.exp(p * tc)
+    return m0 - shift / q, m1 + shift * (1.0 / q**2 - tc / q)
+
+
+def baseline_coefficients(
+    omega: ArrayLike, tb: float = 0.5, tc: float = 5.5, c: float = 0.45
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    r"""β(ω), γ(ω) of the baseline-corrected modulated harmonic (decisions.md D-37).
+
+    a_c(s) = g(s) e^{iωs} − β g(s) − γ ġ(s) with, writing I_k[f] = ∫_0^∞ s^k f(s) ds,
+
+    .. math:: \beta = \frac{I_0[g e^{i\omega s}]}{I_0[g]},\qquad
+              \gamma = \frac{\beta I_1[g] − I_1[g e^{i\omega s}]}{I_0[g]}.
+
+    ∫_0^∞ ġ = 0, so ∫ a_c = 0 fixes β (the velocity returns to zero); d(∞) = −∫ s a_c and
+    ∫ s ġ = −I_0[g] then fix γ (the displacement returns to zero).
+
+    Parameters
+    ----------
+    omega : array_like
+        ω, rad/s (any shape).
+    tb, tc, c : float
+        Modulation parameters of Eq. 3 (s, s, 1/s), t_b > 0, c > 0.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (β, γ), complex, the shape of ``omega``; β dimensionless, γ in s.
+    """
+    tb_, tc_, c_ = check_consistent(tb, tc, c)
+    p = np.asarray(1j * np.asarray(omega, dtype=np.float64), dtype=np.complex128)
+    a0, a1 = _total_moments(p, tb_, tc_, c_)
+    g0 = tb_ / 3.0 + (tc_ - tb_) + 1.0 / c_
+    g1 = tb_**2 / 4.0 + (tc_**2 - tb_**2) / 2.0 + tc_ / c_ + 1.0 / c_**2
+    beta = a0 / g0
+    return beta, (beta * g1 - a1) / g0
+
+
+def check_consistent(tb: float, tc: float, c: float) -> tuple[float, float, float]:
+    """t_b, t_c, c as floats; ValueError unless 0 < t_b <= t_c and 0 < c < ∞ (c = 0: the
+    integrals over the whole motion diverge; t_b = 0: ġ is an impulse)."""
+    tb_ = _checks.positive("tb", tb)
+    tc_ = _checks.non_negative("tc", tc)
+    if tc_ < tb_:
+        raise ValueError(f"tc must be >= tb, got tb={tb!r}, tc={tc!r}")
+    if not (math.isfinite(c) and c > 0.0):
+        raise ValueError(
+            f"c must be > 0 and finite for the consistent ground motion (its baseline "
+            f"correction integrates g over the whole record), got c={c!r}"
+        )
+    return tb_, tc_, float(c)
+
+
+def consistent_motion(
+    s: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    g: NDArray[np.float64],
+    tb: float,
+    tc: float,
+    c: float,
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
+    r"""(d, v, a_c) of the baseline-corrected harmonic (:func:`baseline_coefficients`) at
+    local times s (any shape, broadcast against ω), g = g(s) of Eq. 3 given.
+
+    Before t_c: v = A_0 − β G_0 − γ g and d = s A_0 − A_1 − β (s G_0 − G_1) − γ G_0, with
+    A_k = ∫_0^s u^k g e^{iωu} du and G_k = ∫_0^s u^k g du (:func:`_forward_moments`). From
+    t_c on, as tails (v = −∫_s^∞ a_c, d = ∫_s^∞ (u − s) a_c, exact and → 0 without
+    cancellation): v = g (e^{iωs}/q + β/c − γ), d = g (e^{iωs}/q² − β/c² + γ/c), q = iω − c.
+    """
+    tb, tc, c = check_consistent(tb, tc, c)
+    beta, gamma = baseline_coefficients(omega, tb, tc, c)
+    p = np.asarray(1j * omega, dtype=np.complex128)
+    g_rate = np.where(
+        s < 0.0, 0.0, np.where(s < tb, 2.0 * s / tb**2, np.where(s < tc, 0.0, -c * g))
+    )
+    wave = np.exp(p * s)
+    acc = g * wave - beta * g - gamma * g_rate
+    a0, a1 = _forward_moments(p, s, tb, tc)
+    zero = np.zeros(s.shape, dtype=np.complex128)
+    g0, g1 = (np.real(m) for m in _forward_moments(zero, s, tb, tc))
+    vel = a0 - beta * g0 - gamma * g
+    disp = s * a0 - a1 - beta * (s * g0 - g1) - gamma * g0
+    q = p - c
+    decay = s >= tc
+    vel = np.where(decay, g * (wave / q + beta / c - gamma), vel)
+    disp = np.where(decay, g * (wave / q**2 - beta / c**2 + gamma / c), disp)
+    shape = np.broadcast_shapes(s.shape, omega.shape)
+    return (
+        np.broadcast_to(disp, shape).astype(np.complex128),
+        np.broadcast_to(vel, shape).astype(np.complex128),
+        np.broadcast_to(acc, shape).astype(np.complex128),
+    )
