@@ -145,7 +145,7 @@ def test_bridge_alone_mirrors_with_the_direction_of_travel(paper_case):
     )
     for name in ("bridge_lateral_acceleration", "bridge_lateral_displacement"):
         x, y = a[name].values, b[name].values[:, ::-1]
-        assert np.max(np.abs(x - y)) <= 1e-6 * np.max(np.abs(x)), name
+        assert np.max(np.abs(x - y)) <= 1e-9 * np.max(np.abs(x)), name
         # and the direction matters: span 1 is not span 3
         assert np.max(np.abs(x[:, 0] - x[:, -1])) > 0.01 * np.max(np.abs(x))
 

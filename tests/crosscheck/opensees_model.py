@@ -245,7 +245,8 @@ def build_opensees(
         Rails + fasteners + bridge, or the bridge alone.
     gm : GroundMotion
         Lateral support motions (one per support; approach seats follow their abutment
-        when ``track.approach_ground = "abutment"``).
+        when ``track.approach_ground`` is "abutment" or "travelling": without a train the two
+        are the same structure).
     rayleigh : (a₀, a₁), optional
         Rayleigh coefficients for girders and piers; default :func:`opensees_rayleigh`.
 
@@ -398,7 +399,7 @@ def _define(
             "Elastic", 2, tr.fastener_vertical_stiffness_n_m, tr.fastener_vertical_damping_ns_m
         )
         h_r = tr.rail_height_m
-        moving = tr.approach_ground == "abutment" and gm is not None
+        moving = tr.approach_ground in ("abutment", "travelling") and gm is not None
         for y_r in (0.5 * tr.gauge_m, -0.5 * tr.gauge_m):
             first = tag + 1
             for xv in fx:

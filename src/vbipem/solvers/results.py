@@ -133,7 +133,7 @@ def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[
             times,
             {
                 "units": "s",
-                "long_name": "time since the wave reaches the first bridge support it meets (may start before 0)",
+                "long_name": "time (t = 0: the wave reaches the bridge)",
             },
         ),
         "span": ("span", np.arange(1, case.bridge.n_spans + 1), {"long_name": "span number"}),
