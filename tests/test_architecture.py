@@ -338,9 +338,6 @@ LONG_FUNCTIONS = frozenset(
         # being split
         "excitation/samples.py::support_histories",
         "solvers/mcm.py::run_mcm_nested",
-        # over the limit, to be split
-        "response/first_passage.py::crossing_rate",
-        "response/first_passage.py::add_safety",
     }
 )
 

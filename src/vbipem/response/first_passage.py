@@ -49,6 +49,7 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
+Mask = NDArray[np.bool_]
 Method = Literal["vanmarcke", "poisson"]
 
 #: Vanmarcke's empirical exponent: the equivalent bandwidth is q_e = q**(1 + b), b = 0.2
@@ -216,42 +217,58 @@ def crossing_rate(
         np.asarray(lam2, float),
         np.asarray(upper, float),
     )
-    two_sided = lower is not None
-    if two_sided:
-        bl = np.broadcast_to(np.asarray(lower, float), bu.shape)
-    else:
-        bl = np.full_like(bu, np.inf)
-    certain = (bu <= 0) | (bl <= 0)
+    bl = None if lower is None else np.broadcast_to(np.asarray(lower, float), bu.shape)
+    certain = (bu <= 0) if bl is None else (bu <= 0) | (bl <= 0)
     ok = (l0 > 0) & ~certain
+    nu_b = _barrier_rates(l0, l2, bu, bl, ok, times)
+    if method == "poisson":
+        alpha = nu_b
+    elif method == "vanmarcke":
+        alpha = _clump_corrected(nu_b, l0, l1, l2, bu, bl, ok)
+    else:
+        raise ValueError(f"unknown first-passage method {method!r}; expected vanmarcke|poisson")
+    return np.asarray(np.where(certain, np.inf, np.where(ok, alpha, 0.0)))
+
+
+def _barrier_rates(
+    l0: Array, l2: Array, bu: Array, bl: Array | None, ok: Mask, times: ArrayLike | None
+) -> Array:
+    """Rice's rate ν_b of up-crossings of the upper barrier plus, where ``bl`` is given, of
+    the lower one (:func:`crossing_rate`'s ``"poisson"`` rate); non-stationary with σ̇ and
+    db/dt by central differences where ``times`` is given. Barriers of the points not ``ok``
+    are replaced by 1 and their λ0 by 1 (their rate is discarded)."""
     l0s = np.where(ok, l0, 1.0)
-    sig = np.sqrt(l0s)
     sdot: Array | float = 0.0
     bu_dot: Array | float = 0.0
     bl_dot: Array | float = 0.0
     if times is not None and bu.shape[0] > 2:
         t = np.asarray(times, float)
-        sdot = np.gradient(l0, t, axis=0) / (2.0 * sig)
+        sdot = np.gradient(l0, t, axis=0) / (2.0 * np.sqrt(l0s))
         bu_dot = np.gradient(bu, t, axis=0)
-        if two_sided:
+        if bl is not None:
             bl_dot = np.gradient(bl, t, axis=0)
     nu_b = upcrossing_rate(np.where(ok, bu, 1.0), l0s, l2, sdot, bu_dot)
-    if two_sided:
+    if bl is not None:
         nu_b = nu_b + upcrossing_rate(np.where(ok, bl, 1.0), l0s, l2, sdot, bl_dot)
-    if method == "poisson":
-        alpha = nu_b
-    elif method == "vanmarcke":
-        ru = np.where(ok, bu, 1.0) / sig
-        rl = np.where(ok & two_sided, bl, np.inf) / sig
-        qe = bandwidth(l0, l1, l2) ** VANMARCKE_EXPONENT
-        rmin = np.minimum(ru, rl)
-        rmax = np.maximum(ru, rl)
-        # ν_A/ν_b (stationary) without under/overflow: the exponentials of r_min cancel
-        share = 1.0 + np.exp(-0.5 * (rmax - rmin) * (rmax + rmin))  # 1 one-sided, 2 symmetric
-        x = _SQRT_2PI * qe * rmin / share
-        alpha = nu_b * (-np.expm1(-x)) / (-np.expm1(-0.5 * rmin * rmin))
-    else:
-        raise ValueError(f"unknown first-passage method {method!r}; expected vanmarcke|poisson")
-    return np.asarray(np.where(certain, np.inf, np.where(ok, alpha, 0.0)))
+    return nu_b
+
+
+def _clump_corrected(
+    nu_b: Array, l0: Array, l1: Array, l2: Array, bu: Array, bl: Array | None, ok: Mask
+) -> Array:
+    """Vanmarcke's clump correction of the barrier rate ``nu_b`` (:func:`crossing_rate`):
+    ν_b [1 − exp(−ν_A/ν_b)] / [1 − exp(−r²/2)], r from the nearer barrier (``bl`` ``None``:
+    one-sided)."""
+    sig = np.sqrt(np.where(ok, l0, 1.0))
+    ru = np.where(ok, bu, 1.0) / sig
+    rl = np.full_like(ru, np.inf) if bl is None else np.where(ok, bl, np.inf) / sig
+    qe = bandwidth(l0, l1, l2) ** VANMARCKE_EXPONENT
+    rmin = np.minimum(ru, rl)
+    rmax = np.maximum(ru, rl)
+    # ν_A/ν_b (stationary) without under/overflow: the exponentials of r_min cancel
+    share = 1.0 + np.exp(-0.5 * (rmax - rmin) * (rmax + rmin))  # 1 one-sided, 2 symmetric
+    x = _SQRT_2PI * qe * rmin / share
+    return np.asarray(nu_b * (-np.expm1(-x)) / (-np.expm1(-0.5 * rmin * rmin)))
 
 
 def exceedance_probability(times: ArrayLike, rate: ArrayLike) -> Array:
@@ -481,9 +498,25 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
     sp = case.safety
     times = ds["time"].values
     means = _mean_arrays(mean, times.size)
-    rates = safety_rates(ds, sp, means)
-    pbar = ds["static_wheel_load"].values
-    hlim = lateral_force_limit(pbar, sp.lateral_force_a_kn, sp.lateral_force_b)
+    new = _check_variables(times, safety_rates(ds, sp, means), sp, bool(means))
+    hlim = lateral_force_limit(
+        ds["static_wheel_load"].values, sp.lateral_force_a_kn, sp.lateral_force_b
+    )
+    new["lateral_force_limit"] = (
+        ("wheelset",),
+        hlim,
+        {"units": "N", "long_name": "wheelset lateral force limit a + b P0 (P0 static axle load)"},
+    )
+    new.update(_mean_variables(means))
+    return ds.assign(new)
+
+
+def _check_variables(
+    times: Array, rates: Mapping[str, Array], sp: Any, with_mean: bool
+) -> dict[str, Any]:
+    """``<check>_exceedance_probability`` (wheelset) and ``<check>_upcrossing_rate`` (time,
+    wheelset) of every check of :data:`_CHECKS` from its rate (:func:`safety_rates`), with
+    the limit, method and mean (``with_mean``: the self-weight response) as attributes."""
     window = f"analysis window {times[0]:g}-{times[-1]:g} s"
     new: dict[str, Any] = {}
     for key, (text, field) in _CHECKS.items():
@@ -496,7 +529,7 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
             "limit": limit,
             "first_passage_method": sp.method,
             "nonstationary_rice": int(sp.nonstationary),
-            "mean": "self-weight response" if means else "static state",
+            "mean": "self-weight response" if with_mean else "static state",
         }
         new[f"{key}_exceedance_probability"] = (
             ("wheelset",),
@@ -518,13 +551,13 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
                 **attrs,
             },
         )
-    new["lateral_force_limit"] = (
-        ("wheelset",),
-        hlim,
-        {"units": "N", "long_name": "wheelset lateral force limit a + b P0 (P0 static axle load)"},
-    )
-    for name, arr in means.items():
-        new[f"{name}_mean"] = (
+    return new
+
+
+def _mean_variables(means: Mapping[str, Array]) -> dict[str, Any]:
+    """``<output>_mean`` (time, wheelset; N) of every given mean."""
+    return {
+        f"{name}_mean": (
             ("time", "wheelset"),
             arr,
             {
@@ -533,7 +566,8 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
                 "statistic": "mean",
             },
         )
-    return ds.assign(new)
+        for name, arr in means.items()
+    }
 
 
 def layout_means(mean: Array, layout: OutputLayout) -> dict[str, Array]:
