@@ -1,11 +1,12 @@
 """MCM against PEM on the paper case, measured in one process: time per sample and step
 against PEM's time per step, and the ratio of the MCM time needed for 1 % agreement.
 
-    python benchmarks/bench_mcm.py [--samples 1000] [--t-end 0.3] [--json ...]
+    python benchmarks/bench_mcm.py [--samples 1000] [--t-end 0.3] [--set k=v ...] [--json ...]
 
 Both run the same window (default the first 0.3 s of the paper case, both sources, default
-settings) on one prebuilt system. MCM at ``--samples`` (1,000: the paper's count) gives the
-time per sample-step; the full-case times are these per-step rates × 3,305 steps. The sample
+settings; ``--set`` overrides, e.g. for a reduced smoke run) on one model built once
+(``vbipem.build_model``). MCM at ``--samples`` (1,000: the paper's count, blocks of 250) gives
+the time per sample-step; the full-case times are these per-step rates × 3,305 steps. The sample
 count for 1 % comes from the measured N^-1/2 law of the paper verification
 (docs/validation.md, `scripts/verify_pem_mcm.py`: max relative difference of the span-6
 lateral acceleration SD 0.098 at N = 1,000, so N_1% = 1,000 · (0.098 / 0.01)²), a property
@@ -20,11 +21,8 @@ import time
 
 from _report import report
 
-from vbipem.config import load_case
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.mcm import run_mcm
-from vbipem.solvers.pem import run_pem
-from vbipem.solvers.step import build_system
+import vbipem
+from vbipem.config import parse_set_option
 
 #: max relative PEM–MCM difference of the span-6 lateral acceleration at N = 1,000
 #: (validation.md, paper verification, seismic source)
@@ -36,20 +34,22 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--t-end", type=float, default=0.3)
+    ap.add_argument("--set", dest="sets", action="append", default=[], help="case override k=v")
     ap.add_argument("--json", default="benchmarks/out/mcm.json")
     args = ap.parse_args(argv)
     # the integrator on the window itself: no run-in (it would add a fixed 1 s to both)
-    case = load_case("paper").with_overrides(
+    case = vbipem.load_case("paper").with_overrides(
         {"analysis.t_end_s": args.t_end, "analysis.run_in_s": 0.0}
     )
-    system = build_system(case)
-    n_steps = time_grid(system).size - 1
+    if args.sets:
+        case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
+    model = vbipem.build_model(case)
     t0 = time.perf_counter()
-    run_pem(case, system=system)
+    pem = model.run_pem(progress=False)
     t_pem = time.perf_counter() - t0
-    mcase = case.with_overrides({"analysis.samples": args.samples, "analysis.seed": 1})
+    n_steps = pem.sizes["time"] - 1
     t0 = time.perf_counter()
-    run_mcm(mcase, system=system, block_size=250)
+    model.run_mcm(samples=args.samples, seed=1, block_size=250, progress=False)
     t_mcm = time.perf_counter() - t0
     n_1pct = 1000.0 * (DIFF_AT_1000 / 0.01) ** 2
     pem_full = t_pem / n_steps * FULL_STEPS

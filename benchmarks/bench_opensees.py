@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+# uses the test helpers of tests/crosscheck and solver internals by design, not the public API
 from vbipem.config import load_case, parse_set_option
 from vbipem.solvers.engine import time_grid
 

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse.linalg as spla
 
+# times the structure internals by design, not the public API
 from vbipem.config import load_case
 from vbipem.structure import (
     build_structure,

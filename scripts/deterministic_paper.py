@@ -16,11 +16,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from vbipem.config import load_case, parse_set_option
-from vbipem.coupling.system import build_system
-from vbipem.solvers.deterministic import simulate
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.mcm import sample_block, sample_rngs
+import vbipem
+from vbipem.config import parse_set_option
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,15 +26,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--out", default="docs/figures/deterministic_paper")
     args = ap.parse_args(argv)
-    case = load_case("paper")
+    case = vbipem.load_case("paper")
     if args.sets:
         case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
-    system = build_system(case)
-    times = time_grid(system)
-    blk = sample_block(case, system, times, sample_rngs(args.seed, 1))
-    track = next(b for b in blk.blocks if hasattr(b, "wheel_inputs"))
-    ground = next(b for b in blk.blocks if hasattr(b, "ground_inputs"))
-    ds = simulate(case, track=track, ground=ground, self_weight=True, system=system, times=times)
+    # the first sample of an MCM run with this seed, both sources, with the train's weight
+    ds = vbipem.simulate_sample(case, seed=args.seed, self_weight=True)
     t = ds["time"].values
     fig = Figure(figsize=(10, 9), layout="constrained")
     axes = fig.subplots(3, 2)
@@ -50,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         ("wheel_left_load", "wheelset", 1, "wheelset 1 left wheel load (N)"),
     ]
     for ax, (v, dim, el, lab) in zip(axes.ravel(), panels, strict=True):
-        y = ds[v].sel({dim: el}).isel(run=0).values
+        y = ds[v].sel({dim: el}).values
         ax.plot(t, y, lw=0.8)
         ax.set_xlabel("time (s)")
         ax.set_ylabel(lab)

@@ -25,11 +25,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from vbipem.config import load_case
-from vbipem.coupling.system import build_system
+import vbipem
 from vbipem.response.first_passage import crossing_rate, exceedance_probability, total_moments
-from vbipem.solvers.mcm import run_mcm
-from vbipem.solvers.pem import run_pem
 
 LEVELS = np.array([2.0, 2.25, 2.5, 2.75, 3.0, 3.25, 3.5, 3.75])
 MEANS = ("wheel_left_load", "wheel_right_load", "wheel_lateral_force")
@@ -61,7 +58,7 @@ def estimates(pem, name, j, upper, lower):
 
 
 def study(source: str, samples: int, seed: int) -> dict:
-    case = load_case("paper").with_overrides(
+    case = vbipem.load_case("paper").with_overrides(
         {
             "bridge.n_spans": 2,
             "train.cars": ["motor"],
@@ -73,13 +70,13 @@ def study(source: str, samples: int, seed: int) -> dict:
             "analysis.seed": seed,
         }
     )
-    system = build_system(case, with_seismic=True)
+    model = vbipem.build_model(case)
     t0 = time.perf_counter()
-    pem = run_pem(case, system=system)
+    pem = model.run_pem()
     t_pem = time.perf_counter() - t0
     mean = {n: pem[f"{n}_mean"].values for n in MEANS}
     t0 = time.perf_counter()
-    mcm = run_mcm(case, system=system, peaks=True, peak_offset=mean, block_size=250)
+    mcm = model.run_mcm(peaks=True, peak_offset=mean, block_size=250)
     t_mcm = time.perf_counter() - t0
     n = mcm.sizes["sample"]
     pbar = pem["static_wheel_load"].values

@@ -22,13 +22,11 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+import vbipem
 from vbipem.compare import differences
-from vbipem.config import load_case, parse_set_option
-from vbipem.coupling.system import build_system
+from vbipem.config import parse_set_option
 from vbipem.io import write_dataset
 from vbipem.plots import save
-from vbipem.solvers.mcm import run_mcm_nested
-from vbipem.solvers.pem import run_pem
 
 OUTPUTS = [
     ("bridge_lateral_acceleration", "span"),
@@ -71,13 +69,13 @@ def main(argv: list[str] | None = None) -> int:
         help="no runs: redo figures and tables from OUT/<source>/pem.nc and mcm_<N>.nc",
     )
     args = ap.parse_args(argv)
-    case = load_case("paper").with_overrides(
+    case = vbipem.load_case("paper").with_overrides(
         {"analysis.sources": [args.source], "seismic.intensity": "VI", "analysis.seed": args.seed}
     )
     if args.sets:
         case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))
     out = Path(args.out) / args.source
-    system = None if args.replot else build_system(case)
+    model = None if args.replot else vbipem.build_model(case)
     t0 = time.perf_counter()
     if args.replot:
         args.pem = str(out / "pem.nc")
@@ -85,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         pem = xr.load_dataset(args.pem)
         t_pem = float(pem.attrs.get("wall_time_s", float("nan")))
     else:
-        pem = run_pem(case, system=system)
+        pem = vbipem.run_pem(case) if model is None else model.run_pem()
         t_pem = time.perf_counter() - t0
         write_dataset(pem, out / "pem.nc")
     span = min(6, case.bridge.n_spans)
@@ -101,10 +99,10 @@ def main(argv: list[str] | None = None) -> int:
         old = json.loads((out / "summary.json").read_text())
         summary.update({k: old[k] for k in old if k.startswith("mcm_") or k == "pem_s"})
     else:
-        mcms = run_mcm_nested(
+        assert model is not None
+        mcms = model.run_mcm(
             case.with_overrides({"analysis.workers": args.workers}),
-            args.samples,
-            system=system,
+            nested=args.samples,
             block_size=args.block,
         )
         t_m = time.perf_counter() - t1

@@ -5,12 +5,14 @@
 >>> ds = vbipem.run_pem(case)        # doctest: +SKIP
 >>> model = vbipem.build_model(case)  # doctest: +SKIP
 >>> ds = model.run_pem(case.with_overrides({"seismic.intensity": "VIII"}))  # doctest: +SKIP
+>>> runs = model.run_mcm(nested=[50, 1000], seed=1)  # doctest: +SKIP
+>>> one = vbipem.simulate_sample(case, seed=1, self_weight=True)  # doctest: +SKIP
 """
 
 from __future__ import annotations
 
 from vbipem._version import __version__
-from vbipem.api import Model, build_model, run_case, run_mcm, run_pem
+from vbipem.api import Model, build_model, run_case, run_mcm, run_pem, simulate_sample
 from vbipem.config import Case, load_case
 from vbipem.errors import CaseError
 
@@ -24,4 +26,5 @@ __all__ = [
     "run_case",
     "run_mcm",
     "run_pem",
+    "simulate_sample",
 ]

@@ -3,15 +3,16 @@ and run it for many cases (:func:`build_model`, decisions.md D-34).
 
 ``progress``: ``None`` (the default) shows a progress bar when a person is watching (stderr
 is a terminal, or Jupyter), ``True``/``False`` force it on/off, and a callable
-``progress(done, total)`` receives the time steps itself.
+``progress(done, total)`` receives the count itself: time steps of a PEM run, samples of an
+MCM run.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, overload
 
 from vbipem.config import Case
 
@@ -45,16 +46,22 @@ def _progress(progress: Progress, case: Case) -> Iterator[Callable[[int, int], N
     from vbipem import progress as bars
 
     enabled = bars.interactive() if progress is None else bool(progress)
-    with bars.bar(case_label(case), "steps", enabled) as cb:
+    unit = "samples" if case.analysis.method == "mcm" else "steps"
+    with bars.bar(case_label(case), unit, enabled) as cb:
         yield cb
 
 
-def _run(case: Case, progress: Progress, system: CoupledSystem | None = None) -> xr.Dataset:
+def _announce(case: Case) -> None:
     from vbipem.config import log_plausibility_warnings
-    from vbipem.solvers.run import run_case as solve
 
     log.info("%s run: %s", case.analysis.method.upper(), case_label(case))
     log_plausibility_warnings(case)
+
+
+def _run(case: Case, progress: Progress, system: CoupledSystem | None = None) -> xr.Dataset:
+    from vbipem.solvers.run import run_case as solve
+
+    _announce(case)
     with _progress(progress, case) as cb:
         return solve(case, progress=cb, system=system)
 
@@ -73,12 +80,189 @@ def _mcm_overrides(samples: int | None, seed: int | None) -> dict[str, object]:
     return over
 
 
+def _check_mcm_options(
+    samples: int | None, nested: Sequence[int] | None, peaks: bool, peak_offset: object
+) -> None:
+    if samples is not None and nested is not None:
+        raise ValueError("give either samples or nested sample counts, not both")
+    if peak_offset is not None and not peaks:
+        raise ValueError("peak_offset is added to the tracked peaks: it needs peaks=True")
+
+
+def _mcm(
+    case: Case,
+    progress: Progress,
+    system: CoupledSystem | None,
+    nested: Sequence[int] | None,
+    block_size: int | None,
+    peaks: bool,
+    peak_offset: Mapping[str, Any] | None,
+) -> xr.Dataset | dict[int, xr.Dataset]:
+    """An MCM run of ``case`` with the options of :func:`run_mcm`, on ``system`` if given."""
+    from vbipem.solvers import mcm
+
+    options: dict[str, Any] = {"peaks": peaks, "peak_offset": peak_offset}
+    if block_size is not None:
+        if block_size < 1:
+            raise ValueError(f"block_size must be >= 1, got {block_size}")
+        options["block_size"] = block_size
+    _announce(case)
+    with _progress(progress, case) as cb:
+        if nested is None:
+            return mcm.run_mcm(case, system=system, progress=cb, **options)
+        return mcm.run_mcm_nested(case, list(nested), system=system, progress=cb, **options)
+
+
+@overload
 def run_mcm(
-    case: Case, samples: int | None = None, seed: int | None = None, progress: Progress = None
+    case: Case,
+    samples: int | None = None,
+    seed: int | None = None,
+    progress: Progress = None,
+    *,
+    nested: None = None,
+    block_size: int | None = None,
+    peaks: bool = False,
+    peak_offset: Mapping[str, Any] | None = None,
+) -> xr.Dataset: ...
+
+
+@overload
+def run_mcm(
+    case: Case,
+    samples: None = None,
+    seed: int | None = None,
+    progress: Progress = None,
+    *,
+    nested: Sequence[int],
+    block_size: int | None = None,
+    peaks: bool = False,
+    peak_offset: Mapping[str, Any] | None = None,
+) -> dict[int, xr.Dataset]: ...
+
+
+def run_mcm(
+    case: Case,
+    samples: int | None = None,
+    seed: int | None = None,
+    progress: Progress = None,
+    *,
+    nested: Sequence[int] | None = None,
+    block_size: int | None = None,
+    peaks: bool = False,
+    peak_offset: Mapping[str, Any] | None = None,
+) -> xr.Dataset | dict[int, xr.Dataset]:
+    """Ensemble standard deviations by Monte Carlo (same model and integrator as PEM).
+
+    Parameters
+    ----------
+    case
+        The case; ``analysis.samples`` samples with seed ``analysis.seed``.
+    samples, seed
+        Override ``analysis.samples`` and ``analysis.seed``.
+    progress
+        See the module docstring; a callable receives (samples done, samples in all).
+    nested
+        Sample counts N (each >= 2): one run of the largest gives the statistics of its
+        first N samples for every N, each equal to a separate run with ``samples = N`` and
+        the same seed (a convergence study at the cost of one run). Returns a dict
+        N → Dataset; ``samples`` must then be left out.
+    block_size
+        Samples integrated together as the columns of one block (default 100). Memory and
+        speed depend on it, the result does not: sample i has its own generator.
+    peaks
+        Also return, per sample, the maximum and minimum over time of every output (the
+        discrete extremes refined by a parabola through the neighbouring steps) as
+        ``<output>_sample_max`` / ``<output>_sample_min`` (sample, span/car/wheelset; the
+        output's units), for first-passage checks. Runs in one process.
+    peak_offset
+        Added to the outputs before their extremes are taken (``peaks`` only): output name
+        → (n_t, n) array in the output's units, e.g. the self-weight mean ``<output>_mean``
+        of a PEM result; outputs not named get 0.
+
+    Returns
+    -------
+    xarray.Dataset or dict of int to xarray.Dataset
+        The result-file schema with ``method = "mcm"``; a dict by sample count for
+        ``nested``.
+    """
+    _check_mcm_options(samples, nested, peaks, peak_offset)
+    run = case.with_overrides(_mcm_overrides(samples, seed))
+    return _mcm(run, progress, None, nested, block_size, peaks, peak_offset)
+
+
+def _simulate(
+    case: Case, system: CoupledSystem | None, seed: int | None, sample: int, self_weight: bool
 ) -> xr.Dataset:
-    """Ensemble standard deviations by Monte Carlo (same model and integrator as PEM);
-    ``samples`` and ``seed`` override ``analysis.samples`` and ``analysis.seed``."""
-    return _run(case.with_overrides(_mcm_overrides(samples, seed)), progress)
+    """One sample's time histories (:func:`simulate_sample`), on ``system`` if given."""
+    import numpy as np
+
+    from vbipem.coupling.system import with_case
+    from vbipem.solvers.deterministic import simulate
+    from vbipem.solvers.engine import time_grid
+    from vbipem.solvers.mcm import sample_block, sample_rngs
+    from vbipem.solvers.step import build_system, prepare
+
+    if sample < 0:
+        raise ValueError(f"sample must be >= 0, got {sample}")
+    seed = case.analysis.seed if seed is None else seed
+    # the system of the case as an MCM run takes it, so that the sample is the run's column
+    if system is None:
+        sys_ = build_system(case)
+    else:
+        sys_ = with_case(prepare(system, case.analysis.dt_s), case)
+    times = time_grid(sys_)
+    blk = sample_block(case, sys_, times, sample_rngs(seed, sample + 1)[sample:])
+    track = next((b for b in blk.blocks if hasattr(b, "wheel_inputs")), None)
+    ground = next((b for b in blk.blocks if hasattr(b, "ground_inputs")), None)
+    ds = simulate(case, track, ground, self_weight=self_weight, system=sys_, times=times)
+    attrs = {
+        "seed": seed,
+        "sample": sample,
+        "sources": "+".join(b.name for b in blk.blocks),
+        "self_weight": int(self_weight),
+    }
+    numbers = {
+        dim: (dim, np.arange(1, ds.sizes[dim] + 1), {"long_name": f"{dim} number"})
+        for dim in ("span", "car", "wheelset")
+        if dim in ds.dims
+    }
+    return ds.isel(run=0).assign_coords(numbers).assign_attrs(attrs)
+
+
+def simulate_sample(
+    case: Case, seed: int | None = None, sample: int = 0, self_weight: bool = False
+) -> xr.Dataset:
+    """Time histories of every output for one realisation of the random inputs of ``case``.
+
+    The inputs are those of sample ``sample`` of :func:`run_mcm` with ``seed``: the
+    irregularity profiles and support ground motions of the sources in
+    ``analysis.sources`` (Eq. 62), through the same model and integrator; the sample SD of
+    samples 0 … N − 1 is the SD of ``run_mcm(case, samples=N, seed=seed)`` (up to
+    round-off).
+
+    Parameters
+    ----------
+    case
+        The case (its method is not used).
+    seed
+        Seed of the sample generators; default ``analysis.seed``.
+    sample
+        Index of the sample in the MCM run of that seed (0 the first).
+    self_weight
+        Add the train's weight as moving loads (the vehicle starting in static equilibrium):
+        the outputs are then the total response, static wheel loads included.
+
+    Returns
+    -------
+    xarray.Dataset
+        Every output of the result schema as a time history (time, span/car/wheelset; spans,
+        cars and wheelsets numbered from 1 as in the result files), in the units of the
+        result files (m, m/s², N, –), and the modal coordinates ``q`` (time, mode;
+        kg^1/2 m); time in s. Attributes ``seed``, ``sample``, ``sources`` (the random
+        inputs drawn) and ``self_weight``.
+    """
+    return _simulate(case, None, seed, sample, self_weight)
 
 
 def run_case(case: Case, progress: Progress = None) -> xr.Dataset:
@@ -116,16 +300,62 @@ class Model:
         run = self._built.case_for(case, {"analysis.method": "pem"})
         return _run(run, progress, self._built.system)
 
+    @overload
     def run_mcm(
         self,
         case: Case | None = None,
         samples: int | None = None,
         seed: int | None = None,
         progress: Progress = None,
-    ) -> xr.Dataset:
-        """:func:`run_mcm` of ``case`` (default the model's) on the model."""
+        *,
+        nested: None = None,
+        block_size: int | None = None,
+        peaks: bool = False,
+        peak_offset: Mapping[str, Any] | None = None,
+    ) -> xr.Dataset: ...
+
+    @overload
+    def run_mcm(
+        self,
+        case: Case | None = None,
+        samples: None = None,
+        seed: int | None = None,
+        progress: Progress = None,
+        *,
+        nested: Sequence[int],
+        block_size: int | None = None,
+        peaks: bool = False,
+        peak_offset: Mapping[str, Any] | None = None,
+    ) -> dict[int, xr.Dataset]: ...
+
+    def run_mcm(
+        self,
+        case: Case | None = None,
+        samples: int | None = None,
+        seed: int | None = None,
+        progress: Progress = None,
+        *,
+        nested: Sequence[int] | None = None,
+        block_size: int | None = None,
+        peaks: bool = False,
+        peak_offset: Mapping[str, Any] | None = None,
+    ) -> xr.Dataset | dict[int, xr.Dataset]:
+        """:func:`run_mcm` of ``case`` (default the model's) on the model, with the same
+        options."""
+        _check_mcm_options(samples, nested, peaks, peak_offset)
         run = self._built.case_for(case, _mcm_overrides(samples, seed))
-        return _run(run, progress, self._built.system)
+        return _mcm(run, progress, self._built.system, nested, block_size, peaks, peak_offset)
+
+    def simulate_sample(
+        self,
+        case: Case | None = None,
+        seed: int | None = None,
+        sample: int = 0,
+        self_weight: bool = False,
+    ) -> xr.Dataset:
+        """:func:`simulate_sample` of ``case`` (default the model's) on the model."""
+        run = self._built.case_for(case)
+        return _simulate(run, self._built.system, seed, sample, self_weight)
 
     def pem_size(self, case: Case | None = None) -> PemSize:
         """The size of a PEM run of ``case`` (default the model's) before it runs
