@@ -1,23 +1,25 @@
 """Tests of the consistent ground motion (decisions.md D-37): the baseline-corrected
 modulated harmonic of :func:`vbipem.excitation.seismic.modulated_motion`.
 
-a_c(s) = g(s) e^{iωs} − β g(s) − γ ġ(s), v = ∫_0^s a_c, d = ∫_0^s v, with β, γ such that v
-and d return to zero after the motion. What the tests prove:
+a_c(s) = g(s) e^{iωs} − β g(s) − γ s g(s), v = ∫_0^s a_c, d = ∫_0^s v, with β, γ such that
+v and d return to zero after the motion. What the tests prove:
 
 * the closed forms are integrals of one another: central differences of d and v on a fine
   grid equal v and a_c (the paper's Eqs. 43–44 fail the same check during the rise);
 * v and d vanish far in the decay, and ∫ a_c = ∫ s a_c = 0 by quadrature (the defining
   conditions of β and γ, checked independently of their formulas);
-* d and v are continuous at t_b and t_c; a_c jumps there by −γ times the jump of ġ;
+* d, v and a_c are continuous at t_b and t_c (the correction shapes are continuous);
 * on the plateau the acceleration and velocity approach the paper's as ω grows (relative
-  differences ~ 1/(ω t_b)); the displacement keeps a smooth baseline residual of order
-  t_c/(t_b ω²), the size of the harmonic part itself (documented, not a convergence);
-* small ωs (series branch) is free of cancellation; shapes broadcast; s < 0 gives zeros;
-  c = 0 and t_b = 0 are refused.
+  differences ~ 1/(ω t_b)), β and γ fall like 1/ω²; the displacement keeps a smooth
+  residual of order t_c/(t_b ω²) (bounded, not a convergence);
+* ω → 0 is free of cancellation (the corrected harmonic vanishes like ω²); shapes
+  broadcast; s < 0 gives zeros; c = 0 and t_b = 0 are refused.
 
-Tolerances: the central difference (f(s+h) − f(s−h))/(2h) has the error h² f'''/6, with
-|f'''| <= (ω + 2/t_b)² |f'| up to the modulation's own derivatives; with h = 1e-4 s the
-bound 1e-9 + (h (ω + 4))² of the scale is far below the O(1) error of an inconsistent triple.
+Tolerances: the central difference (f(s+h) − f(s−h))/(2h) has the error h² f‴/6, with
+|f‴| <= (ω + 2/t_b)² |f′| up to the modulation's own derivatives; with h = 1e-4 s the
+bound 1e-9 + (h (ω + 4))² of the scale is far below the O(1) error of an inconsistent
+triple. Below ω ≈ 0.05 rad/s (far below any seismic band) the round-off of the O(1) parts,
+divided by 2h, exceeds that bound; the small-ω test covers that range by ratios instead.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from scipy import integrate
 from vbipem.excitation.seismic import baseline_coefficients, modulated_motion
 
 TB, TC, C = 0.5, 5.5, 0.45
-OMEGAS = [1e-3, 0.05, 0.6, 4.4, 30.0, 314.0]
+OMEGAS = [0.05, 0.6, 4.4, 30.0, 314.0]  # ω → 0: test_small_omega_is_free_of_cancellation
 #: local times away from the kinks at 0, t_b and t_c: rise, plateau, decay
 POINTS = np.array([0.13, 0.37, 0.84, 2.0, 5.2, 6.3, 9.0, 17.0])
 
@@ -80,50 +82,55 @@ def test_motion_returns_to_rest(w: float) -> None:
 
 @pytest.mark.parametrize("w", OMEGAS)
 def test_continuity_at_tb_and_tc(w: float) -> None:
+    """d, v and a_c are continuous at the kinks of g: the correction shapes g and s g are
+    continuous, so the corrected acceleration has no step (only g's kinks)."""
     eps = 1e-9
-    _, gamma = baseline_coefficients(w, TB, TC, C)
-    for knot, rate_jump in [(TB, -2.0 / TB), (TC, -C)]:
+    for knot in (TB, TC):
         d, v, a = triple(knot + np.array([-eps, eps]), w)
         for y, rate in [(d, v), (v, a)]:  # a step of 2ε moves y by at most 2ε |rate|
             tol = 1e-7 * np.max(np.abs(y)) + 4 * eps * np.max(np.abs(rate))
             assert abs(y[1] - y[0]) <= tol
-        np.testing.assert_allclose(
-            a[1] - a[0], -gamma * rate_jump, rtol=1e-5, atol=1e-9 + 4 * eps * (w + C)
-        )
+        _, _, a_all = triple(np.linspace(0.0, 2 * TC, 4001), w)
+        assert abs(a[1] - a[0]) <= 1e-6 * np.max(np.abs(a_all)), knot
 
 
 def test_plateau_approaches_the_paper_at_high_frequency() -> None:
-    """On the plateau a_c − a and (v_c − v) ω shrink like 1/ω; β, γ are O(1/ω²).
+    """On the plateau a_c − a and (v_c − v) ω shrink like 1/ω; β, γ are O(1/ω²) (the
+    kink of g at t_b, Δġ = −2/t_b, sets the velocity left by the rise, 2/(t_b ω²)).
 
-    The displacement does not converge: the velocity left by the rise,
-    −(1/iω) ∫_0^{t_b} ġ e^{iωu} du ≈ 2 e^{iωt_b}/(t_b ω²), integrates to a smooth residual
-    of order t_c/(t_b ω²) that the baseline correction bends back to zero only after the
-    motion; |d_c − d_paper| ω² stays between 1 and 5 for these parameters."""
+    The displacement does not converge to the paper's: that velocity integrates to a smooth
+    residual of order t_c/(t_b ω²), which the correction bends back to zero only after the
+    motion: ω² |d_c − d_paper| lies between 1 and 2 t_c/t_b on the plateau."""
     s = np.linspace(2.0, 4.0, 9)
-    rel_a, rel_v = [], []
+    rel_a, rel_v, scaled = [], [], []
     for w in (30.0, 100.0, 300.0, 1000.0):
         dc, vc, ac = triple(s, w)
         dp, vp, ap = triple(s, w, "paper")
         beta, gamma = baseline_coefficients(w, TB, TC, C)
-        assert abs(beta) * w**2 < 1.0 and abs(gamma) * w**2 < 3.0
+        scaled.append((abs(beta) * w**2, abs(gamma) * w**2))
         rel_a.append(np.max(np.abs(ac - ap)))
         rel_v.append(np.max(np.abs(vc - vp)) * w)
-        assert 1.0 < np.max(np.abs(dc - dp)) * w**2 < 5.0
+        assert 1.0 < np.max(np.abs(dc - dp)) * w**2 < 2 * TC / TB
     assert rel_a[-1] < 1e-5 and rel_v[-1] < 2e-3
     assert np.all(np.diff(rel_a) < 0) and np.all(np.diff(rel_v) < 0)
+    # 1/ω² scaling of β and γ: ω² |β|, ω² |γ| settle (within 5 % from 300 to 1000 rad/s)
+    assert scaled[-1][0] == pytest.approx(scaled[-2][0], rel=0.05)
+    assert scaled[-1][1] == pytest.approx(scaled[-2][1], rel=0.05)
 
 
 def test_small_omega_is_free_of_cancellation() -> None:
-    """ω → 0: the corrected harmonic vanishes linearly in ω (β → 1, γ → 0), so d/ω, v/ω
-    and a/ω converge; at ω = 1e-6 they agree with ω = 1e-5 to 1e-4 (O(ω) differences)."""
+    """ω → 0: the corrections β g + γ s g take out the constant and linear parts of
+    e^{iωs} ≈ 1 + iωs (β → 1, γ → iω), so the corrected harmonic vanishes like ω²: d/ω²,
+    v/ω² and a/ω² converge; at ω = 1e-5 they agree with ω = 1e-4 to 1e-3 (O(ω) differences
+    and round-off of the O(1) terms)."""
     s = np.array([0.2, 0.7, 3.0, 6.0, 12.0])
-    lo = [y / 1e-6 for y in triple(s, 1e-6)]
-    hi = [y / 1e-5 for y in triple(s, 1e-5)]
+    lo = [y / 1e-5**2 for y in triple(s, 1e-5)]
+    hi = [y / 1e-4**2 for y in triple(s, 1e-4)]
     for a, b in zip(lo, hi, strict=True):
-        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.max(np.abs(b)))
+        np.testing.assert_allclose(a, b, rtol=1e-3, atol=1e-3 * np.max(np.abs(b)))
     beta, gamma = baseline_coefficients(np.array([1e-8, 1e-3]), TB, TC, C)
     np.testing.assert_allclose(beta, 1.0, atol=2e-2)
-    assert np.all(np.abs(gamma) < 1e-1)
+    assert np.all(np.abs(gamma) < 1e-2)
 
 
 def test_shapes_broadcast_and_zero_before_arrival() -> None:
@@ -165,8 +172,8 @@ def test_pem_ground_motion_variance_matches_consistent_samples() -> None:
     (wave passage, τ = 0.2 s): within VARIANCE_BAND (0.29) relative, plus a floor of 1e-6 of
     the record's largest variance for the first steps after the arrival (d ~ s⁴ there,
     where the grid's quadrature of the first step dominates). Exactly zero before the
-    arrival. The paper's triple (Eqs. 43–44) against the same samples misses the band
-    during the rise for d, v and a."""
+    arrival. The paper's triple (Eqs. 43–44) against the same samples misses the band for
+    the displacement, which it lacks the velocity the rise leaves."""
     from vbipem.excitation import (
         SEISMIC_BAND_PAPER,
         CloughPenzien,
@@ -185,9 +192,8 @@ def test_pem_ground_motion_variance_matches_consistent_samples() -> None:
     w = 0.5 * (edges[1:] + edges[:-1])
     p = np.ascontiguousarray(model.pseudo_vectors(w, x, 2 * cp.psd(w) * np.diff(edges))[:, :, 0].T)
     lags = model.lags(x)
-    rise = (t > 0.0) & (t < TB)
     for kind in ("consistent", "paper"):
-        times = t if kind == "consistent" else t[rise]
+        times = t
         pem = np.zeros((3, x.size, times.size))
         for i, now in enumerate(times):
             out = pseudo_ground_motion(p, w, now, lags, kind=kind, tb=TB, tc=TC, c=C)
@@ -195,9 +201,10 @@ def test_pem_ground_motion_variance_matches_consistent_samples() -> None:
         for k in range(3):
             mc = np.mean(smp[k] ** 2, axis=-1)
             if kind == "paper":
-                moving = pem[k] > 0.0
-                rel = np.abs(mc[:, rise][moving] - pem[k][moving]) / pem[k][moving]
-                assert np.max(rel) > 2 * VARIANCE_BAND
+                if k == 0:  # the displacement's rise-borne velocity: far outside the band
+                    moving = pem[k] > 0.0
+                    rel = np.abs(mc[moving] - pem[k][moving]) / pem[k][moving]
+                    assert np.max(rel) > 2 * VARIANCE_BAND
                 continue
             assert np.all(mc[t[None, :] < lags[:, None] - 1e-9] == 0.0)  # before the arrival
             tol = VARIANCE_BAND * pem[k] + 1e-6 * np.max(pem[k])

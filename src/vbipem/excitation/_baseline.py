@@ -1,7 +1,7 @@
 r"""The baseline-corrected modulated harmonic of the consistent ground motion (D-37).
 
 One harmonic of the ground acceleration, a(s) = g(s) e^{iωs} with g the modulation of Eq. 3
-(s the time since the wave arrived), corrected to a_c = a − β g − γ ġ so that its velocity
+(s the time since the wave arrived), corrected to a_c = a − β g − γ s g so that its velocity
 v = ∫_0^s a_c and displacement d = ∫_0^s v return to zero after the motion, with d, v in
 closed form: piecewise integrals of s^k e^{ps} over the rise (g = s²/t_b²), the plateau
 (g = 1) and the decay (g = e^{−c(s − t_c)}), written as L^{k+1} E_k(pL) with
@@ -91,18 +91,28 @@ def _total_moments(
     return m0 - shift / q, m1 + shift * (1.0 / q**2 - tc / q)
 
 
+def _g_moments(tb: float, tc: float, c: float) -> tuple[float, float, float]:
+    """I_k[g] = ∫_0^∞ s^k g(s) ds for k = 0, 1, 2 (rise, plateau and decay pieces)."""
+    g0 = tb / 3.0 + (tc - tb) + 1.0 / c
+    g1 = tb**2 / 4.0 + (tc**2 - tb**2) / 2.0 + tc / c + 1.0 / c**2
+    g2 = tb**3 / 5.0 + (tc**3 - tb**3) / 3.0 + tc**2 / c + 2.0 * tc / c**2 + 2.0 / c**3
+    return g0, g1, g2
+
+
 def baseline_coefficients(
     omega: ArrayLike, tb: float = 0.5, tc: float = 5.5, c: float = 0.45
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     r"""β(ω), γ(ω) of the baseline-corrected modulated harmonic (decisions.md D-37).
 
-    a_c(s) = g(s) e^{iωs} − β g(s) − γ ġ(s) with, writing I_k[f] = ∫_0^∞ s^k f(s) ds,
+    a_c(s) = g(s) e^{iωs} − β g(s) − γ s g(s) with, writing I_k[f] = ∫_0^∞ s^k f(s) ds,
 
-    .. math:: \beta = \frac{I_0[g e^{i\omega s}]}{I_0[g]},\qquad
-              \gamma = \frac{\beta I_1[g] − I_1[g e^{i\omega s}]}{I_0[g]}.
+    .. math:: \begin{pmatrix} I_0[g] & I_1[g] \\ I_1[g] & I_2[g] \end{pmatrix}
+              \begin{pmatrix}\beta\\ \gamma\end{pmatrix}
+              = \begin{pmatrix} I_0[g e^{i\omega s}] \\ I_1[g e^{i\omega s}]\end{pmatrix}:
 
-    ∫_0^∞ ġ = 0, so ∫ a_c = 0 fixes β (the velocity returns to zero); d(∞) = −∫ s a_c and
-    ∫ s ġ = −I_0[g] then fix γ (the displacement returns to zero).
+    ∫ a_c = 0 (the velocity returns to zero) and, with it, d(∞) = −∫ s a_c = 0 (the
+    displacement returns to zero). Both correction shapes are continuous, as g is, so a_c has
+    no step.
 
     Parameters
     ----------
@@ -114,20 +124,29 @@ def baseline_coefficients(
     Returns
     -------
     tuple of numpy.ndarray
-        (β, γ), complex, the shape of ``omega``; β dimensionless, γ in s.
+        (β, γ), complex, the shape of ``omega``; β dimensionless, γ in 1/s.
     """
     tb_, tc_, c_ = check_consistent(tb, tc, c)
     p = np.asarray(1j * np.asarray(omega, dtype=np.float64), dtype=np.complex128)
     a0, a1 = _total_moments(p, tb_, tc_, c_)
-    g0 = tb_ / 3.0 + (tc_ - tb_) + 1.0 / c_
-    g1 = tb_**2 / 4.0 + (tc_**2 - tb_**2) / 2.0 + tc_ / c_ + 1.0 / c_**2
-    beta = a0 / g0
-    return beta, (beta * g1 - a1) / g0
+    g0, g1, g2 = _g_moments(tb_, tc_, c_)
+    det = g0 * g2 - g1 * g1
+    return (a0 * g2 - a1 * g1) / det, (g0 * a1 - g1 * a0) / det
+
+
+def _g_forward(s: NDArray[np.float64], tb: float, tc: float) -> list[NDArray[np.float64]]:
+    """G_k(s) = ∫_0^{s'} u^k g(u) du, k = 0, 1, 2, with s' = min(s, t_c) (0 for s <= 0)."""
+    s1 = np.clip(s, 0.0, tb)
+    s2 = np.clip(s, tb, tc)
+    return [
+        s1 ** (k + 3) / ((k + 3) * tb**2) + (s2 ** (k + 1) - tb ** (k + 1)) / (k + 1)
+        for k in range(3)
+    ]
 
 
 def check_consistent(tb: float, tc: float, c: float) -> tuple[float, float, float]:
     """t_b, t_c, c as floats; ValueError unless 0 < t_b <= t_c and 0 < c < ∞ (c = 0: the
-    integrals over the whole motion diverge; t_b = 0: ġ is an impulse)."""
+    integrals over the whole motion diverge; t_b = 0: no rise)."""
     tb_ = _checks.positive("tb", tb)
     tc_ = _checks.non_negative("tc", tc)
     if tc_ < tb_:
@@ -151,28 +170,27 @@ def consistent_motion(
     r"""(d, v, a_c) of the baseline-corrected harmonic (:func:`baseline_coefficients`) at
     local times s (any shape, broadcast against ω), g = g(s) of Eq. 3 given.
 
-    Before t_c: v = A_0 − β G_0 − γ g and d = s A_0 − A_1 − β (s G_0 − G_1) − γ G_0, with
-    A_k = ∫_0^s u^k g e^{iωu} du and G_k = ∫_0^s u^k g du (:func:`_forward_moments`). From
-    t_c on, as tails (v = −∫_s^∞ a_c, d = ∫_s^∞ (u − s) a_c, exact and → 0 without
-    cancellation): v = g (e^{iωs}/q + β/c − γ), d = g (e^{iωs}/q² − β/c² + γ/c), q = iω − c.
+    Before t_c: v = A_0 − β G_0 − γ G_1 and d = s A_0 − A_1 − β (s G_0 − G_1)
+    − γ (s G_1 − G_2), with A_k = ∫_0^s u^k g e^{iωu} du (:func:`_forward_moments`) and
+    G_k = ∫_0^s u^k g du (:func:`_g_forward`). From t_c on, as tails (v = −∫_s^∞ a_c,
+    d = ∫_s^∞ (u − s) a_c, exact and → 0 without cancellation):
+    v = g (e^{iωs}/q + β/c + γ (s/c + 1/c²)), d = g (e^{iωs}/q² − β/c² − γ (s/c² + 2/c³)),
+    q = iω − c.
     """
     tb, tc, c = check_consistent(tb, tc, c)
     beta, gamma = baseline_coefficients(omega, tb, tc, c)
     p = np.asarray(1j * omega, dtype=np.complex128)
-    g_rate = np.where(
-        s < 0.0, 0.0, np.where(s < tb, 2.0 * s / tb**2, np.where(s < tc, 0.0, -c * g))
-    )
+    ss = np.maximum(s, 0.0)
     wave = np.exp(p * s)
-    acc = g * wave - beta * g - gamma * g_rate
+    acc = g * wave - (beta + gamma * ss) * g
     a0, a1 = _forward_moments(p, s, tb, tc)
-    zero = np.zeros(s.shape, dtype=np.complex128)
-    g0, g1 = (np.real(m) for m in _forward_moments(zero, s, tb, tc))
-    vel = a0 - beta * g0 - gamma * g
-    disp = s * a0 - a1 - beta * (s * g0 - g1) - gamma * g0
+    g0, g1, g2 = _g_forward(s, tb, tc)
+    vel = a0 - beta * g0 - gamma * g1
+    disp = s * a0 - a1 - beta * (s * g0 - g1) - gamma * (s * g1 - g2)
     q = p - c
     decay = s >= tc
-    vel = np.where(decay, g * (wave / q + beta / c - gamma), vel)
-    disp = np.where(decay, g * (wave / q**2 - beta / c**2 + gamma / c), disp)
+    vel = np.where(decay, g * (wave / q + beta / c + gamma * (s / c + 1.0 / c**2)), vel)
+    disp = np.where(decay, g * (wave / q**2 - beta / c**2 - gamma * (s / c**2 + 2.0 / c**3)), disp)
     shape = np.broadcast_shapes(s.shape, omega.shape)
     return (
         np.broadcast_to(disp, shape).astype(np.complex128),

@@ -198,7 +198,7 @@ def support_histories(
 
     Acceleration: g(t − t_0 − τ_j) times the series of :func:`_series_coefficients`.
     ``ground_motion = "consistent"`` (D-37): integrated numerically over the whole motion
-    (:func:`_record_grid`) and baseline-corrected, a_c = ü − β g − γ ġ with β, γ of each
+    (:func:`_record_grid`) and baseline-corrected, a_c = ü − β g − γ s g with β, γ of each
     sample and row bringing velocity and displacement back to zero
     (:func:`_baseline_corrected`). ``"paper"``: every harmonic divided by iω and −ω²
     before the same g (Eqs. 43–44, D-5).
@@ -249,7 +249,9 @@ def support_histories(
         disp = fft_series(-coef / omega**2, omega[0], dt, tt.size, n_fft)
         motion = (disp * env[None], vel * env[None], acc * env[None])
     else:
-        motion = _baseline_corrected(acc * env[None], env, dt, rec[2], rec[1], tt.size)
+        # the correction shapes g and s g (s = t − t_0 − τ_r, zero before the arrival)
+        local = np.maximum(grid[None, :] - start - delay[:, None], 0.0)
+        motion = _baseline_corrected(acc * env[None], env, local * env, dt, rec[2], rec[1], tt.size)
     logger.debug(
         "support histories (%s): %d samples, %d rows, %d times (%d synthesized), %d harmonics",
         *(ground_motion, len(gens), acc.shape[1], tt.size, grid.size, omega.size),
@@ -355,15 +357,21 @@ def cumulative_integral(f: NDArray[Any], h: float) -> NDArray[Any]:
 
 
 def _baseline_corrected(
-    acc: Array, env: Array, dt: float, ends: NDArray[np.intp], first: int, n_t: int
+    acc: Array,
+    env: Array,
+    rate: Array,
+    dt: float,
+    ends: NDArray[np.intp],
+    first: int,
+    n_t: int,
 ) -> tuple[Array, Array, Array]:
     """(d, v, a_c) of modulated acceleration samples ``acc`` (m, rows, n) on a grid that holds
-    their whole motion: a_c = acc − β g − γ ġ, v = ∫a_c, d = ∫v (:func:`cumulative_integral`
-    from before the arrival), with β, γ of every sample and row solving v = d = 0 at the
-    row's record end ``ends[row]`` for the same quadrature; ġ by central differences of g;
-    zero before the arrival. Returned: n_t times from index ``first``."""
+    their whole motion: a_c = acc − β g − γ r with the correction shapes g = ``env`` and
+    r = ``rate`` (rows, n; s g for the consistent motion), v = ∫a_c, d = ∫v
+    (:func:`cumulative_integral` from before the arrival), with β, γ of every sample and row
+    solving v = d = 0 at the row's record end ``ends[row]`` for the same quadrature; zero
+    before the arrival. Returned: n_t times from index ``first``."""
     keep = slice(first, first + n_t)
-    rate = np.gradient(env, dt, axis=-1)
     a1 = cumulative_integral(acc, dt)
     a2 = cumulative_integral(a1, dt)
     g1 = cumulative_integral(env, dt)

@@ -18,7 +18,7 @@ acceleration, velocity and displacement of every support); the PEM seismic block
 (:class:`vbipem.solvers.excitation_blocks.SeismicPseudoBlock`) evaluates it every step.
 The displacement and velocity of one modulated harmonic come from :func:`modulated_motion`:
 the paper's Eqs. 43–44, or (default) the exact integrals of the baseline-corrected
-acceleration g e^{iωs} − β g − γ ġ that return to rest after the motion
+acceleration g e^{iωs} − β g − γ s g that return to rest after the motion
 (:func:`baseline_coefficients`, decisions.md D-37).
 """
 
@@ -421,13 +421,13 @@ def modulated_motion(
     tuple of numpy.ndarray
         (d, v, a), complex, the broadcast shape of ``s`` and ``omega``; units s², s and 1
         per unit acceleration amplitude; zeros for s < 0. ``"consistent"``: a is the
-        corrected acceleration g e^{iωs} − β g − γ ġ (:func:`baseline_coefficients`).
+        corrected acceleration g e^{iωs} − β g − γ s g (:func:`baseline_coefficients`).
 
     Raises
     ------
     ValueError
         On an unknown ``kind``; for ``"consistent"``, if ``c <= 0`` (the integrals over the
-        whole motion diverge) or ``tb <= 0`` (ġ would be an impulse).
+        whole motion diverge) or ``tb <= 0``.
     """
     if kind not in GROUND_MOTIONS:
         raise ValueError(f"kind must be one of {GROUND_MOTIONS}, got {kind!r}")
