@@ -67,8 +67,10 @@ def test_vapp_inf_is_limit_of_huge_vapp(small_case, sys_small):
     )
     b = _run(small_case, sys_small, **{"seismic.v_app_m_s": 1e12, "analysis.sources": ["seismic"]})
     _close(a, b, rtol=1e-8)
-    c = _run(small_case, sys_small, **{"seismic.v_app_m_s": 100.0, "analysis.sources": ["seismic"]})
-    # and wave passage matters at 100 m/s
+    # and wave passage matters at 100 m/s (against the train: the window and the approaches
+    # stay those of the prebuilt system; with it the window would start earlier, D-36)
+    slow = {"seismic.v_app_m_s": 100.0, "seismic.propagation": "against_train"}
+    c = _run(small_case, sys_small, **{**slow, "analysis.sources": ["seismic"]})
     diff = np.abs(c["bridge_lateral_acceleration"] - a["bridge_lateral_acceleration"]).max()
     assert float(diff) > 0.01 * float(a["bridge_lateral_acceleration"].max())
 
