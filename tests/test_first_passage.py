@@ -233,12 +233,16 @@ N_SAMPLES = 2000
 @pytest.fixture(scope="module")
 def fp_case(small_case):
     """The reduced case under the seismic source: 2 spans, 1 car, 30 modes, dt = 5 ms; PEM on
-    128 frequencies (SDs converged to < 1 %: an error δ in σ changes P_f by ≈ r²δ)."""
+    128 frequencies (SDs converged to < 1 %: an error δ in σ changes P_f by ≈ r²δ). The
+    first-passage formulas are compared with MCM on one input, whichever it is: the paper's
+    ground motion (Eqs. 43–44), for which the limits below were scaled (the consistent
+    default is compared with MCM in tests/test_ground_motion_consistent.py)."""
     return small_case.with_overrides(
         {
             "analysis.n_modes": 30,
             "analysis.n_frequencies": 128,
             "analysis.sources": ["seismic"],
+            "seismic.ground_motion": "paper",
             "analysis.samples": N_SAMPLES,
             "analysis.seed": 3,
         }

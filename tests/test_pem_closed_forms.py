@@ -39,9 +39,17 @@ SDOF_KEYS: dict[str, Any] = {
 #: Eq. 1 made flat: with ω_g = 1e4 and ω_f = 1e-3 rad/s, S = S0 within 2e-3 over the band
 #: and within 1e-4 near the mode
 WHITE: dict[str, Any] = {"seismic.omega_g_rad_s": 1e4, "seismic.omega_f_rad_s": 1e-3}
+#: the closed forms below are for the acceleration g(t) × stationary process itself, with
+#: the velocity and displacement of Eqs. 43–44: the paper's ground motion (the consistent
+#: default adds its baseline correction, tested in tests/test_ground_motion_consistent.py)
+PAPER_GROUND: dict[str, Any] = {"seismic.ground_motion": "paper"}
 #: modulation g = 1 from t = 0.01 s to beyond the end of the analysis: a stationary input
-STATIONARY: dict[str, Any] = {"seismic.tb_s": 0.01, "seismic.tc_s": 100.0}
-VARIANTS = {"white": {**WHITE, **STATIONARY}, "clough_penzien": STATIONARY, "modulated": WHITE}
+STATIONARY: dict[str, Any] = {"seismic.tb_s": 0.01, "seismic.tc_s": 100.0, **PAPER_GROUND}
+VARIANTS = {
+    "white": {**WHITE, **STATIONARY},
+    "clough_penzien": STATIONARY,
+    "modulated": {**WHITE, **PAPER_GROUND},
+}
 
 
 def lateral_ground_columns(system: CoupledSystem) -> np.ndarray:
