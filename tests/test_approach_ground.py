@@ -216,3 +216,40 @@ def test_a_wave_slower_than_the_train_with_it_is_refused(tmp_path):
     )
     assert ok.seismic.propagation == "against_train"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_direction_is_a_sweep_key_and_a_wrong_one_is_refused(tmp_path):
+    """`vbipem sweep --vary seismic.propagation=…` runs both directions (one file each, the
+    direction in the stored case); an unknown direction is exit 2 naming the key."""
+    import xarray as xr
+
+    tiny = [
+        "--set", "bridge.n_spans=1", "--set", "bridge.elements_per_span=4",
+        "--set", 'train.cars=["motor"]', "--set", "analysis.n_modes=10",
+        "--set", "analysis.n_frequencies=4", "--set", "analysis.dt_s=0.005",
+        "--set", "analysis.run_in_s=0", "--set", 'analysis.sources=["seismic"]',
+        "--set", "seismic.v_app_m_s=500",
+    ]  # fmt: skip
+    base = [sys.executable, "-m", "vbipem"]
+    bad = subprocess.run(
+        [*base, "case", "show", "--set", 'seismic.propagation="sideways"'],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "seismic.propagation" in bad.stderr, bad.stderr
+    out = tmp_path / "s"
+    r = subprocess.run(
+        [*base, "sweep", *tiny, "--vary", "seismic.propagation=with_train,against_train",
+         "--out", str(out), "-q"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=600,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    files = sorted(out.glob("propagation=*.nc"))
+    assert len(files) == 2
+    starts = {}
+    for f in files:
+        with xr.open_dataset(f) as ds:
+            toml = ds.attrs["case_toml"]
+            starts["with" if 'propagation = "with_train"' in toml else "against"] = float(
+                ds.time[0]
+            )
+    assert starts["with"] < 0.0 == starts["against"]  # the wave with the train starts early
