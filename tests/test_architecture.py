@@ -333,13 +333,7 @@ MAX_FUNCTION_LINES = 80
 MAX_MODULE_LINES = 600
 #: the functions allowed over the limit, as ``<path under src/vbipem>::<qualified name>``;
 #: each must still exceed it, so the list shrinks as they are split
-LONG_FUNCTIONS = frozenset(
-    {
-        # being split
-        "excitation/samples.py::support_histories",
-        "solvers/mcm.py::run_mcm_nested",
-    }
-)
+LONG_FUNCTIONS: frozenset[str] = frozenset()
 
 
 def _function_lengths(path: Path) -> dict[str, int]:

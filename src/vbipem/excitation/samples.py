@@ -234,8 +234,7 @@ def support_histories(
     x = _checks.finite_1d("x_supports", x_supports)
     tt, dt = _uniform_grid(times)
     gens = _generators(rngs)
-    if ground_motion not in GROUND_MOTIONS:
-        raise ValueError(f"ground_motion must be one of {GROUND_MOTIONS}, got {ground_motion!r}")
+    _checks.one_of("ground_motion", ground_motion, GROUND_MOTIONS)
     delay = np.tile(model.lags(x), 1 if factor is None else np.shape(factor)[0])
     rec = _record_grid(tt, dt, start, delay, tb, tc, c) if ground_motion == "consistent" else None
     grid = tt if rec is None else rec[0]
@@ -248,10 +247,9 @@ def support_histories(
         vel = fft_series(coef / (1j * omega), omega[0], dt, tt.size, n_fft)
         disp = fft_series(-coef / omega**2, omega[0], dt, tt.size, n_fft)
         motion = (disp * env[None], vel * env[None], acc * env[None])
-    else:
-        # the correction shapes g and s g (s = t − t_0 − τ_r, zero before the arrival)
-        local = np.maximum(grid[None, :] - start - delay[:, None], 0.0)
-        motion = _baseline_corrected(acc * env[None], env, local * env, dt, rec[2], rec[1], tt.size)
+    else:  # the correction shapes g and s g (s = t − t_0 − τ_r, zero before the arrival)
+        shape2 = np.maximum(grid[None, :] - start - delay[:, None], 0.0) * env
+        motion = _baseline_corrected(acc * env[None], env, shape2, dt, rec[2], rec[1], tt.size)
     logger.debug(
         "support histories (%s): %d samples, %d rows, %d times (%d synthesized), %d harmonics",
         *(ground_motion, len(gens), acc.shape[1], tt.size, grid.size, omega.size),

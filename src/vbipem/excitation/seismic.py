@@ -442,7 +442,7 @@ def modulated_motion(
 def pseudo_ground_motion(
     p: NDArray[np.complex128],
     omega: NDArray[np.float64],
-    t: float,
+    t: float | NDArray[np.float64],
     lags: NDArray[np.float64],
     start: float = 0.0,
     tb: float = 0.5,
@@ -471,8 +471,8 @@ def pseudo_ground_motion(
         m/s².
     omega : numpy.ndarray
         ω_l of every column, rad/s, > 0, shape (m,).
-    t : float
-        Time, s.
+    t : float or numpy.ndarray
+        Time, s: one for all rows, or one per row, shape (n_g,).
     lags : numpy.ndarray
         Arrival delay τ_j of every row, s, shape (n_g,).
     start : float

@@ -371,7 +371,7 @@ class SeismicPseudoBlock:
         return pseudo_ground_motion(
             self.p[rows],
             self.omega,
-            np.asarray(times, dtype=float),  # type: ignore[arg-type]
+            np.asarray(times, dtype=np.float64),
             self.lags[rows],
             self.start,
             self.tb,

@@ -328,20 +328,42 @@ def run_mcm_nested(
     if workers > 1 and tracker is None and fork_available():
         parts = _parallel_segment_sums(job, workers, progress)
     else:
-        done = 0
+        parts = [_segment_sums(job, 0, 1, _sample_ticker(n, progress))]
+    extra = {"seed": case.analysis.seed, "wall_time_s": _time.perf_counter() - t0}
+    out = _nested_datasets(case, sys_, times, counts, parts, {**extra, "n_terms": n_terms})
+    if tracker is not None:
+        out[n] = out[n].assign(tracker.variables())
+    return out
 
-        def tick(k: int) -> None:
-            nonlocal done
-            done += k
-            if progress is not None:
-                progress(done, n)
-            log.info("MCM: %d/%d samples", done, n)
 
-        parts = [_segment_sums(job, 0, 1, tick)]
+def _sample_ticker(n: int, progress: Callable[[int, int], None] | None) -> Callable[[int], None]:
+    """A callback counting finished samples: reports ``progress(done, n)`` and logs."""
+    done = 0
+
+    def tick(k: int) -> None:
+        nonlocal done
+        done += k
+        if progress is not None:
+            progress(done, n)
+        log.info("MCM: %d/%d samples", done, n)
+
+    return tick
+
+
+def _nested_datasets(
+    case: Case,
+    sys_: CoupledSystem,
+    times: Array,
+    counts: Sequence[int],
+    parts: Sequence[Mapping[int, tuple[Array, Array]]],
+    attrs: dict[str, Any],
+) -> dict[int, xr.Dataset]:
+    """The result of the first N samples for every N in ``counts`` (ascending) from the
+    workers' segment sums (Σy, Σy² of the samples between two counts): mean and unbiased
+    variance of the samples so far."""
     n_out = output_layout(
         case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
     ).size
-    wall = _time.perf_counter() - t0
     out: dict[int, xr.Dataset] = {}
     s1 = np.zeros((times.size, n_out))
     s2 = np.zeros_like(s1)
@@ -358,7 +380,7 @@ def run_mcm_nested(
         else:
             var = np.zeros((0, times.size, n_out))
             names = []
-        ds = build_dataset(
+        out[hi] = build_dataset(
             case,
             sys_,
             times,
@@ -366,16 +388,8 @@ def run_mcm_nested(
             var,
             None,
             method="mcm",
-            extra_attrs={
-                "n_samples": hi,
-                "seed": case.analysis.seed,
-                "wall_time_s": wall,
-                "n_terms": n_terms,
-            },
+            extra_attrs={"n_samples": hi, **attrs},
         )
-        if tracker is not None and hi == n:
-            ds = ds.assign(tracker.variables())
-        out[hi] = ds
     return out
 
 
