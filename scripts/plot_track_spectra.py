@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from vbipem.excitation.track import (
+from vbipem.excitation import (
     PAPER_WAVELENGTHS_M,
     TrackSpectrum,
     band_from_wavelengths,
