@@ -1,16 +1,15 @@
-"""The paper's three studies (§4.2–4.4) from sweep folders: figures, tables (docs/results.md).
+"""The paper's speed and intensity studies (§4.2–4.3) from a sweep folder: figures, tables
+(docs/results.md). The V_app study (§4.4, with and against the train) is
+scripts/vapp_study.py.
 
     python scripts/paper_studies.py [--root results/studies] [--out docs/figures/studies]
 
 Expects, under ``--root`` (made by the sweep commands in docs/results.md):
 
 - ``speed/``: `vbipem sweep --vary train.speed_kmh=...` at defaults (both sources); the
-  210 km/h point is the base of the other two studies;
-- ``vapp_seismic/``: `vbipem sweep --vary seismic.v_app_m_s=... --set
-  'analysis.sources=["seismic"]'` at 210 km/h, intensity VI.
+  210 km/h point is the base of the intensity study.
 
-The intensity study scales the base point's seismic variance by S0(I)/S0(VI) and the V_app
-study adds the base point's track variance to each V_app point's seismic variance (Eq. 53;
+The intensity study scales the base point's seismic variance by S0(I)/S0(VI) (Eq. 53;
 vbipem.studies.combine, tested in tests/test_combine_sources.py).
 """
 
@@ -25,11 +24,9 @@ from pathlib import Path
 import xarray as xr
 
 from vbipem.plots import (
-    PAPER_ELEMENTS,
     exceedance_probabilities,
     max_profiles,
     save,
-    study_time_curves,
 )
 from vbipem.studies.combine import combine_sources, intensity_scale
 
@@ -93,8 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--studies",
         nargs="+",
-        default=["speed", "intensity", "vapp"],
-        choices=["speed", "intensity", "vapp"],
+        default=["speed", "intensity"],
+        choices=["speed", "intensity"],
         help="which studies to plot and tabulate (the sources at the base point always)",
     )
     args = ap.parse_args(argv)
@@ -147,33 +144,6 @@ def main(argv: list[str] | None = None) -> int:
             for i, ds in zip(["0", "VI", "VII", "VIII", "IX"], inten, strict=True)
         ]
 
-    if "vapp" in todo:
-        vfiles = sorted(
-            (root / "vapp_seismic").glob("v_app_m_s=*.nc"),
-            key=lambda p: float(p.stem.split("=")[1]),
-        )
-        vapp, vlabels = [], []
-        for f in vfiles:
-            seis = xr.open_dataset(f)
-            v = float(seis.attrs["v_app_m_s"])
-            vapp.append(
-                combine_sources([(base, tracks, 1.0), (seis, ["seismic"], 1.0)], {"v_app_m_s": v})
-            )
-            vlabels.append(f"V_app = {v:g} m/s")
-        vapp.append(combine_sources([(base, [*tracks, "seismic"], 1.0)], {"v_app_m_s": math.inf}))
-        vlabels.append("V_app = ∞")
-        save(max_profiles(vapp, vlabels), out / "vapp_max_sd")
-        save(max_profiles(steady(vapp), vlabels), out / "vapp_max_sd_steady")
-        save(study_time_curves(vapp, vlabels, element=PAPER_ELEMENTS), out / "vapp_sd_time_curves")
-        summary["vapp_steady"] = [
-            {"value": lab.split("= ")[1], **maxima(ds, STEADY_FROM_S)}
-            for lab, ds in zip(vlabels, vapp, strict=True)
-        ]
-        summary["vapp"] = [
-            {"value": lab.split("= ")[1], **maxima(ds)}
-            for lab, ds in zip(vlabels, vapp, strict=True)
-        ]
-
     out.mkdir(parents=True, exist_ok=True)
     old = out / "studies.json"  # keep the tables of studies not redone in this call
     merged = {**(json.loads(old.read_text()) if old.exists() else {}), **summary}
@@ -185,8 +155,6 @@ def main(argv: list[str] | None = None) -> int:
         "speed_steady": f"speed, t ≥ {STEADY_FROM_S} s",
         "intensity": "intensity",
         "intensity_steady": f"intensity, t ≥ {STEADY_FROM_S} s",
-        "vapp": "V_app (m/s)",
-        "vapp_steady": f"V_app, t ≥ {STEADY_FROM_S} s",
     }
     for key, title in titles.items():
         if key in summary:

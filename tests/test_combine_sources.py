@@ -46,3 +46,14 @@ def test_intensity_scaling_equals_a_run_at_that_intensity(runs):
     for v in VARS:
         np.testing.assert_allclose(comb[v].values, ix[v].values, rtol=1e-9, atol=0)
     assert intensity_scale("0") == 0.0
+
+
+def test_combined_result_names_the_sources_it_holds(runs):
+    """A part of a joint run carries only the sources taken from it (figure titles and the
+    `sources` attribute read it), in the order of a run's own attribute."""
+    both, track, seis, _ = runs
+    tracks = [str(s) for s in track["source"].values]
+    assert combine_sources([(both, ["seismic"], 1.0)], {}).attrs["sources"] == "seismic"
+    assert combine_sources([(both, tracks, 1.0)], {}).attrs["sources"] == "track"
+    joint = combine_sources([(track, tracks, 1.0), (seis, ["seismic"], 1.0)], {})
+    assert joint.attrs["sources"] == both.attrs["sources"] == "seismic,track"

@@ -87,5 +87,11 @@ def combine_sources(
                 out[name] = ref[name]
     out = out.assign(on_bridge_maxima(out))
     out.attrs = {k: v for k, v in ref.attrs.items() if k != "case_toml"}
+    # the sources combined, not the first result's: "seismic" alone from a joint run
+    combined = dict.fromkeys(
+        "track" if str(s).startswith("track") else str(s) for _, srcs, _ in parts for s in srcs
+    )
+    order = {"seismic": 0, "track": 1}  # the order of effective_sources
+    out.attrs["sources"] = ",".join(sorted(combined, key=lambda s: order.get(s, 2)))
     out.attrs.update(attrs)
     return out
