@@ -51,6 +51,13 @@ def test_inprocess_equals_pool_and_resume(tiny, tmp_path):
         idx["wheel_lateral_force"].sel(point=2).values,
         read_dataset(a[2])["wheel_lateral_force"].max("time").values,
     )
+    # the on-bridge maxima of every car and wheelset output, in both index files
+    point = read_dataset(a[2])
+    name = "offload_factor_max_on_bridge"
+    np.testing.assert_array_equal(idx[name].sel(point=2).values, point[name].values)
+    assert idx[name].attrs["long_name"] == point[name].attrs["long_name"]
+    assert float(rows[2][f"{name}[1]"]) == pytest.approx(float(point[name].values[0]))
+    assert "car_lateral_acceleration_max_on_bridge[1]" in rows[0]
     # resume: delete one point, rerun; the others are not recomputed (mtime unchanged)
     mtimes = [f.stat().st_mtime_ns for f in a]
     a[1].unlink()

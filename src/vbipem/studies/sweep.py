@@ -26,7 +26,7 @@ import numpy as np
 from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
 from vbipem.io import check_writable_dir
-from vbipem.response.outputs import SD_VARIABLES
+from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, SD_VARIABLES, on_bridge_max_name
 from vbipem.solvers.forked import stop_pool, worker_init
 
 log = logging.getLogger(__name__)
@@ -416,7 +416,8 @@ def _run_dask(
 
 def write_index(points: list[Point], out: Path) -> Path:
     """``sweep.csv`` and ``sweep.nc``: per point, its values and the max over time of every
-    SD per span/car/wheelset."""
+    SD per span/car/wheelset, and for cars and wheelsets also the max over the time each is
+    on the bridge (``<name>_max_on_bridge``, NaN where an element is never on it)."""
     from vbipem.io import read_dataset, write_dataset
 
     rows = []
@@ -439,6 +440,13 @@ def write_index(points: list[Point], out: Path) -> Path:
             mx = ds[v].max("time").values
             for j, val in enumerate(np.atleast_1d(mx), start=1):
                 row[f"{v}[{j}]"] = float(val)
+        for v in ON_BRIDGE_OUTPUTS:
+            name = on_bridge_max_name(v)
+            if name not in ds:
+                continue
+            maxima.setdefault(name, []).append(ds[name])
+            for j, val in enumerate(np.atleast_1d(ds[name].values), start=1):
+                row[f"{name}[{j}]"] = float(val)
         rows.append(row)
     path = out / "sweep.csv"
     tmp = path.with_suffix(".csv.part")
@@ -464,6 +472,8 @@ def write_index(points: list[Point], out: Path) -> Path:
                 text = [x if isinstance(x, str) else _literal(x) for x in vals]
                 idx[key] = ("point", np.asarray(text, dtype=str))
         for v in maxima:
+            if v.endswith("_max_on_bridge"):  # already a maximum, with its own attributes
+                continue
             idx[v].attrs["statistic"] = "maximum over time of the standard deviation"
             if "long_name" in idx[v].attrs:
                 idx[v].attrs["long_name"] = "maximum over time of the " + idx[v].attrs["long_name"]
