@@ -194,6 +194,11 @@ class SeismicParams(_Model):
         return self
 
 
+#: Zhai's contact constant G = 4.57e-8 R^-0.149 m N^-2/3 for a worn conical tread of radius
+#: R = 0.43 m (Zhai, Vehicle–Track Coupled Dynamics, §2): P = (δ/G)^(3/2)
+HERTZ_CONSTANT_M_N23 = 5.18e-8
+
+
 class AnalysisParams(_Model):
     method: Literal["pem", "mcm"] = Field(
         default="pem",
@@ -259,15 +264,33 @@ class AnalysisParams(_Model):
     seismic_damping_term: Bool = Field(
         default=False, description="Keep the damping term of Eq. 39 that Eq. 40 drops."
     )
-    contact: Literal["perfect", "static_correction"] = Field(
+    contact: Literal["perfect", "static_correction", "hertz_linear"] = Field(
         default="perfect",
-        description="Wheel–rail contact: perfect (Eqs. 30–32 on the modal rail) or "
-        "static_correction (adds the rail's static flexibility the modes miss; experimental).",
+        description="Wheel–rail contact: perfect (Eqs. 30–32 on the modal rail), "
+        "static_correction (adds the rail's static flexibility the modes miss; experimental) "
+        "or hertz_linear (that, plus a linearized Hertzian spring at each wheel).",
+    )
+    hertz_constant: PositiveFloat = Field(
+        default=HERTZ_CONSTANT_M_N23,
+        description="hertz_linear: contact constant G of P = (δ/G)^(3/2), m N^-2/3 (Zhai: "
+        "4.57e-8 R^-0.149 for a worn conical tread, R = 0.43 m).",
     )
     samples: Annotated[Int, Field(ge=2)] = Field(
         default=1000, description="MCM: number of samples."
     )
     seed: Annotated[Int, Field(ge=0)] = Field(default=1, description="MCM: random seed.")
+
+    @model_validator(mode="after")
+    def _contact_settings(self) -> AnalysisParams:
+        """A contact setting that the chosen contact does not use is refused (a case written
+        out in full carries the default, which is accepted)."""
+        if self.contact != "hertz_linear" and self.hertz_constant != HERTZ_CONSTANT_M_N23:
+            raise CaseError(
+                f'analysis.hertz_constant applies to analysis.contact = "hertz_linear" '
+                f"only; the case has contact = {self.contact!r}",
+                key="hertz_constant",
+            )
+        return self
 
     @field_validator("sources")
     @classmethod

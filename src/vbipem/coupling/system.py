@@ -91,6 +91,19 @@ def gamma_matrix(gauge: float) -> Array:
     )
 
 
+#: the contact models (``analysis.contact``)
+CONTACTS = ("perfect", "static_correction", "hertz_linear")
+
+
+def hertz_stiffness(load_n: Array, hertz_constant: float) -> Array:
+    """k_H = 3 P_0^{1/3} / (2 G), N/m: the tangent of Hertz's law P = (δ/G)^{3/2} at the
+    static wheel load P_0 (N, > 0; G in m N^-2/3)."""
+    p0 = np.asarray(load_n, dtype=np.float64)
+    if np.any(p0 <= 0.0):
+        raise ValueError("hertz_linear needs positive static wheel loads")
+    return np.asarray(1.5 * np.cbrt(p0) / hertz_constant, dtype=np.float64)
+
+
 @dataclass
 class CoupledSystem:
     """The coupled train–track–bridge operator of Eq. 32 and the data to evaluate outputs."""
@@ -112,8 +125,9 @@ class CoupledSystem:
     #: ground DOF offsets of every seismic component (``seismic.direction``), in the order
     #: of the ground inputs: n_g = n_b · len(seismic_directions) rows, direction-major
     seismic_directions: tuple[int, ...] = (1,)
-    #: "perfect" (Eq. 30–32, wheelsets eliminated) or "static_correction" (wheelsets kept as
-    #: DOFs on the rail's residual static flexibility, decisions.md D-18)
+    #: "perfect" (Eq. 30–32, wheelsets eliminated), "static_correction" (wheelsets kept as
+    #: DOFs on the rail's residual static flexibility, decisions.md D-18) or "hertz_linear"
+    #: (that flexibility in series with a linearized Hertzian spring at each wheel, D-38)
     contact: str = "perfect"
     #: residual contact flexibility F_res tabulated along the track (static correction)
     fres_x: Array | None = None
@@ -134,8 +148,14 @@ class CoupledSystem:
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
-        if self.contact not in ("perfect", "static_correction"):
-            raise ValueError(f"unknown contact model {self.contact!r}")
+        if self.contact not in CONTACTS:
+            raise ValueError(f"unknown contact model {self.contact!r}; known: {CONTACTS}")
+
+    @property
+    def keeps_wheelsets(self) -> bool:
+        """Whether the wheelsets are DOFs of their own on a contact spring (static correction,
+        elastic contact) rather than eliminated by perfect contact."""
+        return self.contact != "perfect"
 
     # ---- sizes ------------------------------------------------------------------------------
     @property
@@ -149,7 +169,7 @@ class CoupledSystem:
     @property
     def n_w(self) -> int:
         """Wheelset DOFs that are unknowns (0 under perfect contact)."""
-        return 3 * self.n_wheelsets if self.contact == "static_correction" else 0
+        return 3 * self.n_wheelsets if self.keeps_wheelsets else 0
 
     @property
     def q_offset(self) -> int:
@@ -174,6 +194,19 @@ class CoupledSystem:
         d = np.sqrt(np.tile([eta_y, eta_z, eta_z], kres.shape[0] // 3))
         return np.asarray(d[:, None] * kres * d[None, :])
 
+    def hertz_flexibility(self) -> Array:
+        """Flexibility of the linearized Hertzian springs at the contact points (y_L, z_L,
+        y_R, z_R) of every wheelset, (n_w, 4, 4): 1/k_H on z_L and z_R, 0 laterally.
+
+        P = (δ/G)^{3/2} (G = ``analysis.hertz_constant``) linearized at the static wheel
+        load P_0: k_H = dP/dδ = 3 P_0^{1/3} / (2 G) (decisions.md D-38)."""
+        G = self.case.analysis.hertz_constant
+        tr = self.train
+        out = np.zeros((tr.P_L.size, 4, 4))
+        out[:, 1, 1] = 1.0 / hertz_stiffness(tr.P_L, G)
+        out[:, 3, 3] = 1.0 / hertz_stiffness(tr.P_R, G)
+        return out
+
     def residual_stiffness(self, t: float) -> Array:
         """K_res = (Γ F_res Γᵀ)⁻¹ per wheelset at time t, block-diagonal (3 N_w × 3 N_w).
 
@@ -184,7 +217,8 @@ class CoupledSystem:
         if self.fres is None or self.fres_x is None:
             raise ValueError(
                 "residual_stiffness needs the residual flexibility table (fres_x, fres) that "
-                "build_system makes for analysis.contact = 'static_correction'"
+                "build_system makes for analysis.contact = 'static_correction' or "
+                "'hertz_linear'"
             )
         x = self.wheel_positions(t)
         h = self.fres_x[1] - self.fres_x[0]
@@ -192,6 +226,8 @@ class CoupledSystem:
         i = s.astype(int)
         f = (s - i)[:, None, None]
         F = (1 - f) * self.fres[i] + f * self.fres[i + 1]  # (nw, 4, 4)
+        if self.contact == "hertz_linear":  # the wheel's Hertzian spring in series (D-38)
+            F = F + self.hertz_flexibility()
         g = self._gamma
         flex = np.einsum("dc,lce,fe->ldf", g, F, g)  # (nw, 3, 3)
         # with (nearly) all modes kept the residual vanishes: cap K_res at 10⁴ fastener
@@ -295,7 +331,7 @@ class CoupledSystem:
         M[:nv, :nv] = tr.M_v
         C[:nv, :nv] = tr.C_vv
         K[:nv, :nv] = tr.K_vv
-        if self.contact == "static_correction":
+        if self.keeps_wheelsets:
             nw = self.n_w
             o = nv + nw
             sl_w = slice(nv, o)
@@ -359,7 +395,7 @@ class CoupledSystem:
         m = r.shape[1]
         F = np.zeros((self.n, m), dtype=np.result_type(r, rd, rdd, float))
         nv, o = self.n_v, self.q_offset
-        if self.n_wheelsets and self.contact == "static_correction":
+        if self.n_wheelsets and self.keeps_wheelsets:
             # X holds the wheelset motion relative to the irregularity, w̃ = u_w − r_e, so the
             # wheels start on the (irregular) rail surface as under perfect contact
             F[:nv] = -(rmatmul(tr.C_vw, rd) + rmatmul(tr.K_vw, r))
@@ -393,7 +429,7 @@ class CoupledSystem:
         """
         tr = self.train
         nv = self.n_v
-        if self.contact == "static_correction":
+        if self.keeps_wheelsets:
             if kres is None:
                 raise ValueError(
                     "contact_force under the static correction needs kres, the residual "
@@ -439,7 +475,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         R = np.asarray(_qsi(structure))
     contact = case.analysis.contact
     fres_x = fres = None
-    if contact == "static_correction" and train.x_w0.size:
+    if contact != "perfect" and train.x_w0.size:
         fres_x, fres = residual_table(case, structure, modes, kinematics)
     system = CoupledSystem(
         case=case,

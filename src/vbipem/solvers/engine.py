@@ -247,11 +247,7 @@ class Engine:
         if k == self._cache_k:
             return self._cache
         sys_ = self.sys
-        kres = (
-            sys_.residual_stiffness(t)
-            if sys_.contact == "static_correction" and sys_.n_wheelsets
-            else None
-        )
+        kres = sys_.residual_stiffness(t) if sys_.keeps_wheelsets and sys_.n_wheelsets else None
         if sys_.n_wheelsets or self._constant is None:
             M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t, kres)
             if not sys_.n_wheelsets:  # no train: the operator is constant, build it once
@@ -264,7 +260,7 @@ class Engine:
             fq = np.zeros((ex["fg"].shape[0], self.m), dtype=np.result_type(ex["fg"], r))
             fq[:, self.seismic_idx] = ex["fg"]
         dtype = complex if self.complex else float
-        static_corr = sys_.contact == "static_correction"
+        static_corr = sys_.keeps_wheelsets
         if loads is not None and not static_corr:
             # moving loads: the rails feel −Wᵀ F (virtual work, Eq. 26), only in the columns
             # of the blocks that carry loads (e.g. the one self-weight column of PEM)
