@@ -46,7 +46,7 @@ def test_every_leaf_key_exactly_once(paper, rows):
 
 def test_rows_are_complete(rows):
     units = {"1", "-", "m", "s", "s-1", "km/h", "m/s", "rad/s", "Hz", "kg", "kg/m", "kg m2"}
-    units |= {"kg m-3", "N/m", "N s/m", "Pa", "m2", "m4", "kN"}
+    units |= {"kg m-3", "N/m", "N s/m", "Pa", "m2", "m4", "kN", "m N-2/3"}
     for r in rows:
         assert set(r) == {"key", "unit", "default", "allowed", "meaning"}
         assert r["unit"] in units, r
@@ -204,7 +204,7 @@ def test_just_inside_a_stated_bound_is_accepted(paper, rows):
         ("bridge.damping_ratio", "0 <= x < 1"),
         ("bridge.poisson_ratio", "-1 < x < 0.5"),
         ("analysis.method", "pem | mcm"),
-        ("seismic.v_app_m_s", "> 0 or inf"),
+        ("seismic.v_app_m_s", "> 0 or inf, above the train's speed when the wave travels with it"),
         ("analysis.t_end_s", "> 0 or unset (size limits)"),
         ("track.left_approach_m", "> 0 or auto, >= what the train needs"),
         ("analysis.seismic_damping_term", "true | false"),

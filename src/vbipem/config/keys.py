@@ -74,6 +74,7 @@ UNIT_BY_NAME: dict[str, str] = {
     "seed": "-",
     # exp[-c (t - t_c)]: a rate
     "c": "s-1",
+    "hertz_constant": "m N-2/3",
     # parameters in the units of the chosen coherency model
     "coherency_params": "-",
 }
@@ -106,6 +107,8 @@ NOTES: dict[str, str] = {
     "analysis.end_margin_s": "(size limits)",
     "analysis.run_in_s": "(size limits)",
     "seismic.c": "(size limits without a train)",
+    "seismic.v_app_m_s": "above the train's speed when the wave travels with it",
+    "analysis.hertz_constant": "set only with contact = hertz_linear",
 }
 _VEHICLE_NOTES = {
     "half_wheelbase_m": "< half_bogie_spacing_m",
