@@ -42,6 +42,7 @@ __all__ = [
     "STANDARD_GRAVITY",
     "TABLE1_S0_M2_S3",
     "CloughPenzien",
+    "arrival_phase",
     "baseline_coefficients",
     "modulated_motion",
     "modulation",
@@ -449,6 +450,7 @@ def pseudo_ground_motion(
     tc: float = 5.5,
     c: float = 0.45,
     kind: str = "paper",
+    phase: NDArray[np.complex128] | None = None,
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
     r"""Pseudo ground displacement, velocity and acceleration of the supports at t (Eqs. 42–44).
 
@@ -481,6 +483,9 @@ def pseudo_ground_motion(
         Modulation parameters of Eq. 3 (s, s, 1/s).
     kind : {"paper", "consistent"}
         The displacement–velocity construction (:func:`modulated_motion`).
+    phase : numpy.ndarray, optional
+        P_jl e^{iω_l(t_0 + τ_j)} (:func:`arrival_phase`), shape (n_g, m): constant in time, so
+        a caller stepping through time passes it once computed.
 
     Returns
     -------
@@ -499,5 +504,14 @@ def pseudo_ground_motion(
         )
     local = (t - start - lags)[:, None]
     d, v, a = modulated_motion(local, omega[None, :], tb, tc, c, kind)
-    phase = p * np.exp(1j * omega[None, :] * (start + lags)[:, None])
+    if phase is None:
+        phase = arrival_phase(p, omega, lags, start)
     return phase * d, phase * v, phase * a
+
+
+def arrival_phase(
+    p: NDArray[np.complex128], omega: NDArray[np.float64], lags: NDArray[np.float64], start: float
+) -> NDArray[np.complex128]:
+    """P_jl e^{iω_l (t_0 + τ_j)}, (n_g, m): the time-independent factor of
+    :func:`pseudo_ground_motion`."""
+    return np.asarray(p * np.exp(1j * omega[None, :] * (start + lags)[:, None]))

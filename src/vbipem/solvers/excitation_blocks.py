@@ -28,6 +28,7 @@ from vbipem.excitation.seismic import (
     INTENSITY_PGA_G,
     STANDARD_GRAVITY,
     CloughPenzien,
+    arrival_phase,
     pseudo_ground_motion,
 )
 from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
@@ -339,6 +340,8 @@ class SeismicPseudoBlock:
     directions: tuple[int, ...] = (1,)
     #: displacement–velocity construction (``seismic.ground_motion``, D-37)
     kind: str = "consistent"
+    #: P e^{iω(t0 + τ)} of every row and column, constant in time (arrival_phase)
+    phase: CArray = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.p.ndim != 2 or self.p.shape != (self.lags.size, self.omega.size):
@@ -348,6 +351,7 @@ class SeismicPseudoBlock:
             )
         if np.any(self.omega <= 0.0):
             raise ValueError("omega must be > 0 for pseudo ground velocities and displacements")
+        self.phase = arrival_phase(self.p, self.omega, self.lags, self.start)
 
     @property
     def m(self) -> int:
@@ -362,7 +366,16 @@ class SeismicPseudoBlock:
     def ground_inputs(self, t: float) -> tuple[Any, Any, Any]:
         """ũ_g, u̇̃_g, ü̃_g (n_g × m) at time t (Eqs. 42–44)."""
         return pseudo_ground_motion(
-            self.p, self.omega, t, self.lags, self.start, self.tb, self.tc, self.c, self.kind
+            self.p,
+            self.omega,
+            t,
+            self.lags,
+            self.start,
+            self.tb,
+            self.tc,
+            self.c,
+            self.kind,
+            phase=self.phase,
         )
 
     def ground_at(self, times: Array, rows: NDArray[np.intp]) -> tuple[Any, Any, Any]:
@@ -378,6 +391,7 @@ class SeismicPseudoBlock:
             self.tc,
             self.c,
             self.kind,
+            phase=self.phase[rows],
         )
 
 
