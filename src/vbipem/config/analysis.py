@@ -270,6 +270,13 @@ class AnalysisParams(_Model):
         "static_correction (adds the rail's static flexibility the modes miss; experimental) "
         "or hertz_linear (that, plus a linearized Hertzian spring at each wheel).",
     )
+    rail_model: Literal["modal", "residual"] = Field(
+        default="modal",
+        description="The rails under the wheels: modal (the lowest n_modes modes of the "
+        "whole structure, the paper) or residual (the bridge's modes plus one moving "
+        "residual coordinate per wheelset DOF with the exact static flexibility and mass "
+        "of what they miss).",
+    )
     hertz_constant: PositiveFloat = Field(
         default=HERTZ_CONSTANT_M_N23,
         description="hertz_linear: contact constant G of P = (δ/G)^(3/2), m N^-2/3 (Zhai: "
@@ -289,6 +296,13 @@ class AnalysisParams(_Model):
                 f'analysis.hertz_constant applies to analysis.contact = "hertz_linear" '
                 f"only; the case has contact = {self.contact!r}",
                 key="hertz_constant",
+            )
+        if self.rail_model == "residual" and self.contact == "static_correction":
+            raise CaseError(
+                'analysis.contact = "static_correction" is a correction of the modal rail; '
+                'with analysis.rail_model = "residual" the residual coordinates carry the '
+                'static flexibility: use contact = "perfect" or "hertz_linear"',
+                key="contact",
             )
         return self
 

@@ -109,6 +109,7 @@ NOTES: dict[str, str] = {
     "seismic.c": "(size limits without a train)",
     "seismic.v_app_m_s": "above the train's speed when the wave travels with it",
     "analysis.hertz_constant": "set only with contact = hertz_linear",
+    "analysis.rail_model": "residual: contact perfect or hertz_linear",
 }
 _VEHICLE_NOTES = {
     "half_wheelbase_m": "< half_bogie_spacing_m",

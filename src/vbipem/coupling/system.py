@@ -36,10 +36,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
+from vbipem.coupling.contact import gamma_matrix, hertz_stiffness, residual_table
+from vbipem.coupling.residual import band_width_nodes, structure_blocks
 from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
-from vbipem.structure import Modes, Structure, build_structure, modal_basis, residual_flexibility
+from vbipem.structure import Modes, Structure, build_structure, modal_basis
 from vbipem.structure import quasi_static_influence as _qsi
+from vbipem.structure.residual import ResidualBand, bridge_modes, residual_band
 from vbipem.vehicle import TrainModel, build_train
 
 log = logging.getLogger(__name__)
@@ -75,33 +78,8 @@ def seismic_directions(case: Case) -> tuple[int, ...]:
     return tuple(DIRECTIONS[COMPONENT_DIRECTION[c]] for c in seismic_components(case))
 
 
-def gamma_matrix(gauge: float) -> Array:
-    """Γ (3 × 4): rail contact displacements (y_L, z_L, y_R, z_R) → wheelset (y, z, φ).
-
-    y_w = (y_L + y_R)/2, z_w = (z_L + z_R)/2, φ_w = (z_L − z_R)/G (right-handed roll about x,
-    left rail at y = +G/2; docs/conventions.md "Wheel–rail coupling"). Forces go back to the
-    rails with Γᵀ (virtual work, D-13).
-    """
-    return np.array(
-        [
-            [0.5, 0.0, 0.5, 0.0],
-            [0.0, 0.5, 0.0, 0.5],
-            [0.0, 1.0 / gauge, 0.0, -1.0 / gauge],
-        ]
-    )
-
-
 #: the contact models (``analysis.contact``)
 CONTACTS = ("perfect", "static_correction", "hertz_linear")
-
-
-def hertz_stiffness(load_n: Array, hertz_constant: float) -> Array:
-    """k_H = 3 P_0^{1/3} / (2 G), N/m: the tangent of Hertz's law P = (δ/G)^{3/2} at the
-    static wheel load P_0 (N, > 0; G in m N^-2/3)."""
-    p0 = np.asarray(load_n, dtype=np.float64)
-    if np.any(p0 <= 0.0):
-        raise ValueError("hertz_linear needs positive static wheel loads")
-    return np.asarray(1.5 * np.cbrt(p0) / hertz_constant, dtype=np.float64)
 
 
 @dataclass
@@ -132,6 +110,11 @@ class CoupledSystem:
     #: residual contact flexibility F_res tabulated along the track (static correction)
     fres_x: Array | None = None
     fres: Array | None = None
+    #: "modal" (the lowest modes of the whole structure, the paper) or "residual" (the
+    #: bridge's modes plus the moving residual coordinates z of D-39)
+    rail_model: str = "modal"
+    #: K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between nearby rail DOFs (rail_model residual)
+    residual: ResidualBand | None = None
     _gamma: Array = field(init=False, repr=False)
     #: what a time integrator keeps with the system from one run to the next (the
     #: trapezoidal step's constants for one Δt, :mod:`vbipem.solvers.step`); kept by
@@ -145,6 +128,8 @@ class CoupledSystem:
     _rows_cache: dict[int, tuple[Array, NDArray[np.intp], Array]] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
+    #: the structure blocks of the last time asked (rail_model residual)
+    _blocks_cache: Any = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
@@ -172,13 +157,28 @@ class CoupledSystem:
         return 3 * self.n_wheelsets if self.keeps_wheelsets else 0
 
     @property
-    def q_offset(self) -> int:
-        """Index of the first modal coordinate in X."""
+    def n_z(self) -> int:
+        """Residual coordinates (rail_model residual: 3 per wheelset; else 0)."""
+        return 3 * self.n_wheelsets if self.rail_model == "residual" else 0
+
+    @property
+    def s_offset(self) -> int:
+        """Index of the first structure coordinate (s = [z; q]) in X."""
         return self.n_v + self.n_w
 
     @property
+    def q_offset(self) -> int:
+        """Index of the first modal coordinate in X."""
+        return self.n_v + self.n_w + self.n_z
+
+    @property
     def n(self) -> int:
-        return self.n_v + self.n_w + self.n_q
+        return self.n_v + self.n_w + self.n_z + self.n_q
+
+    @property
+    def gamma(self) -> Array:
+        """Γ (3 × 4) of the gauge (:func:`gamma_matrix`)."""
+        return self._gamma
 
     def residual_damping(self, kres: Array) -> Array:
         """C_res = D K_res D with D² = diag(η_y, η_z, η_z) per wheelset, η = ½ c_f/k_f.
@@ -188,6 +188,8 @@ class CoupledSystem:
         energies are equal), so its damping is taken stiffness-proportional with half the
         fasteners' ratio c_f/k_f in each direction (decisions.md D-18).
         """
+        if self.rail_model == "residual":  # the residual coordinates carry the damping
+            return np.zeros_like(kres)
         tk = self.case.track
         eta_y = 0.5 * tk.fastener_lateral_damping_ns_m / tk.fastener_lateral_stiffness_n_m
         eta_z = 0.5 * tk.fastener_vertical_damping_ns_m / tk.fastener_vertical_stiffness_n_m
@@ -214,20 +216,24 @@ class CoupledSystem:
         the rail under the wheel that the retained modes miss (structure.residual_flexibility),
         interpolated linearly from a table along the track.
         """
-        if self.fres is None or self.fres_x is None:
+        if self.rail_model == "residual":  # the Hertzian springs alone (D-38, D-39)
+            F = self.hertz_flexibility()
+            x = self.wheel_positions(t)
+        elif self.fres is None or self.fres_x is None:
             raise ValueError(
                 "residual_stiffness needs the residual flexibility table (fres_x, fres) that "
                 "build_system makes for analysis.contact = 'static_correction' or "
                 "'hertz_linear'"
             )
-        x = self.wheel_positions(t)
-        h = self.fres_x[1] - self.fres_x[0]
-        s = np.clip((x - self.fres_x[0]) / h, 0, self.fres_x.size - 1.000001)
-        i = s.astype(int)
-        f = (s - i)[:, None, None]
-        F = (1 - f) * self.fres[i] + f * self.fres[i + 1]  # (nw, 4, 4)
-        if self.contact == "hertz_linear":  # the wheel's Hertzian spring in series (D-38)
-            F = F + self.hertz_flexibility()
+        else:
+            x = self.wheel_positions(t)
+            h = self.fres_x[1] - self.fres_x[0]
+            s = np.clip((x - self.fres_x[0]) / h, 0, self.fres_x.size - 1.000001)
+            i = s.astype(int)
+            f = (s - i)[:, None, None]
+            F = (1 - f) * self.fres[i] + f * self.fres[i + 1]  # (nw, 4, 4)
+            if self.contact == "hertz_linear":  # the wheel's Hertzian spring in series (D-38)
+                F = F + self.hertz_flexibility()
         g = self._gamma
         flex = np.einsum("dc,lce,fe->ldf", g, F, g)  # (nw, 3, 3)
         # with (nearly) all modes kept the residual vanishes: cap K_res at 10⁴ fastener
@@ -315,66 +321,79 @@ class CoupledSystem:
     def matrices_at(
         self, t: float, kres: Array | None = None
     ) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
-        """Dense M, C, K (n × n) of the coupled system at time t, and (W, Ẇ, Ẅ).
-
-        Perfect contact: Eq. 32. Static correction: X = [u_v, u_w, q] with
-        the wheelsets tied to the modal rail by K_res(t): K gains [K_res, −K_res W;
-        −Wᵀ K_res, Wᵀ K_res W] on the (u_w, q) blocks.
-        """
+        """Dense M, C, K (n × n) at time t and the contact rows (W, Ẇ, Ẅ) of the structure
+        coordinates s (q, or [z; q] under the residual rail, :mod:`vbipem.coupling.residual`):
+        Eq. 32, or with the wheelsets kept X = [u_v, u_w, s], tied by K_res(t)
+        (:meth:`_tie_wheelsets`)."""
         tr = self.train
-        nv, nq = self.n_v, self.n_q
+        nv = self.n_v
         n = self.n
         W, Wd, Wdd = self.contact_rows(t, self.modes.phi)
+        if self.n_z:
+            blk = structure_blocks(self, t, W, Wd, Wdd)
+            W, Wd, Wdd, Ms, Cs, Ks = blk.W, blk.Wd, blk.Wdd, blk.M, blk.C, blk.K
+        else:
+            Ms, Cs, Ks = np.eye(self.n_q), self.Cq, self.Kq
         M = np.zeros((n, n))
         C = np.zeros((n, n))
         K = np.zeros((n, n))
         M[:nv, :nv] = tr.M_v
         C[:nv, :nv] = tr.C_vv
         K[:nv, :nv] = tr.K_vv
+        o = self.s_offset
+        M[o:, o:] = Ms
+        C[o:, o:] = Cs
+        K[o:, o:] = Ks
         if self.keeps_wheelsets:
-            nw = self.n_w
-            o = nv + nw
-            sl_w = slice(nv, o)
-            M[sl_w, sl_w] = tr.M_w
-            C[:nv, sl_w] = tr.C_vw
-            C[sl_w, :nv] = tr.C_wv
-            C[sl_w, sl_w] = tr.C_ww
-            K[:nv, sl_w] = tr.K_vw
-            K[sl_w, :nv] = tr.K_wv
-            M[o:, o:] = np.eye(nq)
-            C[o:, o:] = self.Cq
-            K[o:, o:] = self.Kq
-            if nw:
-                kr = self.residual_stiffness(t) if kres is None else kres
-                krw = kr @ W
-                K[sl_w, sl_w] = tr.K_ww + kr
-                K[sl_w, o:] = -krw
-                K[o:, sl_w] = -krw.T
-                K[o:, o:] += W.T @ krw
-                cr = self.residual_damping(kr)
-                crw = cr @ W
-                crwd = cr @ Wd
-                C[sl_w, sl_w] += cr
-                C[sl_w, o:] = -crw
-                C[o:, sl_w] = -crw.T
-                C[o:, o:] += W.T @ crw
-                K[sl_w, o:] -= crwd
-                K[o:, o:] += W.T @ crwd
+            if self.n_w:
+                self._tie_wheelsets(t, kres, (M, C, K), (W, Wd))
             return M, C, K, (W, Wd, Wdd)
         Mw, Cw, Kw = tr.M_w, tr.C_ww, tr.K_ww
-        MwW = Mw @ W
-        CwW = Cw @ W
-        MwWd = Mw @ Wd
-        Mqq = W.T @ MwW
-        Mqq[np.diag_indices(nq)] += 1.0
-        M[nv:, nv:] = Mqq
+        M[nv:, nv:] += W.T @ (Mw @ W)
         C[:nv, nv:] = tr.C_vw @ W
         C[nv:, :nv] = W.T @ tr.C_wv
-        C[nv:, nv:] = self.Cq + W.T @ (CwW + 2.0 * MwWd)
+        C[nv:, nv:] += W.T @ (Cw @ W + 2.0 * (Mw @ Wd))
         K[:nv, nv:] = tr.K_vw @ W + tr.C_vw @ Wd
         K[nv:, :nv] = W.T @ tr.K_wv
-        K[nv:, nv:] = self.Kq + W.T @ (Kw @ W + Cw @ Wd + Mw @ Wdd)
+        K[nv:, nv:] += W.T @ (Kw @ W + Cw @ Wd + Mw @ Wdd)
         return M, C, K, (W, Wd, Wdd)
+
+    def _tie_wheelsets(
+        self,
+        t: float,
+        kres: Array | None,
+        mck: tuple[Array, Array, Array],
+        rows: tuple[Array, Array],
+    ) -> None:
+        """The wheelset blocks of M, C, K and their residual (or Hertzian) springs to the
+        rail's contact rows W (matrices_at with the wheelsets kept)."""
+        tr = self.train
+        M, C, K = mck
+        W, Wd = rows
+        nv = self.n_v
+        o = self.s_offset
+        sl_w = slice(nv, o)
+        M[sl_w, sl_w] = tr.M_w
+        C[:nv, sl_w] = tr.C_vw
+        C[sl_w, :nv] = tr.C_wv
+        C[sl_w, sl_w] = tr.C_ww
+        K[:nv, sl_w] = tr.K_vw
+        K[sl_w, :nv] = tr.K_wv
+        kr = self.residual_stiffness(t) if kres is None else kres
+        krw = kr @ W
+        K[sl_w, sl_w] = tr.K_ww + kr
+        K[sl_w, o:] = -krw
+        K[o:, sl_w] = -krw.T
+        K[o:, o:] += W.T @ krw
+        cr = self.residual_damping(kr)
+        crw = cr @ W
+        crwd = cr @ Wd
+        C[sl_w, sl_w] += cr
+        C[sl_w, o:] = -crw
+        C[o:, sl_w] = -crw.T
+        C[o:, o:] += W.T @ crw
+        K[sl_w, o:] -= crwd
+        K[o:, o:] += W.T @ crwd
 
     def forcing_from(
         self,
@@ -394,7 +413,7 @@ class CoupledSystem:
         tr = self.train
         m = r.shape[1]
         F = np.zeros((self.n, m), dtype=np.result_type(r, rd, rdd, float))
-        nv, o = self.n_v, self.q_offset
+        nv, o = self.n_v, self.s_offset
         if self.n_wheelsets and self.keeps_wheelsets:
             # X holds the wheelset motion relative to the irregularity, w̃ = u_w − r_e, so the
             # wheels start on the (irregular) rail surface as under perfect contact
@@ -404,8 +423,8 @@ class CoupledSystem:
             F[:nv] = -(rmatmul(tr.C_vw, rd) + rmatmul(tr.K_vw, r))
             wf = rmatmul(tr.M_w, rdd) + rmatmul(tr.C_ww, rd) + rmatmul(tr.K_ww, r)
             F[nv:] = -rmatmul(W.T, wf)
-        if fq is not None:
-            F[o:] += fq
+        if fq is not None:  # on the modal rows, or on all structure rows [z; q]
+            F[self.n - fq.shape[0] :] += fq
         return F
 
     def contact_force(
@@ -435,7 +454,7 @@ class CoupledSystem:
                     "contact_force under the static correction needs kres, the residual "
                     "contact stiffness K_res(t) of residual_stiffness(t)"
                 )
-            o = self.q_offset
+            o = self.s_offset
             rel = x[nv:o] - rmatmul(W, x[o:])
             reld = v[nv:o] - rmatmul(W, v[o:]) - rmatmul(Wd, x[o:])
             cres = self.residual_damping(kres)
@@ -459,9 +478,10 @@ class CoupledSystem:
 def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     """Assemble structure, modal basis, train and the constant part of the operator."""
     structure = build_structure(case, part="structure")
-    modes = modal_basis(
-        structure, case.analysis.n_modes, max_frequency_hz=case.analysis.max_mode_frequency_hz
-    )
+    an = case.analysis
+    rail_model = an.rail_model
+    basis = bridge_modes if rail_model == "residual" else modal_basis
+    modes = basis(structure, an.n_modes, max_frequency_hz=an.max_mode_frequency_hz)
     kinematics = Kinematics.from_case(case, structure.x_supports)
     train = build_train(case, kinematics)
     phi = modes.phi
@@ -475,7 +495,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         R = np.asarray(_qsi(structure))
     contact = case.analysis.contact
     fres_x = fres = None
-    if contact != "perfect" and train.x_w0.size:
+    if contact != "perfect" and rail_model == "modal" and train.x_w0.size:
         fres_x, fres = residual_table(case, structure, modes, kinematics)
     system = CoupledSystem(
         case=case,
@@ -492,7 +512,10 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         contact=contact,
         fres_x=fres_x,
         fres=fres,
+        rail_model=rail_model,
     )
+    if rail_model == "residual" and train.x_w0.size:
+        system.residual = residual_band(structure, modes, band_width_nodes(system))
     log.info(
         "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets",
         train.M_v.shape[0],
@@ -501,27 +524,6 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         train.x_w0.shape[0],
     )
     return system
-
-
-#: table points per fastener spacing for the residual contact flexibility
-FRES_POINTS_PER_SPACING = 4
-
-
-def residual_table(
-    case: Case, structure: Structure, modes: Modes, kinematics: Kinematics
-) -> tuple[Array, Array]:
-    """F_res(x) on a uniform grid covering every position a wheelset visits over the
-    kinematics' window (D-18)."""
-    x_w0 = kinematics.x_w0
-    lo = float(x_w0.min())
-    hi = float(kinematics.positions(kinematics.t_end_s).max())
-    h = case.track.fastener_spacing_m / FRES_POINTS_PER_SPACING
-    n = int(np.ceil((hi - lo) / h)) + 2
-    xs = lo + h * np.arange(n)
-    xs = np.clip(xs, structure.rail_x[0], structure.rail_x[-1])
-    table = residual_flexibility(structure, modes, xs)
-    table = 0.5 * (table + np.transpose(table, (0, 2, 1)))
-    return np.asarray(lo + h * np.arange(n), dtype=np.float64), np.asarray(table)
 
 
 #: case keys whose value does not change the coupled system (the random inputs, the method,

@@ -433,8 +433,9 @@ def modulated_motion(
     if kind not in GROUND_MOTIONS:
         raise ValueError(f"kind must be one of {GROUND_MOTIONS}, got {kind!r}")
     if kind == "paper":
-        acc = modulation(s, tb, tc, c) * np.exp(1j * omega * s)
-        return -acc / omega**2, acc / (1j * omega), acc
+        acc = np.asarray(modulation(s, tb, tc, c) * np.exp(1j * omega * s), dtype=np.complex128)
+        disp = np.asarray(-acc / omega**2, dtype=np.complex128)
+        return disp, np.asarray(acc / (1j * omega), dtype=np.complex128), acc
     ss = np.asarray(s, dtype=np.float64)
     check_consistent(tb, tc, c)
     return consistent_motion(ss, np.asarray(omega), modulation(ss, tb, tc, c), tb, tc, c)

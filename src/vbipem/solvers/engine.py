@@ -267,11 +267,13 @@ class Engine:
             fl = np.zeros((W.shape[1], self.m), dtype=dtype)
             for sl in self.load_cols:
                 fl[:, sl] = -rmatmul(W.T, loads[:, sl])
-            fq = fl if fq is None else fq + fl
+            if fq is not None:  # f_q on the modal rows of the structure coordinates
+                fl[fl.shape[0] - fq.shape[0] :] += fq
+            fq = fl
         F = sys_.forcing_from(W, r, rd, rdd, fq, kres)
         if loads is not None and static_corr:
             # the static contact loads push the wheelsets onto the rails' residual springs
-            F[sys_.n_v : sys_.q_offset] -= loads
+            F[sys_.n_v : sys_.s_offset] -= loads
         self._cache_k = k
         self._cache = dict(ex, M=M, C=C, K=K, W=W, Wd=Wd, Wdd=Wdd, F=F, kres=kres)
         return self._cache

@@ -101,6 +101,8 @@ class TrapezoidConstants:
 
 
 def _require_perfect_contact(system: CoupledSystem, what: str) -> None:
+    if system.n_z:  # the residual rail model
+        raise NotImplementedError(f"{what} is for the modal rail; run the general path")
     if system.contact != "perfect":
         raise NotImplementedError(
             f"{what} is the perfect-contact operator; analysis.contact = {system.contact!r} "
@@ -309,7 +311,7 @@ def _assemble_operator(
 def uses_trapezoid(system: CoupledSystem) -> bool:
     """Whether runs of ``system`` can take the trapezoidal step: perfect contact with a
     train on the structure."""
-    return system.contact == "perfect" and system.n_wheelsets > 0
+    return system.contact == "perfect" and system.n_wheelsets > 0 and system.n_z == 0
 
 
 def prepare(system: CoupledSystem, dt: float | None = None) -> CoupledSystem:
@@ -413,7 +415,8 @@ def run_newmark(
             return mc_apply(engine.sys, c["W"], c["Wd"], u, w)
 
     # the structured M u + C w pays when the operator changes (a train on the bridge)
-    step = _Step() if constant or engine.sys.contact != "perfect" else _StructuredStep()
+    structured = engine.sys.contact == "perfect" and engine.sys.n_z == 0
+    step = _Step() if constant or not structured else _StructuredStep()
     integrate(step, n_steps, dt, observe, constant_operator=constant, progress=tick)
 
 
