@@ -139,3 +139,35 @@ def test_trapezoid_run_equals_general_newmark_mcm(system):
     assert not np.iscomplexobj(fast) and np.abs(ref).max() > 0
     scale = np.abs(ref).max(axis=(0, 2), keepdims=True)
     np.testing.assert_allclose(fast / scale, ref / scale, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("formulation", ["decomposition", "absolute"])
+def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation):
+    """The residual rail's damping-free trapezoidal step (solvers.step_residual: the whole
+    operator inverted per step, the load from the block-diagonal structure blocks and the
+    wheel rows) = the general Newmark path on the same system: PEM blocks of both sources
+    plus the self-weight column, with a run-in, and MCM samples; every output to round-off."""
+    from vbipem.solvers.mcm import sample_block
+
+    case = system.case.with_overrides(
+        {
+            "analysis.rail_model": "residual",
+            "analysis.n_modes": 30,
+            "analysis.t_end_s": 0.15,
+            "analysis.run_in_s": 0.05,
+            "analysis.seismic_formulation": formulation,
+        }
+    )
+    sys_ = build_system(case)
+    assert sys_.n_z == 12
+    times = time_grid(sys_)
+    wheel, ground = pem_blocks(case, sys_)
+    rngs = [np.random.default_rng(s) for s in range(3)]
+    for blocks in (
+        [*wheel, *ground, self_weight_block(case, sys_)],
+        [sample_block(case, sys_, times, rngs, n_terms=64)],
+    ):
+        fast, ref = _runs(sys_, blocks, times)
+        assert fast.shape == ref.shape and np.abs(ref).max() > 0
+        scale = np.abs(ref).max(axis=(0, 2), keepdims=True)
+        np.testing.assert_allclose(fast / scale, ref / scale, rtol=0, atol=1e-9)

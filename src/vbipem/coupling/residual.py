@@ -63,10 +63,16 @@ def residual_matrices(
     x = system.wheel_positions(t)
     it = system.structure.rail_interpolation(x)
     g = system.gamma
-    # Γ N rows: wheelset l, DOF d, over the 16 rail DOFs (contact c, shape function k)
-    coef = np.einsum("dc,lck->ldck", g, it.N.reshape(nw, 4, 4)).reshape(3 * nw, 16)
-    dofs = np.repeat(it.dofs.reshape(nw, 1, 16), 3, axis=1).reshape(3 * nw, 16)
-    f_full, g_full, d_full = band.full_parts(dofs, coef)
+    # Γ N rows of wheelset l over its 16 rail DOFs (contact c, shape function k)
+    coef = np.einsum("dc,lck->ldck", g, it.N.reshape(nw, 4, 4)).reshape(nw, 3, 16)
+    pairs = np.argwhere(np.abs(x[:, None] - x[None, :]) <= RESIDUAL_COUPLING_M)
+    blocks = band.pair_blocks(it.dofs.reshape(nw, 16), coef, pairs)
+    parts = []
+    for blk in blocks:
+        full = np.zeros((nw, 3, nw, 3))
+        full[pairs[:, 0], :, pairs[:, 1], :] = blk
+        parts.append(full.reshape(3 * nw, 3 * nw))
+    f_full, g_full, d_full = parts
     om2 = system.modes.omega**-2.0
     Xc = system.contact_rows(t, band.kinv_c_phi)[0]  # Γ N K⁻¹ C Φ
     Wo = W * om2

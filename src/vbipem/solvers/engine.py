@@ -26,6 +26,7 @@ from vbipem.linalg import rmatmul
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.approach import ApproachGround
 from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
+from vbipem.solvers.step_residual import run_trapezoid_residual, uses_trapezoid_residual
 
 log = logging.getLogger(__name__)
 
@@ -357,6 +358,10 @@ class Engine:
             if progress is not None and k > k0:
                 progress(k - k0)
 
+        if self.fast and uses_trapezoid_residual(self.sys) and state is None:
+            with threadpool_limits(limits=1, user_api="blas"):
+                run_trapezoid_residual(self, n_steps, k0, dt, reduce, tick)
+            return
         if self.fast and uses_trapezoid(self.sys) and state is None:
             with threadpool_limits(limits=1, user_api="blas"):
                 run_trapezoid(self, n_steps, k0, dt, reduce, tick)

@@ -114,32 +114,45 @@ class ResidualBand:
     node: IntArray
     kinv_c_phi: FloatArray
 
-    def full_parts(
-        self, dofs: IntArray, coef: FloatArray
+    def pair_blocks(
+        self, dofs: IntArray, coef: FloatArray, pairs: IntArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Σ c_a c_b X[d_a, d_b] for X = K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between all pairs of rows.
+        """Σ c_a c_b X[d_a, d_b] for X = K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between groups of rows.
 
-        ``dofs`` (p, k) are the free DOFs and ``coef`` (p, k) the coefficients of p rows
-        (e.g. the wheelsets' Γ N rows); returns three (p, p) arrays. Pairs of DOFs more than
-        ``width`` nodes apart count as 0."""
+        Group g has the free DOFs ``dofs[g]`` (k,) shared by its rows and the coefficients
+        ``coef[g]`` (rows, k) (e.g. a wheelset's three Γ N rows over its 16 rail DOFs);
+        ``pairs`` (P, 2) lists the group pairs (i, j) wanted. Returns three (P, rows, rows)
+        arrays; DOFs more than ``width`` nodes apart count as 0."""
         valid = dofs >= 0
         d = np.where(valid, dofs, 0)
         loc = np.where(valid, self.local[d], -1)
         nod = self.node[d]
-        c = np.where(valid & (loc >= 0), coef, 0.0)
-        loc = np.where(loc >= 0, loc, 0)
-        off = nod[None, :, None, :] - nod[:, None, :, None]  # (p, p, k, k): node_b − node_a
+        c = coef * (valid & (loc >= 0))[:, None, :]
+        loc = np.maximum(loc, 0)
+        i, j = pairs[:, 0], pairs[:, 1]
+        off = nod[j][:, None, :] - nod[i][:, :, None]  # (P, k, k): node_b − node_a
         inside = np.abs(off) <= self.width
         oi = np.where(inside, off + self.width, 0)
-        ni = np.broadcast_to(nod[:, None, :, None], oi.shape)
-        la = np.broadcast_to(loc[:, None, :, None], oi.shape)
-        lb = np.broadcast_to(loc[None, :, None, :], oi.shape)
-        cc = c[:, None, :, None] * c[None, :, None, :] * inside
+        ni = np.broadcast_to(nod[i][:, :, None], oi.shape)
+        la = np.broadcast_to(loc[i][:, :, None], oi.shape)
+        lb = np.broadcast_to(loc[j][:, None, :], oi.shape)
         out = []
         for band in (self.flex, self.mass, self.damp):
-            vals = band[ni, oi, la, lb]
-            out.append(np.einsum("ijab,ijab->ij", cc, vals))
+            vals = band[ni, oi, la, lb] * inside  # (P, k, k)
+            out.append(np.einsum("pra,pab,psb->prs", c[i], vals, c[j]))
         return out[0], out[1], out[2]
+
+    def full_parts(
+        self, dofs: IntArray, coef: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Σ c_a c_b X[d_a, d_b] for X = K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between all pairs of rows,
+        each row its own group (:meth:`pair_blocks`): three (p, p) arrays for ``dofs``,
+        ``coef`` of shape (p, k)."""
+        p = dofs.shape[0]
+        ii, jj = np.meshgrid(np.arange(p), np.arange(p), indexing="ij")
+        pairs = np.stack([ii.ravel(), jj.ravel()], axis=1)
+        f, g, dmp = self.pair_blocks(dofs, coef[:, None, :], pairs)
+        return f.reshape(p, p), g.reshape(p, p), dmp.reshape(p, p)
 
 
 def residual_band(structure: Structure, modes: Modes, width: int, chunk: int = 64) -> ResidualBand:

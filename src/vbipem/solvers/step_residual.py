@@ -1,0 +1,189 @@
+"""The damping-free trapezoidal step of the residual rail model under perfect contact
+(decisions.md D-30, D-39).
+
+The same step as :func:`vbipem.solvers.step.run_trapezoid`: the state is carried as
+s = x + Δt/2 ẋ, p = 2/Δt ẋ + ẍ, and each step solves A y = F + M p − K s with
+A = K + c2 M + c1 C, after which x = s + y, ẋ = c1 y, ẍ = c2 y − p, s ← s + 2 y,
+p ← 2 c2 y − p. The structure coordinates are s = [z; q] (residual coordinates and modes,
+:mod:`vbipem.coupling.residual`) with contact rows W_s = [I, W]. Their own blocks M_s, K_s
+are block-diagonal (M_r, I; K_r, Ω²) and the damping never enters the load, so
+
+    F + M p − K s = b − [0; W_sᵀ Z],
+    b = [M_v p_v − K_vv s_v − H_s s_s − C_vw ṙ − K_vw r;  M_s p_s − K_s s_s + f],
+    Z = G_s s_s − M_w W_s p_s + K_wv s_v + e,   e = M_w r̈ + C_ww ṙ + K_ww r (+ loads),
+
+with G_s = M_w Ẅ_s + C_ww Ẇ_s + K_ww W_s and H_s = K_vw W_s + C_vw Ẇ_s: Z is the predicted
+contact force and F_c = Z + B_s y_s + B_v y_v the total one (B_s = G_s + c1 (2 M_w Ẇ_s
++ C_ww W_s) + c2 M_w W_s, B_v = K_wv + c1 C_wv). A is small here (the bridge's modes and
+3 N_w residual coordinates), so it is formed and inverted whole at every step, and one
+product T [b; Z] gives y, F_c and the bridge rows O y_q, with
+
+    T = [A⁻¹, −A⁻¹_{:,s} W_sᵀ;  B̂ A⁻¹, I − B̂ A⁻¹_{:,s} W_sᵀ;  O A⁻¹_{q,:}, −O A⁻¹_{q,s} W_sᵀ].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["run_trapezoid_residual", "uses_trapezoid_residual"]
+
+
+def uses_trapezoid_residual(system: Any) -> bool:
+    """Whether runs of ``system`` take this step: the residual rail, perfect contact and a
+    train on the structure."""
+    return bool(system.n_z) and system.contact == "perfect" and system.n_wheelsets > 0
+
+
+def run_trapezoid_residual(
+    engine: Any,
+    n_steps: int,
+    k0: int,
+    dt: float,
+    reduce: Callable[[int, Any], None],
+    tick: Callable[[int], None],
+) -> None:
+    """The average-acceleration Newmark run of the residual rail (module docstring);
+    ``reduce(k, Y)`` receives the outputs of t_k = t0 + (k − k0) Δt ≥ t0, ``tick(k)`` every
+    step."""
+    if not uses_trapezoid_residual(engine.sys):
+        raise NotImplementedError("the residual trapezoidal step needs the residual rail model")
+    run = _ResidualRun(engine, dt)
+    run.start(engine.inputs(0, engine.t0 - k0 * dt))
+    if k0 == 0:
+        reduce(0, run.initial_outputs())
+    for k in range(1, n_steps + 1):
+        t = engine.t0 + (k - k0) * dt
+        run.operator(t)
+        ex = engine.excitation(t, reuse=True)
+        run.form_load(ex)
+        y = run.solve(outputs=k >= k0)
+        if k >= k0:
+            reduce(k - k0, run.outputs(ex, y))
+        run.advance()
+        tick(k)
+
+
+class _ResidualRun:
+    """State, operator and load of :func:`run_trapezoid_residual`."""
+
+    def __init__(self, engine: Any, dt: float) -> None:
+        sys_ = engine.sys
+        tr = sys_.train
+        self.engine, self.sys = engine, sys_
+        self.cplx = engine.complex
+        self.nv, self.r, self.nq = sys_.n_v, sys_.n_z, sys_.n_q
+        self.n = sys_.n
+        self.c1, self.c2 = 2.0 / dt, 4.0 / (dt * dt)
+        self.om2 = (sys_.modes.omega**2)[:, None]
+        self.exc = sp.csr_matrix(
+            np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
+        )
+        self.Mv, self.Kvv, self.Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
+        self.Bv = np.asarray(tr.K_wv + self.c1 * tr.C_wv)
+        self.hv = np.flatnonzero(np.abs(tr.K_vw).sum(axis=1) + np.abs(tr.C_vw).sum(axis=1))
+        from vbipem.solvers.step import _seismic_columns
+
+        self.gcols = _seismic_columns(engine.seismic_idx, self.cplx, engine.m)
+
+    def real(self, z: Any) -> Any:
+        return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
+
+    def back(self, z: Any) -> Any:
+        return z.view(np.complex128) if self.cplx else z
+
+    def start(self, c: dict[str, Any]) -> None:
+        """At rest at t_0: s = 0, p = ẍ from M ẍ = F."""
+        F0 = self.real(c["F"])
+        self.s = np.zeros_like(F0)
+        self.p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        self.w = F0.shape[1]
+
+    def initial_outputs(self) -> Any:
+        s, p = self.back(self.s), self.back(self.p)
+        return self.engine.outputs(0, 0.0, s, s, p)
+
+    def operator(self, t: float) -> None:
+        """A, its inverse and T at time t, and the contact rows the load needs."""
+        sys_, tr = self.sys, self.train
+        nv, r, n, c1, c2 = self.nv, self.r, self.n, self.c1, self.c2
+        M, C, K, (Ws, Wsd, Wsdd) = sys_.matrices_at(t)
+        Ainv = np.linalg.inv(K + c1 * C + c2 * M)
+        Gs = tr.M_w @ Wsdd + tr.C_ww @ Wsd + tr.K_ww @ Ws
+        Bs = Gs + c1 * (2.0 * (tr.M_w @ Wsd) + tr.C_ww @ Ws) + c2 * (tr.M_w @ Ws)
+        Bhat = np.hstack([self.Bv, Bs])  # (r, n)
+        O = self.engine.Oyz
+        no = O.shape[0]
+        AW = Ainv[:, nv:] @ Ws.T  # A⁻¹_{:,s} W_sᵀ, (n, r)
+        T = np.empty((n + r + no, n + r))
+        T[:n, :n] = Ainv
+        T[:n, n:] = -AW
+        T[n : n + r, :n] = Bhat @ Ainv
+        T[n : n + r, n:] = -(Bhat @ AW)
+        T[n : n + r, n:][np.diag_indices(r)] += 1.0
+        qo = nv + r
+        T[n + r :, :n] = O @ Ainv[qo:]
+        T[n + r :, n:] = -(O @ AW[qo:])
+        self.T = T
+        self.Ws, self.Gs = Ws, Gs
+        self.Hs = (tr.K_vw @ Ws + tr.C_vw @ Wsd)[self.hv]
+        blk = sys_._blocks_cache[2]  # the structure blocks matrices_at just built
+        self.Mr, self.Kr = blk.M[:r, :r], blk.K[:r, :r]
+
+    @property
+    def train(self) -> Any:
+        return self.sys.train
+
+    def form_load(self, ex: dict[str, Any]) -> None:
+        """R = [b; Z] for the current state and excitation (module docstring)."""
+        nv, r, n = self.nv, self.r, self.n
+        s, p = self.s, self.p
+        ev = np.asarray(self.exc @ self.real(ex["r3"]).reshape(3 * r, self.w))
+        e, top = ev[:r], ev[r:]
+        if ex["loads"] is not None:
+            e = e + self.real(ex["loads"])
+        sv, ss, pv, ps = s[:nv], s[nv:], p[:nv], p[nv:]
+        sz, sq, pz, pq = ss[:r], ss[r:], ps[:r], ps[r:]
+        R = np.empty((n + r, self.w))
+        bv = self.Mv @ pv - self.Kvv @ sv + top
+        bv[self.hv] -= self.Hs @ ss
+        R[:nv] = bv
+        R[nv : nv + r] = self.Mr @ pz - self.Kr @ sz
+        bq = pq - self.om2 * sq
+        if ex["fg"] is not None:
+            bq[:, self.gcols] += self.real(ex["fg"])
+        R[nv + r : n] = bq
+        R[n:] = self.Gs @ ss - self.train.M_w @ (self.Ws @ ps) + self.Kwv @ sv + e
+        self.R = R
+
+    def solve(self, outputs: bool) -> Any:
+        """[y; F_c; O y_q] (or y alone in the run-in)."""
+        if not outputs:
+            self.y = self.T[: self.n] @ self.R
+            return self.y
+        out = self.T @ self.R
+        self.y = out[: self.n]
+        return out
+
+    def outputs(self, ex: dict[str, Any], out: Any) -> Any:
+        """The stacked outputs of the step from [y; F_c; O y_q] and the state."""
+        eng, n, r, c2 = self.engine, self.n, self.r, self.c2
+        y, Fc, oy = out[:n], out[n : n + r], out[n + r :]
+        O = eng.Oyz
+        sq = self.s[self.nv + r :]
+        pq = self.p[self.nv + r :]
+        d_yz = O @ sq + oy
+        a_yz = c2 * oy - O @ pq
+        car_y = c2 * y[eng.body_y] - self.p[eng.body_y]
+        car_z = c2 * y[eng.body_z] - self.p[eng.body_z]
+        b = self.back
+        return eng.stack(ex, b(d_yz), b(a_yz), b(car_y), b(car_z), b(np.ascontiguousarray(Fc)))
+
+    def advance(self) -> None:
+        """s ← s + 2 y, p ← 2 c2 y − p."""
+        self.s += 2.0 * self.y
+        self.p *= -1.0
+        self.p += 2.0 * self.c2 * self.y
