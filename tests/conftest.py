@@ -19,6 +19,7 @@ def small_case(paper_case):
         {
             "bridge.n_spans": 2,
             "train.cars": ["motor"],
+            "bridge.elements_per_span": 8,
             "analysis.n_modes": 60,
             "analysis.n_frequencies": 24,
             "analysis.dt_s": 0.005,

@@ -29,6 +29,7 @@ def doppler_case(paper_case):
         {
             "bridge.n_spans": 1,
             "bridge.elements_per_span": 4,
+            "analysis.rail_model": "modal",
             "train.cars": ["motor"],
             "train.speed_kmh": SPEED * 3.6,
             "train.front_position_m": -260.0,
@@ -130,6 +131,7 @@ def test_bridge_alone_mirrors_with_the_direction_of_travel(paper_case):
         {
             "bridge.n_spans": 3,
             "bridge.elements_per_span": 4,
+            "analysis.rail_model": "modal",
             "train.cars": [],
             "analysis.n_modes": 30,
             "analysis.n_frequencies": 24,
@@ -225,6 +227,7 @@ def test_direction_is_a_sweep_key_and_a_wrong_one_is_refused(tmp_path):
 
     tiny = [
         "--set", "bridge.n_spans=1", "--set", "bridge.elements_per_span=4",
+        "--set", 'analysis.rail_model="modal"',
         "--set", 'train.cars=["motor"]', "--set", "analysis.n_modes=10",
         "--set", "analysis.n_frequencies=4", "--set", "analysis.dt_s=0.005",
         "--set", "analysis.run_in_s=0", "--set", 'analysis.sources=["seismic"]',

@@ -235,11 +235,13 @@ def test_stated_choices_are_the_accepted_ones(paper, rows):
     ]
     assert "seismic.intensity" in choice_keys and "analysis.contact" in choice_keys
     assert "seismic.direction" in choice_keys
+    # choices that apply only with another setting (the listing's note says which)
+    companion = {("analysis.contact", "static_correction"): {"analysis.rail_model": "modal"}}
     for key in choice_keys:
         choices = allowed[key].split(" | ")
         for choice in choices:
             value: Any = {"true": True, "false": False}.get(choice, choice)
-            paper.with_overrides({key: value})
+            paper.with_overrides({key: value, **companion.get((key, choice), {})})
         with pytest.raises(CaseError) as exc:
             paper.with_overrides({key: "surely-not-a-choice"})
         assert exc.value.key == key

@@ -30,6 +30,8 @@ TINY = [
     "--set",
     "bridge.elements_per_span=4",
     "--set",
+    'analysis.rail_model="modal"',
+    "--set",
     'train.cars=["motor"]',
     "--set",
     "analysis.n_modes=20",

@@ -24,6 +24,7 @@ def slow_case(paper_case):
             "train.cars": ["motor"],
             "train.speed_kmh": 1.0,
             "analysis.n_modes": 40,
+            "analysis.rail_model": "modal",
             "analysis.sources": ["track"],
             "analysis.run_in_s": 0.0,
             "analysis.t_end_s": 0.1,
@@ -73,7 +74,12 @@ def test_elastic_contact_runs_and_softens_nothing_it_should_not(small_case):
     """The track-driven car-body accelerations (a few Hz) do not feel a spring a thousand
     times stiffer than the suspension; the wheel forces (tens of Hz and up) do."""
     case = small_case.with_overrides(
-        {"analysis.sources": ["track"], "analysis.t_end_s": 0.6, "analysis.dt_s": 0.002}
+        {
+            "analysis.sources": ["track"],
+            "analysis.t_end_s": 0.6,
+            "analysis.dt_s": 0.002,
+            "analysis.rail_model": "modal",
+        }
     )
     sc = vbipem.run_pem(case.with_overrides({"analysis.contact": "static_correction"}))
     hz = vbipem.run_pem(case.with_overrides({"analysis.contact": "hertz_linear"}))

@@ -45,7 +45,9 @@ def _full_fe(system, t):
 
 @pytest.fixture(scope="module")
 def cases(small_case):
-    c = small_case.with_overrides({"analysis.n_modes": 40, "analysis.sources": ["track"]})
+    c = small_case.with_overrides(
+        {"analysis.n_modes": 40, "analysis.sources": ["track"], "analysis.rail_model": "modal"}
+    )
     return (
         build_system(c.with_overrides({"analysis.contact": "perfect"})),
         build_system(c.with_overrides({"analysis.contact": "static_correction"})),

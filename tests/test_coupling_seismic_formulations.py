@@ -31,6 +31,7 @@ def tiny(paper_case):
         {
             "bridge.n_spans": 1,
             "bridge.elements_per_span": 4,
+            "analysis.rail_model": "modal",
             "train.cars": ["motor"],
             "train.speed_kmh": 120.0,
             "track.left_approach_m": 22.0,

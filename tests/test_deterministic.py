@@ -22,7 +22,7 @@ def run(small_case):
     track = next(b for b in blk.blocks if hasattr(b, "wheel_inputs"))
     ground = next(b for b in blk.blocks if hasattr(b, "ground_inputs"))
     both = simulate(small_case, track=track, ground=ground, self_weight=True, system=system)
-    weight = simulate(small_case, self_weight=True, system=system)
+    weight = simulate(small_case, self_weight=True, system=system, static_start=True)
     return system, both, weight
 
 

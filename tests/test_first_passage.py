@@ -236,9 +236,11 @@ def fp_case(small_case):
     128 frequencies (SDs converged to < 1 %: an error δ in σ changes P_f by ≈ r²δ). The
     first-passage formulas are compared with MCM on one input, whichever it is: the paper's
     ground motion (Eqs. 43–44), for which the limits below were scaled (the consistent
-    default is compared with MCM in tests/test_ground_motion_consistent.py)."""
+    default is compared with MCM in tests/test_ground_motion_consistent.py), on the modal
+    rail of the paper, on which the limits were scaled."""
     return small_case.with_overrides(
         {
+            "analysis.rail_model": "modal",
             "analysis.n_modes": 30,
             "analysis.n_frequencies": 128,
             "analysis.sources": ["seismic"],
@@ -276,9 +278,9 @@ def fp_runs(fp_case):
 
 def test_mean_column_equals_deterministic_self_weight(fp_runs):
     """The self-weight column riding along in the PEM block gives the same mean as a separate
-    deterministic run (simulate with self_weight=True)."""
+    deterministic run (simulate with self_weight=True, static_start=True)."""
     case, system, pem, _ = fp_runs
-    det = simulate(case, self_weight=True, system=system)
+    det = simulate(case, self_weight=True, system=system, static_start=True)
     for name in ("wheel_left_load", "wheel_right_load", "wheel_lateral_force"):
         np.testing.assert_allclose(
             pem[f"{name}_mean"].values, det[name].isel(run=0).values, rtol=1e-9, atol=1e-6

@@ -21,6 +21,7 @@ from vbipem.config import Case
 REDUCED = {
     "bridge.n_spans": 1,
     "bridge.elements_per_span": 4,
+    "analysis.rail_model": "modal",
     "train.cars": ["motor"],
     "train.speed_kmh": 50.0,
     "train.front_position_m": -100.0,

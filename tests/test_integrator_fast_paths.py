@@ -21,7 +21,7 @@ from vbipem.solvers.step import build_system, mc_apply, trapezoid_operator
 
 @pytest.fixture(scope="module")
 def system(small_case):
-    case = small_case.with_overrides({"analysis.n_modes": 40})
+    case = small_case.with_overrides({"analysis.n_modes": 40, "analysis.rail_model": "modal"})
     return build_system(case)
 
 

@@ -13,7 +13,9 @@ from vbipem.solvers.pem import run_pem
 
 @pytest.fixture(scope="module")
 def system(small_case):
-    return build_system(small_case.with_overrides({"analysis.n_modes": 20}))
+    return build_system(
+        small_case.with_overrides({"analysis.n_modes": 20, "analysis.rail_model": "modal"})
+    )
 
 
 @pytest.mark.parametrize(

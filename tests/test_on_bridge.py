@@ -43,6 +43,7 @@ def tiny(paper_case):
         {
             "bridge.n_spans": 1,
             "bridge.elements_per_span": 4,
+            "analysis.rail_model": "modal",
             "train.cars": ["motor", "trailer"],
             "train.front_position_m": FRONT_M,
             "analysis.n_modes": 20,

@@ -31,6 +31,7 @@ def results(paper_case, tmp_path_factory):
         {
             "bridge.n_spans": 2,
             "bridge.elements_per_span": 4,
+            "analysis.rail_model": "modal",
             "train.cars": ["motor"],
             "analysis.n_modes": 20,
             "analysis.n_frequencies": 6,

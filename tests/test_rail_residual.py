@@ -124,7 +124,10 @@ def test_wheel_forces_do_not_depend_on_the_mode_count(two_spans):
         _wheel_sds(case.with_overrides({"analysis.rail_model": "residual", "analysis.n_modes": n}))
         for n in (40, 80)
     ]
-    modal = [_wheel_sds(case.with_overrides({"analysis.n_modes": n})) for n in (40, 400)]
+    modal = [
+        _wheel_sds(case.with_overrides({"analysis.rail_model": "modal", "analysis.n_modes": n}))
+        for n in (40, 400)
+    ]
     for key in res[0]:
         assert res[1][key] == pytest.approx(res[0][key], rel=5e-3)
     assert abs(modal[1]["wheel_vertical_force"] / modal[0]["wheel_vertical_force"] - 1) > 0.2

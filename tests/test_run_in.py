@@ -35,8 +35,11 @@ def test_taper_is_smooth_and_consistent():
 
 @pytest.fixture(scope="module")
 def track_case(small_case):
+    # the modal rail: on the residual rail the bridge's vertical acceleration needs a finer
+    # track grid than this case's 24 frequencies for PEM to meet MCM (docs/validation.md)
     return small_case.with_overrides(
         {
+            "analysis.rail_model": "modal",
             "analysis.sources": ["track"],
             "analysis.t_end_s": 0.8,
             "analysis.n_modes": 40,

@@ -29,6 +29,7 @@ from vbipem.structure.modal import count_modes_below
 def _case(n_spans: int = 2, approach: float = 12.0, **extra):  # type: ignore[no-untyped-def]
     over = {
         "bridge.n_spans": n_spans,
+        "bridge.elements_per_span": 8,
         "train.cars": [],
         "track.left_approach_m": approach,
         "track.right_approach_m": approach,
@@ -397,7 +398,11 @@ def test_frequency_cutoff_reaches_the_coupled_system() -> None:
 
     counts = []
     for approach in (12.0, 30.0):
-        case = _case(2, approach=approach, **{"analysis.max_mode_frequency_hz": 150.0})
+        case = _case(
+            2,
+            approach=approach,
+            **{"analysis.max_mode_frequency_hz": 150.0, "analysis.rail_model": "modal"},
+        )
         system = build_system(case)
         st = build_structure(case, "structure")
         assert system.n_q == count_modes_below(st, 150.0)

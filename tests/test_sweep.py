@@ -19,6 +19,7 @@ def tiny(paper_case):
         {
             "bridge.n_spans": 1,
             "bridge.elements_per_span": 4,
+            "analysis.rail_model": "modal",
             "train.cars": ["motor"],
             "analysis.n_modes": 20,
             "analysis.n_frequencies": 6,

@@ -61,7 +61,7 @@ class BridgeCase:
 BRIDGE_CASES: dict[str, BridgeCase] = {
     c.name: c
     for c in (
-        # the paper bridge: 10 spans, 9 piers, the default mesh (8 elements per span)
+        # the paper bridge: 10 spans, 9 piers, the default mesh (20 elements per span)
         BridgeCase("paper_bridge", {}, 20),
         # three spans with the girder centroid 1.2 m above the bearings
         BridgeCase(

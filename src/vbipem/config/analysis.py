@@ -213,7 +213,9 @@ class AnalysisParams(_Model):
         default=0.002, description="Time step of the average-acceleration Newmark integrator."
     )
     n_modes: Annotated[Int, Field(ge=1, le=20000)] = Field(
-        default=500, description="Structure modes kept (paper: 500)."
+        default=250,
+        description="Modes kept: bridge modes under the residual rail, modes of the whole "
+        "structure under the modal rail (paper: 500).",
     )
     #: Hz; if set, the structure keeps every mode below it (at most n_modes) instead of the
     #: lowest n_modes, so the basis does not change with the modelled approach length (D-28)
@@ -271,7 +273,7 @@ class AnalysisParams(_Model):
         "or hertz_linear (that, plus a linearized Hertzian spring at each wheel).",
     )
     rail_model: Literal["modal", "residual"] = Field(
-        default="modal",
+        default="residual",
         description="The rails under the wheels: modal (the lowest n_modes modes of the "
         "whole structure, the paper) or residual (the bridge's modes plus one moving "
         "residual coordinate per wheelset DOF with the exact static flexibility and mass "

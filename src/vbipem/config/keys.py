@@ -64,6 +64,7 @@ UNIT_BY_NAME: dict[str, str] = {
     # counts
     "n_spans": "1",
     "elements_per_span": "1",
+    "rail_elements_per_spacing": "1",
     "elements": "1",
     "n_modes": "1",
     "n_frequencies": "1",

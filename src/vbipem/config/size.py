@@ -90,7 +90,9 @@ def analysis_size(case: Case) -> AnalysisSize:
     br = case.bridge
     left, right = case.approach_lengths_m()
     rail_length = left + br.length_m + right
-    rail_nodes = rail_length / case.track.fastener_spacing_m + 1.0
+    rail_nodes = (
+        rail_length / case.track.fastener_spacing_m * case.track.rail_elements_per_spacing + 1.0
+    )
     rail_dofs = 2.0 * 4.0 * rail_nodes
     bridge_dofs = 6.0 * (
         br.n_spans * (br.elements_per_span + 1) + (br.n_spans - 1) * (br.pier.elements + 1)

@@ -227,6 +227,11 @@ class TrackParams(_Model):
     fastener_spacing_m: PositiveFloat = Field(
         description="Distance between fasteners; the rail nodes sit at the fasteners (Table 3)."
     )
+    rail_elements_per_spacing: Annotated[Int, Field(ge=1, le=8)] = Field(
+        default=1,
+        description="Rail elements per fastener spacing (1: the rail nodes sit at the "
+        "fasteners only).",
+    )
     fastener_lateral_stiffness_n_m: PositiveFloat = Field(
         description="Lateral stiffness of one fastener of one rail (Table 3)."
     )
@@ -311,7 +316,7 @@ class BridgeParams(_Model):
         description="Length of every span (paper: 24 m)."
     )
     elements_per_span: Annotated[Int, Field(ge=2, le=200)] = Field(
-        default=8, description="Girder beam elements per span."
+        default=20, description="Girder beam elements per span."
     )
     damping_ratio: Annotated[FiniteFloat, Field(ge=0, lt=1)] = Field(
         default=0.02,

@@ -479,7 +479,8 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     """Assemble structure, modal basis, train and the constant part of the operator."""
     structure = build_structure(case, part="structure")
     an = case.analysis
-    rail_model = an.rail_model
+    # the residual rail corrects the rail under the wheels: without a train it is the modal one
+    rail_model = an.rail_model if case.train.cars else "modal"
     basis = bridge_modes if rail_model == "residual" else modal_basis
     modes = basis(structure, an.n_modes, max_frequency_hz=an.max_mode_frequency_hz)
     kinematics = Kinematics.from_case(case, structure.x_supports)

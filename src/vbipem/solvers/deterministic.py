@@ -171,6 +171,8 @@ class SelfWeight:
     m: int = 1
     name: str = "self_weight"
     complex: bool = False
+    #: start in static equilibrium under the loads instead of at rest (decisions.md D-42)
+    static_start: bool = False
     _cols: Array = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -191,7 +193,9 @@ def self_weight_block(case: Case, system: CoupledSystem) -> SelfWeight | None:
     """
     if not case.safety.self_weight_mean or not system.n_wheelsets:
         return None
-    return SelfWeight(np.asarray(system.train.F_static_w, dtype=float).reshape(-1), 1)
+    return SelfWeight(
+        np.asarray(system.train.F_static_w, dtype=float).reshape(-1), 1, static_start=True
+    )
 
 
 def simulate(
@@ -201,8 +205,12 @@ def simulate(
     self_weight: bool = False,
     system: CoupledSystem | None = None,
     times: Array | None = None,
+    static_start: bool = False,
 ) -> xr.Dataset:
     """Time histories of every output for given excitations (one column per run).
+
+    ``static_start`` (with the weight alone) starts the train in static equilibrium on a
+    track deflected under it (decisions.md D-42) instead of at rest on an undeformed one.
 
     Returns
     -------
@@ -218,8 +226,11 @@ def simulate(
         if b is not None:
             blocks.append(b)
             m = b.m
+    if static_start and (blocks or not self_weight):
+        raise ValueError("static_start applies to the train's weight alone (self_weight=True)")
     if self_weight:
-        blocks.append(SelfWeight(np.asarray(sys_.train.F_static_w, dtype=float).reshape(-1), m))
+        loads = np.asarray(sys_.train.F_static_w, dtype=float).reshape(-1)
+        blocks.append(SelfWeight(loads, m, static_start=static_start))
     merged = _Merged(blocks, m)
     eng = Engine(sys_, [merged])
     n_out = eng.layout.size
@@ -253,6 +264,7 @@ class _Merged:
         self.name = "+".join(b.name for b in blocks)
         self.complex = False
         self.at_rest_before_zero = all(getattr(b, "at_rest_before_zero", False) for b in blocks)
+        self.static_start = len(blocks) == 1 and getattr(blocks[0], "static_start", False)
         if any(hasattr(b, "wheel_inputs") for b in blocks):
             self.wheel_inputs = self._wheel
         if any(hasattr(b, "ground_inputs") for b in blocks):

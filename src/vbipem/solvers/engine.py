@@ -156,6 +156,19 @@ class Engine:
             idx = slice(int(sc[0]), int(sc[-1]) + 1)  # one block: a view
         return load_cols, idx
 
+    def static_start(self) -> NDArray[np.bool_]:
+        """Real integrator columns that start in static equilibrium (x = K⁻¹ F, ẋ = ẍ = 0)
+        instead of at rest: those of the blocks that ask for it (``static_start``: the
+        train's weight on a track already deflected under it, D-42); complex column j is
+        real columns 2j, 2j + 1."""
+        mask = np.zeros(self.m, dtype=bool)
+        col = 0
+        for b in self.blocks:
+            if getattr(b, "static_start", False):
+                mask[col : col + b.m] = True
+            col += b.m
+        return np.repeat(mask, 2) if self.complex else mask
+
     def _approach_ground(self) -> ApproachGround | None:
         """The travelling approach ground at the wheels (D-36), or None where it vanishes;
         every ground block must then give its motions off the support grid (``ground_at``)."""

@@ -84,8 +84,10 @@ def integrate(
     params: NewmarkParams | None = None,
     constant_operator: bool = False,
     progress: Callable[[int], None] | None = None,
+    static_start: NDArray[np.bool_] | None = None,
 ) -> None:
-    """Advance all columns from rest (x = ẋ = 0 at t = 0) over ``n_steps`` steps.
+    """Advance all columns from rest (x = ẋ = 0 at t = 0) over ``n_steps`` steps, or from
+    static equilibrium x = K⁻¹ F (ẋ = ẍ = 0) for the real columns of ``static_start``.
 
     Parameters
     ----------
@@ -112,7 +114,7 @@ def integrate(
     # 1,600 real columns: 15 s vs 23 s for 100 steps); small blocks collapse under load
     threads = 1 if n * n * m < BLAS_THREADS_MIN_WORK else None
     with threadpool_limits(limits=threads, user_api="blas"):
-        _integrate(system, n_steps, dt, observe, params, constant_operator, progress)
+        _integrate(system, n_steps, dt, observe, params, constant_operator, progress, static_start)
 
 
 #: n² m above which multi-threaded BLAS is used in the step; infinite = always one thread,
@@ -128,6 +130,7 @@ def _integrate(
     params: NewmarkParams | None,
     constant_operator: bool,
     progress: Callable[[int], None] | None,
+    static_start: NDArray[np.bool_] | None = None,
 ) -> None:
     p = params or NewmarkParams()
     g, b = p.gamma, p.beta
@@ -147,6 +150,9 @@ def _integrate(
     x = np.zeros((n, 2 * m if cplx else m))
     v = np.zeros_like(x)
     acc = np.linalg.solve(mat, _real(f0)) if np.any(f0) else np.zeros_like(x)
+    if static_start is not None and np.any(static_start):
+        x[:, static_start] = np.linalg.solve(kmat, _real(f0)[:, static_start])
+        acc[:, static_start] = 0.0
     observe(0, _back(x, cplx), _back(v, cplx), _back(acc, cplx))
 
     # a constant operator is inverted once, a changing one every step (below)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import re
 from typing import Any
@@ -26,6 +27,8 @@ from vbipem.response.outputs import (
     on_bridge_interval_names,
     output_layout,
 )
+
+log = logging.getLogger(__name__)
 
 Array = NDArray[np.float64]
 
@@ -122,8 +125,35 @@ def build_dataset(
         **_on_bridge_intervals(system, len(case.train.cars)),
     }
     coords = _coordinates(case, times, nw, sources)
-    ds = xr.Dataset(data, coords=coords, attrs=_global_attrs(case, system, method, extra_attrs))
+    attrs = _global_attrs(case, system, method, extra_attrs)
+    attrs.update(contact_validity(data["offload_factor"][1], attrs.get("warnings")))
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
     return ds.assign(on_bridge_maxima(ds))
+
+
+#: the linear contact holds while P(ΔP > P̄) (a wheel unloaded beyond its static load) stays
+#: below this at every time and wheelset (decisions.md D-41)
+UNLOADING_PROBABILITY_LIMIT = 1e-3
+
+
+def contact_validity(offload_sd: Array, warnings: str | None = None) -> dict[str, Any]:
+    """The attributes that say whether the linear (never separating) contact holds: the
+    largest probability that a wheel's dynamic unloading exceeds its static load, Φ(−1/σ)
+    for the Gaussian offload factor of SD σ (its largest over time and wheelsets), and, above
+    :data:`UNLOADING_PROBABILITY_LIMIT`, a warning (also logged)."""
+    sig = float(np.max(offload_sd)) if np.size(offload_sd) else 0.0
+    prob = 0.5 * math.erfc(1.0 / (sig * math.sqrt(2.0))) if sig > 0 else 0.0
+    out: dict[str, Any] = {"max_wheel_unloading_probability": prob}
+    if prob > UNLOADING_PROBABILITY_LIMIT:
+        msg = (
+            f"wheels unload: the offload-factor SD reaches {sig:.3f}, so a wheel's dynamic "
+            f"unloading exceeds its static load with probability {prob:.1e} (> "
+            f"{UNLOADING_PROBABILITY_LIMIT:g}); the linear contact model, which never lets a "
+            "wheel leave the rail, is outside its validity there"
+        )
+        log.warning(msg)
+        out["warnings"] = f"{warnings}; {msg}" if warnings else msg
+    return out
 
 
 def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
@@ -215,6 +245,8 @@ def _global_attrs(
         "v_app_m_s": v_app if not math.isinf(v_app) else np.inf,
         "dt_s": case.analysis.dt_s,
         "n_modes": system.n_q,
+        "rail_model": system.rail_model,
+        "n_residual": system.n_z,
         "vbipem_version": __version__,
         "case_toml": case.to_toml(),
         "seismic_formulation": case.analysis.seismic_formulation,

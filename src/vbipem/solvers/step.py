@@ -30,6 +30,7 @@ from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.coupling.system import build_system as build_coupled_system
 from vbipem.solvers.newmark import integrate
+from vbipem.solvers.step_residual import seismic_columns as _seismic_columns
 
 Array = NDArray[np.float64]
 
@@ -168,20 +169,19 @@ def trapezoid_operator(
 
         A y = F + M p − K s,      A = K + c2 M + c1 C,
 
-    exactly (C w = (A w − K w − c2 M w)/c1 eliminates the damping product of the
-    usual effective load; decisions.md D-30). Its parts are wheel-local:
+    exactly (C w = (A w − K w − c2 M w)/c1 removes the damping product, D-30). Wheel-local:
     A = A₀ + [0, A_vq; Wᵀ B_v, Wᵀ B] with A₀ = diag(A_vv, c2 I + c1 C_q + K_q),
     B = G + c1 (2 M_w Ẇ + C_ww W) + c2 M_w W, G = M_w Ẅ + C_ww Ẇ + K_ww W,
     B_v = K_wv + c1 C_wv, A_vq = H + c1 C_vw W, H = K_vw W + C_vw Ẇ. The inverse is formed
     by Woodbury on the constant A₀⁻¹ (rank 3 N_w) and a Schur complement on the vehicle
-    block: about half the n³ flops of a general inverse, all in matrix products.
+    block (half the n³ flops of a general inverse, in matrix products).
 
     The load is F + M p − K s = b − [0; Wᵀ Z] with b = [M_v p_v − K_vv s_v − H s_q − C_vw ṙ
     − K_vw r; p_q − ω² s_q + f_q] and Z = G s_q − M_w W p_q + K_wv s_v + e (e = M_w r̈ +
     C_ww ṙ + K_ww r plus carried loads): Z is the predicted contact force, and the total
     one is F_c = Z + B y_q + B_v y_v. One product T [b; Z] gives y, F_c and the output
-    rows O y_q at once: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...]
-    with B̂ = [B_v, B]. ``out`` (optional) is a buffer of T's shape to write T into.
+    rows O y_q: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...], B̂ = [B_v, B];
+    ``out``: an optional buffer of T's shape.
     """
     _require_perfect_contact(system, "the trapezoidal operator")
     k = trapezoid_constants(system, dt)
@@ -309,8 +309,7 @@ def _assemble_operator(
 
 
 def uses_trapezoid(system: CoupledSystem) -> bool:
-    """Whether runs of ``system`` can take the trapezoidal step: perfect contact with a
-    train on the structure."""
+    """Whether runs of ``system`` take the trapezoidal step (modal rail, perfect contact)."""
     return system.contact == "perfect" and system.n_wheelsets > 0 and system.n_z == 0
 
 
@@ -377,6 +376,8 @@ class SteppedEngine(Protocol):
 
     def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]: ...
 
+    def static_start(self) -> Any: ...
+
     def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any: ...
 
     def stack(
@@ -417,7 +418,15 @@ def run_newmark(
     # the structured M u + C w pays when the operator changes (a train on the bridge)
     structured = engine.sys.contact == "perfect" and engine.sys.n_z == 0
     step = _Step() if constant or not structured else _StructuredStep()
-    integrate(step, n_steps, dt, observe, constant_operator=constant, progress=tick)
+    integrate(
+        step,
+        n_steps,
+        dt,
+        observe,
+        constant_operator=constant,
+        progress=tick,
+        static_start=engine.static_start(),
+    )
 
 
 def run_trapezoid(
@@ -467,17 +476,6 @@ def run_trapezoid(
         tick(k)
 
 
-def _seismic_columns(gi: Any, cplx: bool, m: int) -> Any:
-    """The real columns of the seismic blocks' columns ``gi`` (complex column j is real
-    columns 2j, 2j + 1)."""
-    if isinstance(gi, slice) and cplx:
-        start, stop, _ = gi.indices(m)
-        return slice(2 * start, 2 * stop)
-    if cplx:
-        return np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
-    return gi
-
-
 class _TrapezoidRun:
     """The state of :func:`run_trapezoid` and its three parts of a step: the load
     g [b; Z] (:meth:`form_load`), the solve with the outputs it gives
@@ -517,6 +515,10 @@ class _TrapezoidRun:
         F0 = self.real(c["F"])
         self.s = s = np.zeros_like(F0)
         self.p = p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        st = self.engine.static_start()
+        if np.any(st):  # static equilibrium: s = x = K⁻¹ F, p = 0
+            s[:, st] = np.linalg.solve(c["K"], F0[:, st])
+            p[:, st] = 0.0
         n, nv, nr = self.n, self.nv, self.nr
         Oyz = self.engine.Oyz
         no, w = Oyz.shape[0], s.shape[1]
@@ -531,7 +533,7 @@ class _TrapezoidRun:
     def initial_outputs(self) -> Any:
         """The outputs of the state at rest."""
         s, p = self.back(self.s), self.back(self.p)
-        return self.engine.outputs(0, 0.0, s, s, p)
+        return self.engine.outputs(0, 0.0, s, np.zeros_like(s), p)
 
     def form_load(self, op: TrapezoidOperator, ex: dict[str, Any]) -> None:
         """g [b; Z] into R: the predicted contact force Z and the right-hand side b."""

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["run_trapezoid_residual", "uses_trapezoid_residual"]
+__all__ = ["run_trapezoid_residual", "seismic_columns", "uses_trapezoid_residual"]
 
 
 def uses_trapezoid_residual(system: Any) -> bool:
@@ -67,6 +67,17 @@ def run_trapezoid_residual(
         tick(k)
 
 
+def seismic_columns(gi: Any, cplx: bool, m: int) -> Any:
+    """The real columns of the seismic blocks' columns ``gi`` (complex column j is real
+    columns 2j, 2j + 1)."""
+    if isinstance(gi, slice) and cplx:
+        start, stop, _ = gi.indices(m)
+        return slice(2 * start, 2 * stop)
+    if cplx:
+        return np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
+    return gi
+
+
 class _ResidualRun:
     """State, operator and load of :func:`run_trapezoid_residual`."""
 
@@ -85,9 +96,7 @@ class _ResidualRun:
         self.Mv, self.Kvv, self.Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
         self.Bv = np.asarray(tr.K_wv + self.c1 * tr.C_wv)
         self.hv = np.flatnonzero(np.abs(tr.K_vw).sum(axis=1) + np.abs(tr.C_vw).sum(axis=1))
-        from vbipem.solvers.step import _seismic_columns
-
-        self.gcols = _seismic_columns(engine.seismic_idx, self.cplx, engine.m)
+        self.gcols = seismic_columns(engine.seismic_idx, self.cplx, engine.m)
 
     def real(self, z: Any) -> Any:
         return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
@@ -96,15 +105,20 @@ class _ResidualRun:
         return z.view(np.complex128) if self.cplx else z
 
     def start(self, c: dict[str, Any]) -> None:
-        """At rest at t_0: s = 0, p = ẍ from M ẍ = F."""
+        """At rest at t_0 (s = 0, p = ẍ from M ẍ = F), or in static equilibrium for the
+        engine's static_start columns (s = K⁻¹ F, p = 0)."""
         F0 = self.real(c["F"])
         self.s = np.zeros_like(F0)
         self.p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        st = self.engine.static_start()
+        if np.any(st):  # static equilibrium: s = x = K⁻¹ F, p = 0
+            self.s[:, st] = np.linalg.solve(c["K"], F0[:, st])
+            self.p[:, st] = 0.0
         self.w = F0.shape[1]
 
     def initial_outputs(self) -> Any:
         s, p = self.back(self.s), self.back(self.p)
-        return self.engine.outputs(0, 0.0, s, s, p)
+        return self.engine.outputs(0, 0.0, s, np.zeros_like(s), p)
 
     def operator(self, t: float) -> None:
         """A, its inverse and T at time t, and the contact rows the load needs."""

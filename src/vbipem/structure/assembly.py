@@ -42,7 +42,7 @@ IntArray = NDArray[np.int64]
 
 
 def build_structure(
-    case: Case, part: Part = "structure", *, rail_subdivisions: int = 1
+    case: Case, part: Part = "structure", *, rail_subdivisions: int | None = None
 ) -> Structure:
     """Assemble the track–bridge structure of a case (Eq. 25).
 
@@ -53,8 +53,9 @@ def build_structure(
     part : {"structure", "bridge", "track"}
         ``"structure"``: rails + fasteners + bridge; ``"bridge"``: girders, piers and bearings
         on fixed supports; ``"track"``: the rails on fasteners on a rigid, fixed base.
-    rail_subdivisions : int
-        Rail elements per fastener spacing (default 1: rail nodes at the fasteners only).
+    rail_subdivisions : int, optional
+        Rail elements per fastener spacing (default ``track.rail_elements_per_spacing``, 1:
+        rail nodes at the fasteners only).
         More resolve the rail's bending between fasteners under a wheel (see
         docs/validation.md).
 
@@ -68,6 +69,8 @@ def build_structure(
     ValueError
         If ``part`` is not one of the three or ``rail_subdivisions`` < 1.
     """
+    if rail_subdivisions is None:
+        rail_subdivisions = case.track.rail_elements_per_spacing
     mesh = build_mesh(case, part, rail_subdivisions=rail_subdivisions)
     raw = _raw_matrices(case, mesh)
     P, free_raw = constraint_map(mesh, case.bridge.bearing_offset_m)

@@ -41,6 +41,10 @@ IntArray = NDArray[np.int64]
 
 #: a mode with more than this share of its kinetic energy in the rails is a rail mode
 RAIL_MODE_FRACTION = 0.5
+#: structures up to this many DOFs are searched for bridge modes among all their modes
+DENSE_SEARCH_DOFS = 3000
+#: larger ones among at most this many times the bridge modes asked for
+MAX_SEARCH_FACTOR = 6
 
 
 def rail_energy_fraction(structure: Structure, modes: Modes) -> FloatArray:
@@ -64,13 +68,26 @@ def bridge_modes(
     if max_frequency_hz is not None:
         modes = modal_basis(structure, n_free, max_frequency_hz=max_frequency_hz)
         return _subset(modes, rail_energy_fraction(structure, modes) <= RAIL_MODE_FRACTION)
+    # there are about as many bridge modes as non-rail DOFs: never look for more, and look
+    # among at most MAX_SEARCH_FACTOR × n_modes modes on a large structure
+    target = min(n_modes, int(np.count_nonzero(structure.dof_part != PART_RAIL)))
+    k_max = n_free if n_free <= DENSE_SEARCH_DOFS else min(n_free, MAX_SEARCH_FACTOR * n_modes)
     k = min(n_modes, n_free)
     while True:
         modes = modal_basis(structure, k)
         keep = np.flatnonzero(rail_energy_fraction(structure, modes) <= RAIL_MODE_FRACTION)
-        if keep.size >= n_modes or k >= n_free:
+        if keep.size >= target or k >= k_max:
             break
-        k = min(n_free, max(k + 50, int(1.6 * k * n_modes / max(keep.size, 1))))
+        # the rails' modes crowd above their cut-on: solve for many more
+        k = k_max if 3 * k >= k_max else 3 * k
+    if keep.size < n_modes:
+        log.warning(
+            "analysis.n_modes = %d bridge modes asked for, %d found among the lowest %d "
+            "modes of the structure",
+            n_modes,
+            keep.size,
+            modes.n_modes,
+        )
     sel = np.zeros(modes.n_modes, dtype=bool)
     sel[keep[:n_modes]] = True
     return _subset(modes, sel)

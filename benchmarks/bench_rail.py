@@ -1,0 +1,70 @@
+"""The paper case by PEM on the default residual rail against the paper's method (modal rail,
+500 modes, 8 girder elements per span), measured in one sitting: wall time and peak memory of
+each, one process per run, one after the other.
+
+    python benchmarks/bench_rail.py [--workers 2] [--repeat 1] [--json benchmarks/out/rail.json]
+
+The ratio of the wall times is the figure; the machine's load (1-minute average) is printed
+before and after.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+VARIANTS = {
+    "paper method (modal rail, 500 modes, 8 el/span)": [
+        "analysis.rail_model=modal",
+        "analysis.n_modes=500",
+        "bridge.elements_per_span=8",
+    ],
+    "default (residual rail)": [],
+}
+
+CHILD = """
+import json, resource, sys, time
+import vbipem
+from vbipem.config import load_case, parse_set_option
+case = load_case("paper").with_overrides(
+    dict(parse_set_option(s) for s in sys.argv[2:]) | {"analysis.workers": int(sys.argv[1])}
+)
+t0 = time.perf_counter()
+ds = vbipem.run_pem(case)
+wall = time.perf_counter() - t0
+peak = max(resource.getrusage(r).ru_maxrss for r in (resource.RUSAGE_SELF,
+                                                      resource.RUSAGE_CHILDREN))
+print(json.dumps({"wall_s": wall, "peak_mib": peak / 1024, "n_modes": ds.attrs["n_modes"],
+                  "n_columns": ds.attrs.get("n_columns")}))
+"""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--json", type=Path, default=Path("benchmarks/out/rail.json"))
+    args = ap.parse_args()
+    out: dict[str, object] = {"load_before": os.getloadavg()[0]}
+    for name, sets in VARIANTS.items():
+        runs = []
+        for _ in range(args.repeat):
+            cmd = [sys.executable, "-c", CHILD, str(args.workers), *sets]
+            res = subprocess.run(cmd, check=True, capture_output=True, text=True)
+            runs.append(json.loads(res.stdout.strip().splitlines()[-1]))
+        out[name] = runs
+        print(name, runs, flush=True)
+    out["load_after"] = os.getloadavg()[0]
+    walls = [min(r["wall_s"] for r in out[n]) for n in VARIANTS]  # type: ignore[index]
+    out["ratio_default_over_paper"] = walls[1] / walls[0]
+    print(f"wall time ratio default / paper method: {walls[1] / walls[0]:.2f}")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
