@@ -39,16 +39,16 @@ def variants(base: object) -> dict[str, dict[str, object]]:
     an, br, tk = case.analysis, case.bridge, case.track
     return {
         "default": {},
-        "modes x2": {"analysis.n_modes": 2 * an.n_modes},
-        "dt / 2": {"analysis.dt_s": an.dt_s / 2},
-        "frequencies x2": {"analysis.n_frequencies": 2 * an.n_frequencies},
-        "girder mesh x2": {"bridge.elements_per_span": 2 * br.elements_per_span},
-        "rail mesh x2": {"track.rail_elements_per_spacing": 2 * tk.rail_elements_per_spacing},
         "paper method": {
             "analysis.rail_model": "modal",
             "analysis.n_modes": 500,
             "bridge.elements_per_span": 8,
         },
+        "dt / 2": {"analysis.dt_s": an.dt_s / 2},
+        "frequencies x2": {"analysis.n_frequencies": 2 * an.n_frequencies},
+        "girder mesh x2": {"bridge.elements_per_span": 2 * br.elements_per_span},
+        "rail mesh x2": {"track.rail_elements_per_spacing": 2 * tk.rail_elements_per_spacing},
+        "modes x2": {"analysis.n_modes": 2 * an.n_modes},
     }
 
 
@@ -71,7 +71,11 @@ def main() -> None:
         if name not in wanted:
             continue
         t0 = time.perf_counter()
-        ds = vbipem.run_pem(base.with_overrides(over))
+        try:
+            ds = vbipem.run_pem(base.with_overrides(over))
+        except Exception as exc:  # a variant that cannot run is reported, the others go on
+            print(name, "failed:", exc, flush=True)
+            continue
         done[name] = {k: float(ds[k].max()) for k in OUTPUTS} | {
             "wall_s": time.perf_counter() - t0,
             "settings": {k: str(v) for k, v in over.items()},
