@@ -19,7 +19,7 @@ from pathlib import Path
 
 VARIANTS = {
     "paper method (modal rail, 500 modes, 8 el/span)": [
-        "analysis.rail_model=modal",
+        "analysis.contact=paper",
         "analysis.n_modes=500",
         "bridge.elements_per_span=8",
     ],

@@ -40,7 +40,7 @@ def variants(base: object) -> dict[str, dict[str, object]]:
     return {
         "default": {},
         "paper method": {
-            "analysis.rail_model": "modal",
+            "analysis.contact": "paper",
             "analysis.n_modes": 500,
             "bridge.elements_per_span": 8,
         },

@@ -193,3 +193,24 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
         ref["car_vertical_acceleration"], rel=0.005
     )
     assert abs(got["modal"]["wheel_vertical_force"] / ref["wheel_vertical_force"] - 1) > 0.05
+
+
+def test_the_papers_contact_is_perfect_contact_on_the_modal_rail(two_spans):
+    """``analysis.contact = "paper"`` runs the paper's method whatever ``rail_model`` says:
+    the same system and the same SDs as the modal rail under perfect contact."""
+    base = two_spans.with_overrides(
+        {
+            "analysis.sources": ["track"],
+            "analysis.n_frequencies": 6,
+            "analysis.t_end_s": 0.1,
+            "analysis.run_in_s": 0.0,
+            "analysis.n_modes": 40,
+        }
+    )
+    paper = base.with_overrides({"analysis.contact": "paper"})
+    assert paper.analysis.rail_model == "residual"
+    a = vbipem.run_pem(paper)
+    b = vbipem.run_pem(base.with_overrides({"analysis.rail_model": "modal"}))
+    assert a.attrs["rail_model"] == "modal" and a.attrs["n_residual"] == 0
+    for k in ("wheel_vertical_force", "bridge_vertical_acceleration"):
+        np.testing.assert_allclose(a[k].values, b[k].values, rtol=1e-12, atol=0)

@@ -266,11 +266,12 @@ class AnalysisParams(_Model):
     seismic_damping_term: Bool = Field(
         default=False, description="Keep the damping term of Eq. 39 that Eq. 40 drops."
     )
-    contact: Literal["perfect", "static_correction", "hertz_linear"] = Field(
+    contact: Literal["perfect", "hertz_linear", "paper", "static_correction"] = Field(
         default="perfect",
-        description="Wheel–rail contact: perfect (Eqs. 30–32 on the modal rail), "
-        "static_correction (adds the rail's static flexibility the modes miss; experimental) "
-        "or hertz_linear (that, plus a linearized Hertzian spring at each wheel).",
+        description="Wheel–rail contact: perfect (Eqs. 30–32), hertz_linear (a linearized "
+        "Hertzian spring at each wheel), paper (the paper's method: perfect contact on the "
+        "modal rail, whatever rail_model says; with n_modes = 500) or static_correction "
+        "(the modal rail plus the static flexibility its modes miss; modal rail only).",
     )
     rail_model: Literal["modal", "residual"] = Field(
         default="residual",
@@ -288,6 +289,17 @@ class AnalysisParams(_Model):
         default=1000, description="MCM: number of samples."
     )
     seed: Annotated[Int, Field(ge=0)] = Field(default=1, description="MCM: random seed.")
+
+    @property
+    def effective_rail_model(self) -> str:
+        """The rail model that runs: ``"modal"`` under the paper's contact, else
+        ``rail_model``."""
+        return "modal" if self.contact == "paper" else self.rail_model
+
+    @property
+    def effective_contact(self) -> str:
+        """The contact model that runs: the paper's is perfect contact (on the modal rail)."""
+        return "perfect" if self.contact == "paper" else self.contact
 
     @model_validator(mode="after")
     def _contact_settings(self) -> AnalysisParams:

@@ -480,7 +480,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     structure = build_structure(case, part="structure")
     an = case.analysis
     # the residual rail corrects the rail under the wheels: without a train it is the modal one
-    rail_model = an.rail_model if case.train.cars else "modal"
+    rail_model = an.effective_rail_model if case.train.cars else "modal"
     basis = bridge_modes if rail_model == "residual" else modal_basis
     modes = basis(structure, an.n_modes, max_frequency_hz=an.max_mode_frequency_hz)
     kinematics = Kinematics.from_case(case, structure.x_supports)
@@ -494,7 +494,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     R = None
     if with_seismic and case.analysis.seismic_formulation == "decomposition":
         R = np.asarray(_qsi(structure))
-    contact = case.analysis.contact
+    contact = an.effective_contact
     fres_x = fres = None
     if contact != "perfect" and rail_model == "modal" and train.x_w0.size:
         fres_x, fres = residual_table(case, structure, modes, kinematics)
