@@ -17,11 +17,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+from vbipem.config import PAPER_METHOD
+
 VARIANTS = {
     "paper method (modal rail, 500 modes, 8 el/span)": [
-        "analysis.contact=paper",
-        "analysis.n_modes=500",
-        "bridge.elements_per_span=8",
+        f"{key}={value!r}".replace("'", '"') for key, value in PAPER_METHOD.items()
     ],
     "default (residual rail)": [],
 }

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import vbipem
-from vbipem.config import load_case
+from vbipem.config import PAPER_METHOD, load_case
 
 OUTPUTS = (
     "bridge_lateral_acceleration",
@@ -39,11 +39,7 @@ def variants(base: object) -> dict[str, dict[str, object]]:
     an, br, tk = case.analysis, case.bridge, case.track
     return {
         "default": {},
-        "paper method": {
-            "analysis.contact": "paper",
-            "analysis.n_modes": 500,
-            "bridge.elements_per_span": 8,
-        },
+        "paper method": dict(PAPER_METHOD),
         "dt / 2": {"analysis.dt_s": an.dt_s / 2},
         "frequencies x2": {"analysis.n_frequencies": 2 * an.n_frequencies},
         "girder mesh x2": {"bridge.elements_per_span": 2 * br.elements_per_span},

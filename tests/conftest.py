@@ -23,6 +23,7 @@ def small_case(paper_case):
             "analysis.n_modes": 60,
             "analysis.n_frequencies": 24,
             "analysis.dt_s": 0.005,
+            "track.rail_elements_per_spacing": 1,  # rail nodes at the fasteners only
             # start at rest: the invariants and cross-checks below hold either way, and the
             # run-in (default 1 s) would double their short runs; tests/test_run_in.py tests it
             "analysis.run_in_s": 0.0,

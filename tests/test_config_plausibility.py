@@ -182,7 +182,12 @@ def test_too_much_memory_names_what_to_reduce(paper):
     assert "reduce analysis.n_frequencies=100000" in str(exc.value) and "GiB" in str(exc.value)
     with pytest.raises(CaseError) as exc:
         paper.with_overrides(
-            {"bridge.n_spans": 200, "analysis.n_modes": 20000, "track.fastener_spacing_m": 0.15}
+            {
+                "bridge.n_spans": 200,
+                "analysis.n_modes": 20000,
+                "track.fastener_spacing_m": 0.15,
+                "track.rail_elements_per_spacing": 1,
+            }
         )
     assert exc.value.key == "analysis.n_modes" and "analysis.n_modes=20000" in str(exc.value)
     # each alone fits

@@ -21,7 +21,14 @@ from vbipem.solvers.step import build_system, mc_apply, trapezoid_operator
 
 @pytest.fixture(scope="module")
 def system(small_case):
-    case = small_case.with_overrides({"analysis.n_modes": 40, "analysis.rail_model": "modal"})
+    case = small_case.with_overrides(
+        {
+            "analysis.n_modes": 40,
+            "analysis.rail_model": "modal",
+            # the plain Newmark reference below takes the engine's outputs unfiltered
+            "analysis.bridge_acceleration_cutoff_hz": "none",
+        }
+    )
     return build_system(case)
 
 

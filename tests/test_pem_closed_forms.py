@@ -176,6 +176,7 @@ def test_multi_support_wave_passage_frequency_domain(paper_case, formulation, da
             "analysis.seismic_damping_term": damping_term,
             "analysis.t_end_s": 10.0,
             "analysis.n_frequencies": 600,
+            "analysis.bridge_acceleration_cutoff_hz": "none",
             "seismic.v_app_m_s": v_app,
             **STATIONARY,
         }

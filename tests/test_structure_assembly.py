@@ -233,7 +233,7 @@ def test_rayleigh_damping_two_percent_at_first_two_bridge_modes() -> None:
 def test_fastener_dashpots_are_discrete_damping() -> None:
     """Track alone: C holds only the fastener dashpots, C = (c_f/k_f)·K_fasteners, so a rail
     motion that stretches no fastener is undamped and the modal C is not diagonal."""
-    case = _case(1)
+    case = _case(1, **{"track.rail_elements_per_spacing": 1})  # a rail node at every fastener
     st = build_structure(case, "track")
     tr = case.track
     assert st.rayleigh == (0.0, 0.0)

@@ -1,9 +1,11 @@
-"""Cross-checks of vbipem against OpenSeesPy models of the same structure (test code only).
+"""Cross-checks of vbipem against independent models (test code only).
 
 - :mod:`tests.crosscheck.harness`: the ground motion and the vbipem side (no OpenSees);
 - :mod:`tests.crosscheck.opensees_model`: the OpenSees models, built from the case data;
 - :mod:`tests.crosscheck.reference`: the reduced cases and their stored OpenSees outputs in
   ``tests/data``;
 - :mod:`tests.crosscheck.regenerate`: ``python -m tests.crosscheck.regenerate`` rewrites
-  them (``--check`` compares instead).
+  them (``--check`` compares instead);
+- :mod:`tests.crosscheck.moving_load`: a wheelset over a harmonic irregularity against the
+  moving-load receptance of a rail on a viscoelastic foundation (no OpenSees).
 """

@@ -102,6 +102,9 @@ MULTISUPPORT_BASE: dict[str, Any] = {
     "seismic.v_app_m_s": 500.0,
     "bridge.elements_per_span": 80,  # a girder node under every fastener (0.3 m elements)
     "analysis.seismic_damping_term": True,
+    # the stored OpenSees runs: rail nodes at the fasteners, unfiltered accelerations
+    "track.rail_elements_per_spacing": 1,
+    "analysis.bridge_acceleration_cutoff_hz": "none",
 }
 
 

@@ -54,6 +54,7 @@ from vbipem.config.limits import (
     Source,
 )
 from vbipem.config.loading import (
+    PAPER_METHOD,
     PRESETS,
     load_case,
     parse_set_option,
@@ -93,6 +94,7 @@ __all__ = [
     "MIN_SPAN_M",
     "MIN_STEPS_PER_PERIOD",
     "NAME_PATTERN",
+    "PAPER_METHOD",
     "PRESETS",
     "SOURCES",
     "AnalysisParams",

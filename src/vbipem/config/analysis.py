@@ -285,6 +285,14 @@ class AnalysisParams(_Model):
         description="hertz_linear: contact constant G of P = (δ/G)^(3/2), m N^-2/3 (Zhai: "
         "4.57e-8 R^-0.149 for a worn conical tread, R = 0.43 m).",
     )
+    #: Hz; the bridge accelerations are low-passed here (EN 1990 A2.4.4.2.1(4): the deck's
+    #: acceleration counts "for frequencies up to" max(30 Hz, 1.5 f0, f3); D-43)
+    bridge_acceleration_cutoff_hz: PositiveFloat | Literal["none"] = Field(
+        default=30.0,
+        description="Bridge accelerations pass a 4th-order Butterworth low-pass with this "
+        "-3 dB frequency (design codes judge the deck up to max(30 Hz, 1.5 f0, f3)); none = "
+        "unfiltered, as the paper.",
+    )
     samples: Annotated[Int, Field(ge=2)] = Field(
         default=1000, description="MCM: number of samples."
     )
@@ -295,6 +303,16 @@ class AnalysisParams(_Model):
         """The rail model that runs: ``"modal"`` under the paper's contact, else
         ``rail_model``."""
         return "modal" if self.contact == "paper" else self.rail_model
+
+    @property
+    def bridge_acceleration_low_pass_hz(self) -> float | None:
+        """The bridge accelerations' low-pass cutoff, Hz, or None (unfiltered: ``"none"``, or a
+        cutoff at or above the time grid's Nyquist frequency 1/(2 dt): the grid carries
+        nothing above it to cut)."""
+        c = self.bridge_acceleration_cutoff_hz
+        if c == "none" or float(c) >= 0.5 / self.dt_s:  # at or above Nyquist: nothing to cut
+            return None
+        return float(c)
 
     @property
     def effective_contact(self) -> str:

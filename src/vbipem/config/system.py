@@ -228,9 +228,9 @@ class TrackParams(_Model):
         description="Distance between fasteners; the rail nodes sit at the fasteners (Table 3)."
     )
     rail_elements_per_spacing: Annotated[Int, Field(ge=1, le=8)] = Field(
-        default=1,
+        default=2,
         description="Rail elements per fastener spacing (1: the rail nodes sit at the "
-        "fasteners only).",
+        "fasteners only, the paper; 2 resolve the rail's lateral bending under a wheel).",
     )
     fastener_lateral_stiffness_n_m: PositiveFloat = Field(
         description="Lateral stiffness of one fastener of one rail (Table 3)."

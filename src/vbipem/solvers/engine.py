@@ -23,6 +23,7 @@ from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
+from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.approach import ApproachGround
 from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
@@ -340,6 +341,23 @@ class Engine:
         return Y
 
     # ---- run ------------------------------------------------------------------------------
+    def _band_limited(
+        self, reduce: Callable[[int, Any], None], dt: float
+    ) -> Callable[[int, Any], None]:
+        """``reduce`` behind the bridge accelerations' low-pass filter
+        (``analysis.bridge_acceleration_cutoff_hz``, :mod:`vbipem.response.low_pass`), from
+        rest at the first output time; ``reduce`` itself where the case asks for none."""
+        cut = self.sys.case.analysis.bridge_acceleration_low_pass_hz
+        if cut is None:
+            return reduce
+        low_pass = StepLowPass(cut, dt, bridge_acceleration_rows(self.layout.slices))
+
+        def filtered(k: int, Y: Any) -> None:
+            low_pass(Y)
+            reduce(k, Y)
+
+        return filtered
+
     def run(
         self,
         times: Array,
@@ -358,6 +376,7 @@ class Engine:
         """
         dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
         k0 = run_in_steps(self.sys.case, self.blocks, dt)
+        reduce = self._band_limited(reduce, dt)
         n_steps = times.size - 1 + k0
 
         def observe(k: int, x: Any, v: Any, a: Any) -> None:

@@ -1,0 +1,64 @@
+"""The band limit of the bridge-deck accelerations (``analysis.bridge_acceleration_cutoff_hz``,
+decisions.md D-43).
+
+Design codes judge a deck's acceleration "for frequencies up to" a stated limit (EN 1990
+Annex A2, A2.4.4.2.1(4): the greatest of 30 Hz, 1.5 times the fundamental frequency of the
+member and its third mode's frequency): a beam model's acceleration above that is neither
+resolved by the time step nor meaningful for the deck. The bridge-acceleration outputs are
+therefore passed through a 4th-order Butterworth low-pass filter (digital, bilinear transform
+prewarped at the cutoff, so its −3 dB point is the cutoff at any time step), causal and
+applied step by step to every column, from rest at the first output time. The filter is
+linear and time-invariant, so PEM (Σ |H ỹ|² over the columns) and MCM (the sample moments
+of H y) see the same output.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.signal as ss
+from numpy.typing import NDArray
+
+#: order of the Butterworth low-pass (two second-order sections)
+ORDER = 4
+
+
+class StepLowPass:
+    """A Butterworth low-pass applied one time step at a time to some rows of an output
+    block (rows × columns): the sections' states are kept between calls (transposed direct
+    form II, as :func:`scipy.signal.sosfilt`)."""
+
+    def __init__(self, cutoff_hz: float, dt_s: float, rows: NDArray[np.int64]) -> None:
+        if not 0.0 < cutoff_hz < 0.5 / dt_s:
+            raise ValueError(
+                f"low-pass cutoff {cutoff_hz:g} Hz must lie below the Nyquist frequency "
+                f"1/(2 dt) = {0.5 / dt_s:g} Hz"
+            )
+        self.sos = ss.butter(ORDER, cutoff_hz, fs=1.0 / dt_s, output="sos")
+        self.rows = np.asarray(rows, dtype=np.int64)
+        self._z: Any = None
+
+    def __call__(self, Y: Any) -> None:
+        """Replace rows ``rows`` of Y (rows × columns, real or complex) by the filter's
+        output at this step."""
+        x = Y[self.rows]
+        if self._z is None:
+            self._z = np.zeros((self.sos.shape[0], 2, *x.shape), dtype=x.dtype)
+        z = self._z
+        for s, (b0, b1, b2, _a0, a1, a2) in enumerate(self.sos):
+            y = b0 * x + z[s, 0]
+            z[s, 0] = b1 * x - a1 * y + z[s, 1]
+            z[s, 1] = b2 * x - a2 * y
+            x = y
+        Y[self.rows] = x
+
+
+def bridge_acceleration_rows(slices: dict[str, slice]) -> NDArray[np.int64]:
+    """Rows of the stacked output layout that carry the bridge accelerations."""
+    return np.concatenate(
+        [
+            np.arange(slices[name].start, slices[name].stop)
+            for name in ("bridge_lateral_acceleration", "bridge_vertical_acceleration")
+        ]
+    ).astype(np.int64)
