@@ -91,6 +91,16 @@ def residual_matrices(
     return Kr, 0.5 * (Cr + Cr.T), 0.5 * (Mr + Mr.T), Czq
 
 
+def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
+    """The structure blocks :func:`structure_blocks` built last, which must be those of time
+    ``t`` (``system.matrices_at(t)`` builds them under the residual rail)."""
+    hit = system._blocks_cache
+    if hit is None or hit[0] != t:
+        raise ValueError(f"no structure blocks of t = {t:g} s: call system.matrices_at(t) first")
+    blocks: StructureBlocks = hit[2]
+    return blocks
+
+
 def structure_blocks(
     system: CoupledSystem, t: float, W: Array, Wd: Array, Wdd: Array
 ) -> StructureBlocks:

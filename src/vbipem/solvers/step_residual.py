@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from vbipem.coupling.residual import last_structure_blocks
+
 __all__ = ["run_trapezoid_residual", "seismic_columns", "uses_trapezoid_residual"]
 
 
@@ -96,6 +98,8 @@ class _ResidualRun:
         self.Mv, self.Kvv, self.Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
         self.Bv = np.asarray(tr.K_wv + self.c1 * tr.C_wv)
         self.hv = np.flatnonzero(np.abs(tr.K_vw).sum(axis=1) + np.abs(tr.C_vw).sum(axis=1))
+        # the vehicle rows that the wheelsets' contact rows reach (H_s is formed there only)
+        self.Kvw_h, self.Cvw_h = tr.K_vw[self.hv], tr.C_vw[self.hv]
         self.gcols = seismic_columns(engine.seismic_idx, self.cplx, engine.m)
 
     def real(self, z: Any) -> Any:
@@ -143,8 +147,8 @@ class _ResidualRun:
         T[n + r :, n:] = -(O @ AW[qo:])
         self.T = T
         self.Ws, self.Gs = Ws, Gs
-        self.Hs = (tr.K_vw @ Ws + tr.C_vw @ Wsd)[self.hv]
-        blk = sys_._blocks_cache[2]  # the structure blocks matrices_at just built
+        self.Hs = self.Kvw_h @ Ws + self.Cvw_h @ Wsd
+        blk = last_structure_blocks(sys_, t)  # the structure blocks matrices_at just built
         self.Mr, self.Kr = blk.M[:r, :r], blk.K[:r, :r]
 
     @property
