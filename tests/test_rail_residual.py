@@ -214,3 +214,58 @@ def test_the_papers_contact_is_perfect_contact_on_the_modal_rail(two_spans):
     assert a.attrs["rail_model"] == "modal" and a.attrs["n_residual"] == 0
     for k in ("wheel_vertical_force", "bridge_vertical_acceleration"):
         np.testing.assert_allclose(a[k].values, b[k].values, rtol=1e-12, atol=0)
+
+
+@pytest.mark.slow
+def test_pem_sds_match_the_full_finite_element_model(two_spans):
+    """PEM through both models, one motor car at 210 km/h over two spans, the track source
+    (24 frequencies per component), elastic contact (decisions.md D-40): the SDs of the
+    residual rail (40 bridge modes, dt = 1 ms) against the full finite-element model driven
+    by the same pseudo-excitation columns (dt = 0.5 ms, Σ |ỹ|² over the columns, its bridge
+    accelerations through the same 30 Hz low-pass). Largest SD over time and elements within
+    2 % for the wheel vertical force, the offload factor, the car bodies and the bridge's
+    vertical acceleration. (The lateral wheel force and the bridge's lateral acceleration are
+    4–5 % low, docs/validation.md: not asserted.)"""
+    import scipy.signal as ss
+
+    from vbipem.solvers.full_fe import simulate_full
+    from vbipem.solvers.pem import pem_blocks
+    from vbipem.solvers.step import build_system
+
+    base = two_spans.with_overrides(
+        {
+            "analysis.sources": ["track"],
+            "analysis.contact": "hertz_linear",
+            "analysis.t_end_s": 1.0,
+            "analysis.run_in_s": 0.5,
+            "analysis.n_frequencies": 24,
+        }
+    )
+    ref_case = base.with_overrides({"analysis.dt_s": 5e-4, "analysis.n_modes": 10})
+    ref_sys = build_system(ref_case)
+    sos = ss.butter(4, 30.0, fs=1 / 5e-4, output="sos")
+    names = (
+        "wheel_vertical_force",
+        "car_vertical_acceleration",
+        "car_lateral_acceleration",
+        "bridge_vertical_acceleration",
+        "wheel_left_load",
+        "wheel_right_load",
+    )
+    var: dict[str, np.ndarray] = {}
+    for block in pem_blocks(ref_case, ref_sys)[0]:
+        full = simulate_full(ref_sys, block)
+        for k in names:
+            y = np.asarray(getattr(full, k))
+            if k.startswith("bridge"):
+                y = ss.sosfilt(sos, y, axis=0)
+            var[k] = var.get(k, 0.0) + (np.abs(y) ** 2).sum(axis=-1)
+    ds = vbipem.run_pem(
+        base.with_overrides({"analysis.dt_s": 1e-3, "analysis.n_modes": 40}), progress=False
+    )
+    pbar = ds["static_wheel_load"].values
+    ref = {k: float(np.sqrt(var[k]).max()) for k in names[:4]}
+    loads = np.sqrt(np.maximum(var["wheel_left_load"], var["wheel_right_load"]))
+    ref["offload_factor"] = float((loads / pbar[None, :]).max())
+    for k, want in ref.items():
+        assert float(ds[k].max()) == pytest.approx(want, rel=0.02), k

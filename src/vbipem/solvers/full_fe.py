@@ -116,7 +116,8 @@ def simulate_full(
     t_first = float(times[0])
     n_steps = times.size - 1 + k0
     m = track.m
-    dtype = complex if getattr(track, "complex", False) else float
+    # complex unless the block says otherwise, as the engine reads blocks (PEM blocks are complex)
+    dtype = complex if getattr(track, "complex", True) else float
     x = np.zeros((n, m), dtype=dtype)
     v = np.zeros_like(x)
     a = np.zeros_like(x)
