@@ -202,6 +202,12 @@ def test_warnings_for_values_that_defeat_the_model(py, tmp_path):
 # ---- interruption ----------------------------------------------------------------------------
 
 
+def _default_sigint() -> None:
+    """In the child before exec: Ctrl-C at its default, so that Python installs its handler
+    even when the suite itself runs as a background job (which inherits SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(py: str, args: list[str], cwd: Path) -> subprocess.Popen[str]:
     env = {k: v for k, v in os.environ.items() if k != "VBIPEM_LOG"}
     return subprocess.Popen(
@@ -211,6 +217,7 @@ def _start(py: str, args: list[str], cwd: Path) -> subprocess.Popen[str]:
         text=True,
         cwd=cwd,
         env=env,
+        preexec_fn=_default_sigint,
     )
 
 
