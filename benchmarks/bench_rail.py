@@ -21,7 +21,7 @@ from vbipem.config import PAPER_METHOD
 
 VARIANTS = {
     "paper method (modal rail, 500 modes, 8 el/span)": [
-        f"{key}={value!r}".replace("'", '"') for key, value in PAPER_METHOD.items()
+        f"{key}={json.dumps(value)}" for key, value in PAPER_METHOD.items()
     ],
     "default (residual rail)": [],
 }

@@ -33,6 +33,7 @@ import numpy as np
 from scipy.integrate import quad
 
 import vbipem
+from vbipem.config import PAPER_METHOD
 from vbipem.coupling.system import build_system
 from vbipem.solvers.deterministic import TrackProfiles, simulate
 from vbipem.solvers.engine import time_grid
@@ -131,13 +132,7 @@ def main() -> None:
     ap.add_argument("--fastener-damping", type=float, default=None, help="N s/m")
     ap.add_argument("--paper-method", action="store_true", help="the paper's modal rail")
     args = ap.parse_args()
-    more: dict[str, object] = {}
-    if args.paper_method:
-        more = {
-            "analysis.contact": "paper",
-            "analysis.n_modes": 500,
-            "track.rail_elements_per_spacing": 1,
-        }
+    more: dict[str, object] = dict(PAPER_METHOD) if args.paper_method else {}
     case = rigid_base_case(args.fastener_damping, **more)
     f_hz = [20.0, 35.0, 45.0, 55.0, 70.0, 90.0]
     got, want = vbipem_wheel_forces(case, f_hz), closed_form_forces(case, f_hz)

@@ -26,8 +26,7 @@ ORDER = 4
 
 class StepLowPass:
     """A Butterworth low-pass applied one time step at a time to some rows of an output
-    block (rows × columns): the sections' states are kept between calls (transposed direct
-    form II, as :func:`scipy.signal.sosfilt`)."""
+    block (rows × columns): the sections' states are kept between calls."""
 
     def __init__(self, cutoff_hz: float, dt_s: float, rows: NDArray[np.int64]) -> None:
         if not 0.0 < cutoff_hz < 0.5 / dt_s:
@@ -41,17 +40,12 @@ class StepLowPass:
 
     def __call__(self, Y: Any) -> None:
         """Replace rows ``rows`` of Y (rows × columns, real or complex) by the filter's
-        output at this step."""
-        x = Y[self.rows]
+        output at this step (:func:`scipy.signal.sosfilt` of one sample, its state kept)."""
+        x = Y[self.rows][None]
         if self._z is None:
-            self._z = np.zeros((self.sos.shape[0], 2, *x.shape), dtype=x.dtype)
-        z = self._z
-        for s, (b0, b1, b2, _a0, a1, a2) in enumerate(self.sos):
-            y = b0 * x + z[s, 0]
-            z[s, 0] = b1 * x - a1 * y + z[s, 1]
-            z[s, 1] = b2 * x - a2 * y
-            x = y
-        Y[self.rows] = x
+            self._z = np.zeros((self.sos.shape[0], 2, *x.shape[1:]), dtype=x.dtype)
+        y, self._z = ss.sosfilt(self.sos, x, axis=0, zi=self._z)
+        Y[self.rows] = y[0]
 
 
 def bridge_acceleration_rows(slices: dict[str, slice]) -> NDArray[np.int64]:
