@@ -1,6 +1,7 @@
-"""The paper case by PEM on the default residual rail against the paper's method (modal rail,
-500 modes, 8 girder elements per span), measured in one sitting: wall time and peak memory of
-each, one process per run, one after the other.
+"""The paper case by PEM on the default residual rail, and with two residual vectors per
+wheelset DOF, against the paper's method (modal rail, 500 modes, 8 girder elements per span),
+measured in one sitting: wall time and peak memory of each, one process per run, one after
+the other.
 
     python benchmarks/bench_rail.py [--workers 2] [--repeat 1] [--json benchmarks/out/rail.json]
 
@@ -24,6 +25,7 @@ VARIANTS = {
         f"{key}={json.dumps(value)}" for key, value in PAPER_METHOD.items()
     ],
     "default (residual rail)": [],
+    "residual rail, two residual vectors per wheelset DOF": ["analysis.residual_order=2"],
 }
 
 CHILD = """
@@ -61,7 +63,9 @@ def main() -> None:
     out["load_after"] = os.getloadavg()[0]
     walls = [min(r["wall_s"] for r in out[n]) for n in VARIANTS]  # type: ignore[index]
     out["ratio_default_over_paper"] = walls[1] / walls[0]
+    out["ratio_order2_over_paper"] = walls[2] / walls[0]
     print(f"wall time ratio default / paper method: {walls[1] / walls[0]:.2f}")
+    print(f"wall time ratio two residual vectors / paper method: {walls[2] / walls[0]:.2f}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=1))
 

@@ -11,7 +11,8 @@ name is the longest prefix of its own, the root ``vbipem`` only to itself):
 ==========  ==================================================================================
 base        ``errors``, ``_version``, ``kinematics`` (wheelset positions x = x_w0 + V t, the
             end of the analysis), ``linalg`` (real operators on complex blocks), ``io``
-            (result files: atomic netCDF write and read; it needs only ``errors``)
+            (result files: atomic netCDF write and read; it needs only ``errors``), ``forked``
+            (one job split over forked worker processes)
 excitation  the stochastic models (track spectra, seismic spectra, coherency, samples); they
             take plain numbers, never a case, so the case schema can check its names and
             parameters against their registries
@@ -71,7 +72,14 @@ class Layer:
 LAYERS: tuple[Layer, ...] = (
     Layer(
         "base",
-        ("vbipem.errors", "vbipem._version", "vbipem.kinematics", "vbipem.linalg", "vbipem.io"),
+        (
+            "vbipem.errors",
+            "vbipem._version",
+            "vbipem.kinematics",
+            "vbipem.linalg",
+            "vbipem.io",
+            "vbipem.forked",
+        ),
         peers=True,
     ),
     Layer("excitation", ("vbipem.excitation",)),

@@ -1,4 +1,4 @@
-"""Forked workers (solvers.forked): results in order, failures reported, no worker left."""
+"""Forked workers (vbipem.forked): results in order, failures reported, no worker left."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from vbipem.solvers.forked import fork_available, map_forked, shared_counter
+from vbipem.forked import fork_available, map_forked, shared_counter
 
 pytestmark = pytest.mark.skipif(not fork_available(), reason="needs fork")
 

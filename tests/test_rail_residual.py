@@ -73,6 +73,24 @@ def test_the_band_gives_the_residual_flexibility_and_mass_of_its_definition(
     assert 0.005 < abs(F[1, 5] / F[1, 1]) < 0.1
 
 
+def test_the_band_is_the_same_from_two_forked_workers(structure_and_modes):
+    """The node chunks shared among two forked workers (each node's blocks written by the
+    worker that owns it, the mirrored ones filled after the merge) give the band of one
+    process, to the last bit."""
+    from vbipem.forked import fork_available
+
+    if not fork_available():
+        pytest.skip("no fork on this platform")
+    st, modes = structure_and_modes
+    one = residual_band(st, modes, width=12, chunk=16, order=2, workers=1)
+    two = residual_band(st, modes, width=12, chunk=16, order=2, workers=2)
+    assert one.krylov is not None and two.krylov is not None
+    for name in ("flex", "mass", "damp"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+    for name in ("damp12", "mass12", "mass22", "damp22"):
+        np.testing.assert_array_equal(getattr(one.krylov, name), getattr(two.krylov, name))
+
+
 @pytest.mark.parametrize("f_hz, pade_tol", [(25.0, 1e-3), (50.0, 3e-3)])
 def test_the_residual_receptance_is_the_pade_approximant(structure_and_modes, f_hz, pade_tol):
     """The driving-point receptance of the rail under a wheel on the bridge, against the
@@ -96,6 +114,127 @@ def test_the_residual_receptance_is_the_pade_approximant(structure_and_modes, f_
         err = abs(pade[c, c] / exact[c, c] - 1)
         assert err < pade_tol
         assert abs(static[c, c] / exact[c, c] - 1) > 4 * err
+
+
+@pytest.fixture(scope="module")
+def order_two_system(two_spans):
+    from vbipem.coupling.system import build_system
+
+    return build_system(
+        two_spans.with_overrides({"analysis.n_modes": 40, "analysis.residual_order": 2})
+    )
+
+
+def _contact_rows(system, t):
+    """Γ N (3 N_w × n_free) of every wheelset at time t, as a dense array."""
+    st = system.structure
+    nm = st.rail_interpolation(system.wheel_positions(t)).matrix(st.n_free).toarray()
+    return np.vstack([system.gamma @ nm[4 * w : 4 * w + 4] for w in range(system.n_wheelsets)])
+
+
+def test_the_second_residual_vector_is_the_rayleigh_ritz_projection(two_spans):
+    """The order-2 blocks that :mod:`vbipem.coupling.residual` assembles from the band and the
+    modal rows equal the Rayleigh–Ritz matrices of M, C, K on the explicit vectors
+    [ψ₁ K_r, (ψ₂ − ψ₁ K_r D) σ], ψ₁ = R Aᵀ, ψ₂ = R C ψ₁, R = K⁻¹ − Φ Ω⁻² Φᵀ (sparse solves);
+    the second vectors leave the contact points still. (The coupling distance is raised to
+    30 m so that every wheelset pair of the car is kept, as the explicit vectors keep it.)"""
+    from vbipem.coupling import residual as res
+    from vbipem.coupling.system import build_system
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
+        case = two_spans.with_overrides({"analysis.n_modes": 40, "analysis.residual_order": 2})
+        sys_ = build_system(case)
+        t = 0.8
+        Ks, Cs, Ms, Czq = res.residual_matrices(sys_, t, sys_.contact_rows(t, sys_.modes.phi)[0])
+    assert sys_.residual_order == 2 and sys_.n_z == 6 * sys_.n_wheelsets
+    st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
+    lu = spl.splu(st.K.tocsc())
+
+    def R(x):
+        return lu.solve(x) - phi @ ((phi.T @ x) / om[:, None] ** 2)
+
+    A = _contact_rows(sys_, t)
+    psi1 = R(A.T)
+    psi2 = R(np.asarray(st.C @ psi1))
+    F, D = A @ psi1, psi1.T @ (st.C @ psi1)
+    Kr = np.linalg.inv(F)
+    r = F.shape[0]
+    k22 = psi2.T @ (st.K @ psi2) - D @ Kr @ D
+    sig = np.sqrt(np.diag(Kr) / np.diag(k22))
+    B = np.hstack([psi1 @ Kr, (psi2 - psi1 @ Kr @ D) * sig])
+    np.testing.assert_allclose(A @ B[:, r:], 0.0, atol=1e-8 * np.abs(A @ B[:, :r]).max())
+    for got, X in ((Ks, st.K), (Ms, st.M), (Cs, st.C)):
+        want = B.T @ (X @ B)
+        scale = np.abs(np.diag(want))
+        err = np.abs(got - want) / np.sqrt(np.outer(scale, scale))
+        assert err.max() < 1e-7
+    want = B.T @ (st.C @ phi)
+    err = np.abs(Czq - want) / np.abs(want).max()
+    assert err.max() < 1e-7
+
+
+@pytest.mark.parametrize("f_hz, tol", [(25.0, 1e-3), (50.0, 2e-3), (75.0, 5e-3)])
+def test_the_second_residual_vector_makes_the_damped_receptance_exact(order_two_system, f_hz, tol):
+    """The damped receptance under every wheel of the coupled structure blocks,
+    W_s (K_s + iω C_s − ω² M_s)⁻¹ W_sᵀ, against the full model's A (K + iωC − ω²M)⁻¹ Aᵀ
+    (sparse solve): with the damping's Krylov direction within ``tol``; the single static
+    residual vector is at least five times further off (the fasteners' c ω/k ≈ 0.5 at
+    50 Hz, docs/validation.md)."""
+    import dataclasses
+
+    from vbipem.coupling.residual import structure_blocks
+    from vbipem.structure.residual import residual_band
+
+    sys2 = order_two_system
+    band1 = residual_band(sys2.structure, sys2.modes, sys2.residual.width, order=1)
+    sys1 = dataclasses.replace(sys2, residual=band1, residual_order=1)
+    st, t = sys2.structure, 0.8
+    w = 2 * np.pi * f_hz
+    A = _contact_rows(sys2, t)
+    Z = (st.K + 1j * w * st.C - w * w * st.M).tocsc()
+    exact = np.diag(A @ spl.spsolve(Z, A.T.astype(complex)))
+    errs = []
+    for s in (sys1, sys2):
+        W, Wd, Wdd = s.contact_rows(t, s.modes.phi)
+        b = structure_blocks(s, t, W, Wd, Wdd)
+        H = b.W @ np.linalg.solve(b.K + 1j * w * b.C - w * w * b.M, b.W.T)
+        errs.append(np.abs(np.abs(np.diag(H)) / np.abs(exact) - 1).max())
+    assert errs[1] < tol
+    assert errs[0] > 5 * errs[1]
+
+
+@pytest.mark.parametrize("x_m", [12.3, -20.0])
+def test_a_third_residual_vector_changes_the_damped_receptance_little(structure_and_modes, x_m):
+    """Explicit Rayleigh–Ritz on [Φ, ψ₁, …, ψ_k], ψ_{k+1} = R C ψ_k, for the four contact
+    points of a wheelset on the bridge (12.3 m) and on the approach (−20 m): the damped
+    driving-point receptance against the full model's N (K + iωC − ω²M)⁻¹ Nᵀ at 50 and
+    75 Hz. One vector is percents off; two are within 0.4 %, and a third moves them by
+    less than 0.3 %: the Krylov sequence has converged at the default order."""
+    st, modes = structure_and_modes
+    K, M, C = st.K.tocsc(), st.M.tocsc(), st.C.tocsc()
+    lu = spl.splu(K)
+    phi, om = modes.phi, modes.omega
+
+    def R(x):
+        return lu.solve(x) - phi @ ((phi.T @ x) / om[:, None] ** 2)
+
+    N = st.rail_interpolation(np.array([x_m])).matrix(st.n_free).toarray()
+    psi = [R(N.T)]
+    for _ in range(2):
+        psi.append(R(np.asarray(C @ psi[-1])))
+    for f_hz in (50.0, 75.0):
+        w = 2 * np.pi * f_hz
+        exact = N @ spl.spsolve((K + 1j * w * C - w * w * M).tocsc(), N.T.astype(complex))
+        err = []
+        for k in (1, 2, 3):
+            T = np.hstack([phi, *psi[:k]])
+            Z = T.T @ (K @ T) + 1j * w * (T.T @ (C @ T)) - w * w * (T.T @ (M @ T))
+            H = N @ T @ np.linalg.solve(Z, T.T @ N.T)
+            err.append(np.abs(np.abs(np.diag(H)) / np.abs(np.diag(exact)) - 1)[:2].max())
+        assert err[0] > 0.015
+        assert err[1] < 0.004
+        assert abs(err[2] - err[1]) < 0.003
 
 
 def _store(Y, k, y):
@@ -139,6 +278,35 @@ def test_static_correction_does_not_apply_to_the_residual_rail(paper_case):
             {"analysis.rail_model": "residual", "analysis.contact": "static_correction"}
         )
     assert err.value.key.endswith("contact")
+
+
+@pytest.mark.parametrize(
+    "sets",
+    [
+        ['analysis.contact="paper"', "analysis.residual_order=2"],
+        ['analysis.rail_model="modal"', "analysis.residual_order=2"],
+        ["analysis.residual_order=3"],
+        ['analysis.residual_order="2"'],
+    ],
+)
+def test_a_residual_order_that_does_not_apply_is_refused(tmp_path, sets):
+    """A residual order on the modal rail (the paper's contact, or rail_model modal), or one
+    that is not 1 or 2: exit 2, the key named, no traceback, nothing written."""
+    import subprocess
+    import sys
+
+    args = [a for s in sets for a in ("--set", s)]
+    out = tmp_path / "r.nc"
+    r = subprocess.run(
+        [sys.executable, "-m", "vbipem", "run", *args, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert r.returncode == 2, r.stderr
+    assert "analysis.residual_order" in r.stderr and "Traceback" not in r.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow
@@ -217,55 +385,27 @@ def test_the_papers_contact_is_perfect_contact_on_the_modal_rail(two_spans):
 
 
 @pytest.mark.slow
-def test_pem_sds_match_the_full_finite_element_model(two_spans):
+def test_pem_sds_match_the_full_finite_element_model():
     """PEM through both models, one motor car at 210 km/h over two spans, the track source
-    (24 frequencies per component), elastic contact (decisions.md D-40): the SDs of the
-    residual rail (40 bridge modes, dt = 1 ms) against the full finite-element model driven
-    by the same pseudo-excitation columns (dt = 0.5 ms, Σ |ỹ|² over the columns, its bridge
-    accelerations through the same 30 Hz low-pass). Largest SD over time and elements within
-    2 % for the wheel vertical force, the offload factor, the car bodies and the bridge's
-    vertical acceleration. (The lateral wheel force and the bridge's lateral acceleration are
-    4–5 % low, docs/validation.md: not asserted.)"""
-    import scipy.signal as ss
+    (24 frequencies per component), elastic contact with the same lateral spring in both
+    (decisions.md D-40): the SDs of the residual rail (40 bridge modes, dt = 1 ms) against
+    the full finite-element model driven by the same pseudo-excitation columns (dt = 0.5 ms,
+    Σ |ỹ|² over the columns, its bridge accelerations through the same 30 Hz low-pass;
+    :mod:`tests.crosscheck.pem_full_fe`). Largest SD over time and elements: with two
+    residual vectors per wheelset DOF (D-45) every output within 2 % (wheel vertical and
+    lateral forces, offload factor, car bodies, bridge); with the default single vector all
+    but the lateral force (2.5 % low, docs/validation.md), and the second vector closer to
+    the reference in the lateral force and the offload factor."""
+    from tests.crosscheck.pem_full_fe import base_case, reference_sds, vbipem_sds
 
-    from vbipem.solvers.full_fe import simulate_full
-    from vbipem.solvers.pem import pem_blocks
-    from vbipem.solvers.step import build_system
-
-    base = two_spans.with_overrides(
-        {
-            "analysis.sources": ["track"],
-            "analysis.contact": "hertz_linear",
-            "analysis.t_end_s": 1.0,
-            "analysis.run_in_s": 0.5,
-            "analysis.n_frequencies": 24,
-        }
-    )
-    ref_case = base.with_overrides({"analysis.dt_s": 5e-4, "analysis.n_modes": 10})
-    ref_sys = build_system(ref_case)
-    sos = ss.butter(4, 30.0, fs=1 / 5e-4, output="sos")
-    names = (
-        "wheel_vertical_force",
-        "car_vertical_acceleration",
-        "car_lateral_acceleration",
-        "bridge_vertical_acceleration",
-        "wheel_left_load",
-        "wheel_right_load",
-    )
-    var: dict[str, np.ndarray] = {}
-    for block in pem_blocks(ref_case, ref_sys)[0]:
-        full = simulate_full(ref_sys, block)
-        for k in names:
-            y = np.asarray(getattr(full, k))
-            if k.startswith("bridge"):
-                y = ss.sosfilt(sos, y, axis=0)
-            var[k] = var.get(k, 0.0) + (np.abs(y) ** 2).sum(axis=-1)
-    ds = vbipem.run_pem(
-        base.with_overrides({"analysis.dt_s": 1e-3, "analysis.n_modes": 40}), progress=False
-    )
-    pbar = ds["static_wheel_load"].values
-    ref = {k: float(np.sqrt(var[k]).max()) for k in names[:4]}
-    loads = np.sqrt(np.maximum(var["wheel_left_load"], var["wheel_right_load"]))
-    ref["offload_factor"] = float((loads / pbar[None, :]).max())
+    base = base_case(210.0)
+    ref = reference_sds(base)
+    one = vbipem_sds(base, residual_order=1)
+    two = vbipem_sds(base, residual_order=2)
+    assert set(one) == set(two) == set(ref)
     for k, want in ref.items():
-        assert float(ds[k].max()) == pytest.approx(want, rel=0.02), k
+        assert two[k] == pytest.approx(want, rel=0.02), k
+        if k != "wheel_lateral_force":
+            assert one[k] == pytest.approx(want, rel=0.02), k
+    for k in ("wheel_lateral_force", "offload_factor"):
+        assert abs(two[k] / ref[k] - 1) < abs(one[k] / ref[k] - 1), k

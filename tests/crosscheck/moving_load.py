@@ -22,7 +22,8 @@ The wheelset is isolated: primary suspension 100 N/m (its force is 10⁻⁴ of t
 inertia at 20 Hz), wheelsets 8 m apart (the rail's static deflection decays as e^(−βx),
 βx ≈ 11), the train on the rigid-base approach all the time. Tested in
 tests/test_moving_load.py; the table of docs/validation.md is ``python -m
-tests.crosscheck.moving_load [--fastener-damping N_S_M] [--paper-method]``.
+tests.crosscheck.moving_load [--fastener-damping N_S_M] [--paper-method]
+[--residual-order 2]``.
 """
 
 from __future__ import annotations
@@ -131,8 +132,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description="moving-load receptance check")
     ap.add_argument("--fastener-damping", type=float, default=None, help="N s/m")
     ap.add_argument("--paper-method", action="store_true", help="the paper's modal rail")
+    ap.add_argument("--residual-order", type=int, default=None, help="1 or 2")
     args = ap.parse_args()
     more: dict[str, object] = dict(PAPER_METHOD) if args.paper_method else {}
+    if args.residual_order is not None:
+        more["analysis.residual_order"] = args.residual_order
     case = rigid_base_case(args.fastener_damping, **more)
     f_hz = [20.0, 35.0, 45.0, 55.0, 70.0, 90.0]
     got, want = vbipem_wheel_forces(case, f_hz), closed_form_forces(case, f_hz)

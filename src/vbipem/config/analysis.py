@@ -280,6 +280,13 @@ class AnalysisParams(_Model):
         "residual coordinate per wheelset DOF with the exact static flexibility and mass "
         "of what they miss).",
     )
+    residual_order: Annotated[Int, Field(ge=1, le=2)] = Field(
+        default=1,
+        description="rail_model residual: residual vectors per wheelset DOF, 1 (the static "
+        "one: exact statics and mass) or 2 (also the damping's Krylov direction, which keeps "
+        "the damped rail receptance exact where the fasteners' c ω/k nears 1; about twice "
+        "the cost).",
+    )
     hertz_constant: PositiveFloat = Field(
         default=HERTZ_CONSTANT_M_N23,
         description="hertz_linear: contact constant G of P = (δ/G)^(3/2), m N^-2/3 (Zhai: "
@@ -328,6 +335,12 @@ class AnalysisParams(_Model):
                 f'analysis.hertz_constant applies to analysis.contact = "hertz_linear" '
                 f"only; the case has contact = {self.contact!r}",
                 key="hertz_constant",
+            )
+        if self.effective_rail_model != "residual" and self.residual_order != 1:
+            raise CaseError(
+                "analysis.residual_order applies to the residual rail only; the case has "
+                f"rail_model = {self.rail_model!r}, contact = {self.contact!r} (the modal rail)",
+                key="residual_order",
             )
         if self.rail_model == "residual" and self.contact == "static_correction":
             raise CaseError(

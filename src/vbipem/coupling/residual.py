@@ -10,7 +10,10 @@ l moves by W_s s = z_l + W_l q, so the contact rows of s are W_s = [I, W], Ẇ_s
     M_s = [M_r, 0; 0, I],  C_s = [C_r, C_zq; C_zqᵀ, C_q],  K_s = [K_r, 0; 0, Ω²]
 
 with the residual stiffness, mass and damping of every wheelset pair closer than
-:data:`RESIDUAL_COUPLING_M` (farther pairs: 0).
+:data:`RESIDUAL_COUPLING_M` (farther pairs: 0). With ``analysis.residual_order = 2``
+(D-45) each wheelset DOF has a second coordinate along the damping's Krylov direction
+R C ψ₁, made to leave the contact point still: z = [z₁; z₂], W_s = [I, 0, W], K_r
+block-diagonal and M_r, C_r full (:func:`_second_order`).
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ def band_width_nodes(system: CoupledSystem) -> int:
 def residual_matrices(
     system: CoupledSystem, t: float, W: Array
 ) -> tuple[Array, Array, Array, Array]:
-    """K_r, C_r, M_r (3 N_w × 3 N_w) and C_zq (3 N_w × n_q) at time t (module docstring);
+    """K_r, C_r, M_r (n_z × n_z) and C_zq (n_z × n_q) at time t (module docstring);
     W = Γ N Φ of the same time."""
     band = system.residual
     if band is None:
@@ -62,33 +65,102 @@ def residual_matrices(
     nw = system.n_wheelsets
     x = system.wheel_positions(t)
     it = system.structure.rail_interpolation(x)
-    g = system.gamma
     # Γ N rows of wheelset l over its 16 rail DOFs (contact c, shape function k)
-    coef = np.einsum("dc,lck->ldck", g, it.N.reshape(nw, 4, 4)).reshape(nw, 3, 16)
+    coef = np.einsum("dc,lck->ldck", system.gamma, it.N.reshape(nw, 4, 4)).reshape(nw, 3, 16)
     pairs = np.argwhere(np.abs(x[:, None] - x[None, :]) <= RESIDUAL_COUPLING_M)
-    blocks = band.pair_blocks(it.dofs.reshape(nw, 16), coef, pairs)
+    kry = band.krylov
+    bands: tuple[Array, ...] = (band.flex, band.mass, band.damp)
+    if kry is not None:
+        bands += (kry.damp12, kry.mass12, kry.mass22, kry.damp22)
+    blocks = band.pair_blocks(it.dofs.reshape(nw, 16), coef, pairs, bands)
     parts = []
     for blk in blocks:
         full = np.zeros((nw, 3, nw, 3))
         full[pairs[:, 0], :, pairs[:, 1], :] = blk
         parts.append(full.reshape(3 * nw, 3 * nw))
-    f_full, g_full, d_full = parts
-    om2 = system.modes.omega**-2.0
+    lam = system.modes.omega**-2.0
     Xc = system.contact_rows(t, band.kinv_c_phi)[0]  # Γ N K⁻¹ C Φ
-    Wo = W * om2
-    WoCq = Wo @ system.Cq
-    F = f_full - Wo @ W.T
-    G = g_full - (Wo * om2) @ W.T
-    D = d_full - Xc @ Wo.T - Wo @ Xc.T + WoCq @ Wo.T
+    Wo = W * lam
+    c1t = Xc - Wo @ system.Cq  # (Φᵀ C ψ₁)ᵀ
+    F = parts[0] - Wo @ W.T
+    G = parts[1] - (Wo * lam) @ W.T
+    D = parts[2] - Xc @ Wo.T - Wo @ c1t.T
     xw = np.repeat(x, 3)
     near = np.abs(xw[:, None] - xw[None, :]) <= RESIDUAL_COUPLING_M
     F, G, D = (0.5 * (a + a.T) * near for a in (F, G, D))
+    if kry is not None:
+        return _second_order(system, t, parts[3:], (F, G, D), (W, c1t), near)
     Kr = np.linalg.inv(F)
     Kr = 0.5 * (Kr + Kr.T)
     Mr = Kr @ G @ Kr
     Cr = Kr @ D @ Kr
-    Czq = Kr @ (Xc - WoCq)
+    Czq = Kr @ c1t
     return Kr, 0.5 * (Cr + Cr.T), 0.5 * (Mr + Mr.T), Czq
+
+
+def _second_order(
+    system: CoupledSystem,
+    t: float,
+    full: list[Array],
+    fgd: tuple[Array, Array, Array],
+    wc: tuple[Array, Array],
+    near: NDArray[np.bool_],
+) -> tuple[Array, Array, Array, Array]:
+    """The order-2 blocks on [ψ₁ K_r, (ψ₂ − ψ₁ F⁻¹ D) σ] (decisions.md D-45).
+
+    ψ₂ = R C ψ₁ (R = K⁻¹ − Φ Ω⁻² Φᵀ, u₁ = C ψ₁): the Ritz matrices on [ψ₁, ψ₂] are
+    K̂ = [F, D; D, P], M̂ = [G, Q; Qᵀ, S], Ĉ = [D, P; P, U] with P = u₁ᵀ R u₁,
+    Q = ψ₁ᵀ M R u₁, S = u₁ᵀ R M R u₁, U = u₁ᵀ R C R u₁, each the band part (``full``: p, q,
+    s, u of :class:`~vbipem.structure.residual.KrylovBand`) less its modal parts. The second
+    vector is shifted along ψ₁ until its contact rows vanish (contact rows [I, 0, W]) and
+    scaled by σ so that its stiffness has the diagonal of K_r; K_s is then block-diagonal."""
+    band = system.residual
+    assert band is not None and band.krylov is not None
+    kry = band.krylov
+    F, G, D = fgd
+    W, c1t = wc
+    nq = W.shape[1]
+    lam = system.modes.omega**-2.0
+    Wo = W * lam
+    rows = system.contact_rows(t, kry.rows)[0]
+    AX2, AXm, AY3, AX3 = (rows[:, k * nq : (k + 1) * nq] for k in range(4))
+    c1 = c1t.T  # Φᵀ C ψ₁ (n_q × r)
+    h = AX2.T - kry.e1 @ Wo.T  # Φᵀ C K⁻¹ u₁
+    p_full, q_full, s_full, u_full = full
+    P = p_full - AX2 @ Wo.T - Wo @ AX2.T + Wo @ kry.e1 @ Wo.T - (c1t * lam) @ c1
+    Q = q_full - AXm @ Wo.T - (Wo * lam) @ c1
+    S = s_full - AY3 @ Wo.T - Wo @ AY3.T + Wo @ kry.xmx @ Wo.T - (c1t * lam**2) @ c1
+    lcl = u_full - AX3 @ Wo.T - Wo @ AX3.T + Wo @ kry.xcx @ Wo.T
+    hl = h.T * lam
+    U = lcl - hl @ c1 - (c1t * lam) @ h + (c1t * lam) @ system.Cq @ (lam[:, None] * c1)
+    c2 = h - system.Cq @ (lam[:, None] * c1)  # Φᵀ C ψ₂
+    P, S, U = (0.5 * (a + a.T) * near for a in (P, S, U))
+    Q = Q * near
+    Kr = np.linalg.inv(F)
+    Kr = 0.5 * (Kr + Kr.T)
+    KrD = Kr @ D
+    K22 = P - D @ KrD
+    K22 = 0.5 * (K22 + K22.T)
+    d22 = np.diag(K22)
+    if np.any(d22 <= 0):
+        raise ValueError(
+            f"t = {t:g} s: the damping's residual direction is not independent of the static "
+            "one (P − D F⁻¹ D not positive); use analysis.residual_order = 1"
+        )
+    sig = np.sqrt(np.diag(Kr) / d22)
+    r = F.shape[0]
+    T = np.zeros((2 * r, 2 * r))
+    T[:r, :r] = Kr
+    T[:r, r:] = -KrD * sig
+    T[r:, r:] = np.diag(sig)
+    Mh = np.block([[G, Q], [Q.T, S]])
+    Ch = np.block([[D, P], [P, U]])
+    Ms, Cs = T.T @ Mh @ T, T.T @ Ch @ T
+    Ks = np.zeros_like(Ms)
+    Ks[:r, :r] = Kr
+    Ks[r:, r:] = sig[:, None] * K22 * sig[None, :]
+    Czq = T.T @ np.vstack([c1t, c2.T])
+    return Ks, 0.5 * (Cs + Cs.T), 0.5 * (Ms + Ms.T), Czq
 
 
 def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
@@ -109,9 +181,10 @@ def structure_blocks(
     hit = system._blocks_cache
     if hit is not None and hit[0] == t and hit[1] is W:
         return hit[2]
-    r, nq = W.shape
+    nc, nq = W.shape
     Kr, Cr, Mr, Czq = residual_matrices(system, t, W)
-    eye = np.eye(r)
+    r = Kr.shape[0]  # n_z: 3 N_w, or 6 N_w with the second residual vector
+    eye = np.eye(nc, r)  # the contact rows of z: [I, 0]
     ns = r + nq
     M = np.zeros((ns, ns))
     C = np.zeros((ns, ns))

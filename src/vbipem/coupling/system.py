@@ -115,10 +115,11 @@ class CoupledSystem:
     rail_model: str = "modal"
     #: K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between nearby rail DOFs (rail_model residual)
     residual: ResidualBand | None = None
+    #: residual vectors per wheelset DOF: 1, or 2 with the damping's Krylov direction (D-45)
+    residual_order: int = 1
     _gamma: Array = field(init=False, repr=False)
-    #: what a time integrator keeps with the system from one run to the next (the
-    #: trapezoidal step's constants for one Δt, :mod:`vbipem.solvers.step`); kept by
-    #: dataclasses.replace, never read here
+    #: what an integrator keeps from one run to the next (the trapezoidal step's constants
+    #: for one Δt, :mod:`vbipem.solvers.step`); kept by dataclasses.replace, never read here
     integrator_cache: Any = field(default=None, repr=False, compare=False)
     #: the interpolation coefficients of the last time asked (contact_rows_stacked)
     _coef_cache: tuple[tuple[float, float], Array, NDArray[np.intp]] | None = field(
@@ -158,8 +159,8 @@ class CoupledSystem:
 
     @property
     def n_z(self) -> int:
-        """Residual coordinates (rail_model residual: 3 per wheelset; else 0)."""
-        return 3 * self.n_wheelsets if self.rail_model == "residual" else 0
+        """Residual coordinates: 3 per wheelset and residual order (rail_model residual)."""
+        return 3 * self.n_wheelsets * self.residual_order if self.rail_model == "residual" else 0
 
     @property
     def s_offset(self) -> int:
@@ -514,23 +515,22 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         fres_x=fres_x,
         fres=fres,
         rail_model=rail_model,
+        residual_order=an.residual_order if rail_model == "residual" else 1,
     )
     if rail_model == "residual" and train.x_w0.size:
-        system.residual = residual_band(structure, modes, band_width_nodes(system))
+        width, order = band_width_nodes(system), system.residual_order
+        system.residual = residual_band(structure, modes, width, order=order, workers=an.workers)
     log.info(
-        "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets",
-        train.M_v.shape[0],
-        phi.shape[1],
-        structure.n_free,
-        train.x_w0.shape[0],
+        "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets, "
+        "%d residual coordinates",
+        *(train.M_v.shape[0], phi.shape[1], structure.n_free, train.x_w0.shape[0], system.n_z),
     )
     return system
 
 
-#: case keys whose value does not change the coupled system (the random inputs, the method,
-#: the output statistics, the time step, whose constants are rebuilt per run, and the time
-#: window, which follows the case run; the approaches it needs are compared separately);
-#: every other key builds a different model (dotted prefixes)
+#: case keys whose value leaves the coupled system as it is (random inputs, method, output
+#: statistics, time step, whose constants are rebuilt per run, and time window, which follows
+#: the case run; the approaches it needs are compared separately); dotted prefixes
 MODEL_FREE_KEYS = (
     "name",
     "description",

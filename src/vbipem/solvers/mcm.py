@@ -31,6 +31,7 @@ from vbipem.coupling.system import (
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths
+from vbipem.forked import fork_available, map_forked, shared_counter
 from vbipem.response.outputs import OUTPUTS, OutputLayout, output_layout
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
 from vbipem.solvers.engine import Engine, time_grid
@@ -41,7 +42,6 @@ from vbipem.solvers.excitation_blocks import (
     track_spectrum,
     wave_path,
 )
-from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
 from vbipem.solvers.step import build_system, prepare
 

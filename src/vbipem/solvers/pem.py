@@ -18,12 +18,12 @@ import xarray as xr
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
+from vbipem.forked import fork_available, map_forked, shared_counter
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
-from vbipem.solvers.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.results import build_dataset
 from vbipem.solvers.step import build_system, prepare
 

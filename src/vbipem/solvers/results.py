@@ -247,6 +247,7 @@ def _global_attrs(
         "n_modes": system.n_q,
         "rail_model": system.rail_model,
         "n_residual": system.n_z,
+        "residual_order": system.residual_order if system.n_z else 0,
         # Hz, or "none": the low-pass of the bridge accelerations (D-43)
         "bridge_acceleration_cutoff_hz": case.analysis.bridge_acceleration_cutoff_hz,
         "vbipem_version": __version__,

@@ -5,7 +5,8 @@ The same step as :func:`vbipem.solvers.step.run_trapezoid`: the state is carried
 s = x + Δt/2 ẋ, p = 2/Δt ẋ + ẍ, and each step solves A y = F + M p − K s with
 A = K + c2 M + c1 C, after which x = s + y, ẋ = c1 y, ẍ = c2 y − p, s ← s + 2 y,
 p ← 2 c2 y − p. The structure coordinates are s = [z; q] (residual coordinates and modes,
-:mod:`vbipem.coupling.residual`) with contact rows W_s = [I, W]. Their own blocks M_s, K_s
+:mod:`vbipem.coupling.residual`) with contact rows W_s = [I, W] ([I, 0, W] with the second
+residual vector). Their own blocks M_s, K_s
 are block-diagonal (M_r, I; K_r, Ω²) and the damping never enters the load, so
 
     F + M p − K s = b − [0; W_sᵀ Z],
@@ -88,7 +89,8 @@ class _ResidualRun:
         tr = sys_.train
         self.engine, self.sys = engine, sys_
         self.cplx = engine.complex
-        self.nv, self.r, self.nq = sys_.n_v, sys_.n_z, sys_.n_q
+        # r contact rows (3 N_w), nz residual coordinates (r per residual order)
+        self.nv, self.r, self.nz, self.nq = sys_.n_v, 3 * sys_.n_wheelsets, sys_.n_z, sys_.n_q
         self.n = sys_.n
         self.c1, self.c2 = 2.0 / dt, 4.0 / (dt * dt)
         self.om2 = (sys_.modes.omega**2)[:, None]
@@ -142,14 +144,15 @@ class _ResidualRun:
         T[n : n + r, :n] = Bhat @ Ainv
         T[n : n + r, n:] = -(Bhat @ AW)
         T[n : n + r, n:][np.diag_indices(r)] += 1.0
-        qo = nv + r
+        qo = nv + self.nz
         T[n + r :, :n] = O @ Ainv[qo:]
         T[n + r :, n:] = -(O @ AW[qo:])
         self.T = T
         self.Ws, self.Gs = Ws, Gs
         self.Hs = self.Kvw_h @ Ws + self.Cvw_h @ Wsd
         blk = last_structure_blocks(sys_, t)  # the structure blocks matrices_at just built
-        self.Mr, self.Kr = blk.M[:r, :r], blk.K[:r, :r]
+        nz = self.nz
+        self.Mr, self.Kr = blk.M[:nz, :nz], blk.K[:nz, :nz]
 
     @property
     def train(self) -> Any:
@@ -157,23 +160,23 @@ class _ResidualRun:
 
     def form_load(self, ex: dict[str, Any]) -> None:
         """R = [b; Z] for the current state and excitation (module docstring)."""
-        nv, r, n = self.nv, self.r, self.n
+        nv, r, nz, n = self.nv, self.r, self.nz, self.n
         s, p = self.s, self.p
         ev = np.asarray(self.exc @ self.real(ex["r3"]).reshape(3 * r, self.w))
         e, top = ev[:r], ev[r:]
         if ex["loads"] is not None:
             e = e + self.real(ex["loads"])
         sv, ss, pv, ps = s[:nv], s[nv:], p[:nv], p[nv:]
-        sz, sq, pz, pq = ss[:r], ss[r:], ps[:r], ps[r:]
+        sz, sq, pz, pq = ss[:nz], ss[nz:], ps[:nz], ps[nz:]
         R = np.empty((n + r, self.w))
         bv = self.Mv @ pv - self.Kvv @ sv + top
         bv[self.hv] -= self.Hs @ ss
         R[:nv] = bv
-        R[nv : nv + r] = self.Mr @ pz - self.Kr @ sz
+        R[nv : nv + nz] = self.Mr @ pz - self.Kr @ sz
         bq = pq - self.om2 * sq
         if ex["fg"] is not None:
             bq[:, self.gcols] += self.real(ex["fg"])
-        R[nv + r : n] = bq
+        R[nv + nz : n] = bq
         R[n:] = self.Gs @ ss - self.train.M_w @ (self.Ws @ ps) + self.Kwv @ sv + e
         self.R = R
 
@@ -191,8 +194,8 @@ class _ResidualRun:
         eng, n, r, c2 = self.engine, self.n, self.r, self.c2
         y, Fc, oy = out[:n], out[n : n + r], out[n + r :]
         O = eng.Oyz
-        sq = self.s[self.nv + r :]
-        pq = self.p[self.nv + r :]
+        sq = self.s[self.nv + self.nz :]
+        pq = self.p[self.nv + self.nz :]
         d_yz = O @ sq + oy
         a_yz = c2 * oy - O @ pq
         car_y = c2 * y[eng.body_y] - self.p[eng.body_y]

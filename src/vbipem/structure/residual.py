@@ -24,15 +24,17 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from vbipem.forked import fork_available, map_forked
 from vbipem.structure.eigen import one_blas_thread
 from vbipem.structure.modal import Modes, modal_basis
 from vbipem.structure.model import PART_RAIL, Structure
 
-__all__ = ["ResidualBand", "bridge_modes", "rail_energy_fraction", "residual_band"]
+__all__ = ["KrylovBand", "ResidualBand", "bridge_modes", "rail_energy_fraction", "residual_band"]
 
 log = logging.getLogger(__name__)
 
@@ -106,6 +108,29 @@ def _subset(modes: Modes, keep: NDArray[np.bool_]) -> Modes:
 
 
 @dataclass(frozen=True)
+class KrylovBand:
+    """What the second residual vector per wheelset DOF (``analysis.residual_order = 2``,
+    D-45) adds to :class:`ResidualBand`: with y = K⁻¹ e and y₂ = K⁻¹ C y for every rail DOF e,
+    the bands (same layout as ``ResidualBand.flex``)
+
+    damp12 = y_aᵀ C y₂_b (K⁻¹CK⁻¹CK⁻¹), mass12 = y_aᵀ M y₂_b (K⁻¹MK⁻¹CK⁻¹, not symmetric),
+    mass22 = y₂_aᵀ M y₂_b, damp22 = y₂_aᵀ C y₂_b,
+
+    the bases X₂ = K⁻¹ C X₁, X_m = K⁻¹ M X₁, Y₃ = K⁻¹ C X_m, X₃ = K⁻¹ C X₂ (X₁ = K⁻¹ C Φ) side
+    by side in ``rows`` (n_free, 4 n_q), whose contact rows give the modal parts, and the
+    modal matrices e1 = (CΦ)ᵀ X₁, xmx = X₁ᵀ M X₁, xcx = X₁ᵀ C X₁ (n_q × n_q)."""
+
+    damp12: FloatArray
+    mass12: FloatArray
+    mass22: FloatArray
+    damp22: FloatArray
+    rows: FloatArray
+    e1: FloatArray
+    xmx: FloatArray
+    xcx: FloatArray
+
+
+@dataclass(frozen=True)
 class ResidualBand:
     """Blocks of K⁻¹, K⁻¹ M K⁻¹ and K⁻¹ C K⁻¹ between the DOFs of rail nodes i and
     i + o, |o| ≤ ``width`` (8 DOFs per node position: rail × direction × (disp, rot)).
@@ -121,6 +146,8 @@ class ResidualBand:
         Rail node of each free rail DOF, −1 elsewhere.
     kinv_c_phi : ndarray, shape (n_free, n_modes)
         K⁻¹ C Φ, whose contact rows give the damping coupling of z to the modes.
+    krylov : KrylovBand or None
+        The second residual vector's parts (order 2), or None (order 1).
     """
 
     width: int
@@ -130,16 +157,27 @@ class ResidualBand:
     local: IntArray
     node: IntArray
     kinv_c_phi: FloatArray
+    krylov: KrylovBand | None = None
+
+    @property
+    def order(self) -> int:
+        """Residual vectors per wheelset DOF: 1, or 2 with the damping's Krylov direction."""
+        return 1 if self.krylov is None else 2
 
     def pair_blocks(
-        self, dofs: IntArray, coef: FloatArray, pairs: IntArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Σ c_a c_b X[d_a, d_b] for X = K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between groups of rows.
+        self,
+        dofs: IntArray,
+        coef: FloatArray,
+        pairs: IntArray,
+        bands: tuple[FloatArray, ...] | None = None,
+    ) -> list[FloatArray]:
+        """Σ c_a c_b X[d_a, d_b] for the bands X (default K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹) between
+        groups of rows.
 
         Group g has the free DOFs ``dofs[g]`` (k,) shared by its rows and the coefficients
         ``coef[g]`` (rows, k) (e.g. a wheelset's three Γ N rows over its 16 rail DOFs);
-        ``pairs`` (P, 2) lists the group pairs (i, j) wanted. Returns three (P, rows, rows)
-        arrays; DOFs more than ``width`` nodes apart count as 0."""
+        ``pairs`` (P, 2) lists the group pairs (i, j) wanted. Returns one (P, rows, rows)
+        array per band; DOFs more than ``width`` nodes apart count as 0."""
         valid = dofs >= 0
         d = np.where(valid, dofs, 0)
         loc = np.where(valid, self.local[d], -1)
@@ -154,10 +192,10 @@ class ResidualBand:
         la = np.broadcast_to(loc[i][:, :, None], oi.shape)
         lb = np.broadcast_to(loc[j][:, None, :], oi.shape)
         out = []
-        for band in (self.flex, self.mass, self.damp):
+        for band in (self.flex, self.mass, self.damp) if bands is None else bands:
             vals = band[ni, oi, la, lb] * inside  # (P, k, k)
             out.append(np.einsum("pra,pab,psb->prs", c[i], vals, c[j]))
-        return out[0], out[1], out[2]
+        return out
 
     def full_parts(
         self, dofs: IntArray, coef: FloatArray
@@ -172,10 +210,9 @@ class ResidualBand:
         return f.reshape(p, p), g.reshape(p, p), dmp.reshape(p, p)
 
 
-def residual_band(structure: Structure, modes: Modes, width: int, chunk: int = 64) -> ResidualBand:
-    """The :class:`ResidualBand` of ``structure``: one sparse solve K⁻¹ e per free rail DOF
-    (in chunks of ``chunk`` nodes with a halo of ``width`` nodes), the products with M and C
-    for node pairs within ``width``, and K⁻¹ C Φ."""
+def _rail_dof_index(structure: Structure) -> tuple[IntArray, IntArray, IntArray]:
+    """The free DOF of each rail node's 8 local DOFs (n_nodes, 8; −1 where fixed), and the
+    local index and node of every free DOF (−1 off the rails)."""
     tab = structure.rail_dof_table  # (2, n_nodes, 2, 2): rail, node, direction, (disp, rot)
     n_nodes = tab.shape[1]
     per_node = tab.transpose(1, 0, 2, 3).reshape(n_nodes, 8)  # local = 4 rail + 2 dir + k
@@ -184,35 +221,170 @@ def residual_band(structure: Structure, modes: Modes, width: int, chunk: int = 6
     ok = per_node >= 0
     local[per_node[ok]] = np.broadcast_to(np.arange(8), per_node.shape)[ok]
     node[per_node[ok]] = np.broadcast_to(np.arange(n_nodes)[:, None], per_node.shape)[ok]
+    return per_node, local, node
+
+
+def residual_band(
+    structure: Structure,
+    modes: Modes,
+    width: int,
+    chunk: int = 64,
+    order: int = 1,
+    workers: int = 1,
+) -> ResidualBand:
+    """The :class:`ResidualBand` of ``structure``: one sparse solve K⁻¹ e per free rail DOF
+    (in chunks of ``chunk`` nodes with a halo of ``width`` nodes), the products with M and C
+    for node pairs within ``width``, and K⁻¹ C Φ; with ``order = 2`` also y₂ = K⁻¹ C K⁻¹ e
+    (a second solve per rail DOF) and the :class:`KrylovBand` products. The chunks are
+    shared among ``workers`` forked processes (where the platform forks)."""
+    if order not in (1, 2):
+        raise ValueError(f"residual order {order!r}: 1 or 2")
+    per_node, local, node = _rail_dof_index(structure)
+    n_nodes = per_node.shape[0]
     nb = 2 * width + 1
-    flex = np.zeros((n_nodes, nb, 8, 8))
-    mass = np.zeros_like(flex)
-    damp = np.zeros_like(flex)
+    names: tuple[str, ...] = ("flex", "mass", "damp")
+    names += ("mass12", "mass22", "damp12", "damp22") if order == 2 else ()
     lu = structure.k_factor()
+    starts = np.arange(0, n_nodes, chunk)
+    workers = max(1, min(workers, starts.size)) if fork_available() else 1
+    shares = np.array_split(starts, workers)
+
+    def job(j: int) -> tuple[int, dict[str, FloatArray]]:
+        own = shares[j]
+        a0, top = int(own[0]), min(n_nodes, int(own[-1]) + chunk + width)
+        part = {k: np.zeros((top - a0, nb, 8, 8)) for k in names}
+        with one_blas_thread():
+            for a in own:
+                _chunk_blocks(
+                    part,
+                    a0,
+                    int(a),
+                    min(int(a) + chunk, n_nodes),
+                    width,
+                    order,
+                    structure,
+                    per_node,
+                )
+        return a0, part
+
+    parts = map_forked(job, workers) if workers > 1 else [job(0)]
+    bands = {k: np.zeros((n_nodes, nb, 8, 8)) for k in names}
+    for a0, part in parts:  # every block is written by one node, hence by one worker
+        for k in names:
+            bands[k][a0 : a0 + part[k].shape[0]] += part[k]
+    del parts
+    _mirror(bands, width)
     M, C = structure.M, structure.C
     with one_blas_thread():
-        for a in range(0, n_nodes, chunk):
-            b = min(a + chunk, n_nodes)
-            lo, hi = max(0, a - width), min(n_nodes, b + width)
-            cols = per_node[lo:hi].reshape(-1)
-            E = np.zeros((structure.n_free, cols.size))
-            good = cols >= 0
-            E[cols[good], np.flatnonzero(good)] = 1.0
-            Y = np.asarray(lu.solve(E)).reshape(structure.n_free, hi - lo, 8)
-            for i in range(a, b):
-                j0, j1 = max(lo, i - width), min(hi, i + width + 1)
-                yw = Y[:, j0 - lo : j1 - lo].reshape(structure.n_free, -1)
-                band = slice(j0 - i + width, j1 - i + width)
-                # K⁻¹[d_a(i), d_b(j)] is row d_a(i) of the column K⁻¹ e_{d_b(j)}
-                di = per_node[i]
-                sel = di >= 0
-                blk = yw[np.where(sel, di, 0)] * sel[:, None]
-                flex[i, band] = blk.reshape(8, j1 - j0, 8).transpose(1, 0, 2)
-                yi = Y[:, i - lo]  # (n_free, 8)
-                mi = np.asarray(M @ yi).T @ yw
-                ci = np.asarray(C @ yi).T @ yw
-                mass[i, band] = mi.reshape(8, j1 - j0, 8).transpose(1, 0, 2)
-                damp[i, band] = ci.reshape(8, j1 - j0, 8).transpose(1, 0, 2)
-        kcp = np.asarray(lu.solve(np.asarray(C @ modes.phi)))
-    log.info("residual band: %d rail nodes x %d neighbours", n_nodes, nb)
-    return ResidualBand(width, flex, mass, damp, local, node, kcp)
+        X1 = np.asarray(lu.solve(np.asarray(C @ modes.phi)))
+        krylov = _krylov_parts(bands, lu, M, C, modes.phi, X1) if order == 2 else None
+    log.info(
+        "residual band: %d rail nodes x %d neighbours, order %d, %d worker(s)",
+        *(n_nodes, nb, order, workers),
+    )
+    return ResidualBand(width, bands["flex"], bands["mass"], bands["damp"], local, node, X1, krylov)
+
+
+def _chunk_blocks(
+    bands: dict[str, FloatArray],
+    origin: int,
+    a: int,
+    b: int,
+    width: int,
+    order: int,
+    structure: Structure,
+    per_node: IntArray,
+) -> None:
+    """The blocks of nodes a … b − 1 into ``bands`` (whose row 0 is node ``origin``): y = K⁻¹ e
+    (and y₂ = K⁻¹ C y) for the nodes within ``width`` of them, then :func:`_node_blocks`."""
+    n_nodes = per_node.shape[0]
+    lu, M, C = structure.k_factor(), structure.M, structure.C
+    lo, hi = max(0, a - width), min(n_nodes, b + width)
+    cols = per_node[lo:hi].reshape(-1)
+    E = np.zeros((structure.n_free, cols.size))
+    good = cols >= 0
+    E[cols[good], np.flatnonzero(good)] = 1.0
+    Y = np.empty((structure.n_free, order, cols.size))
+    Y[:, 0] = lu.solve(E)
+    del E
+    if order == 2:
+        Y[:, 1] = lu.solve(np.asarray(C @ Y[:, 0]))
+    Yn = Y.reshape(structure.n_free, order, hi - lo, 8)
+    for i in range(a, b):
+        _node_blocks(bands, origin, Yn, i, (lo, hi), width, per_node[i], (M, C))
+
+
+def _node_blocks(
+    bands: dict[str, FloatArray],
+    origin: int,
+    Y: FloatArray,
+    i: int,
+    span: tuple[int, int],
+    width: int,
+    di: IntArray,
+    mc: tuple[Any, Any],
+) -> None:
+    """Node i's blocks with nodes i + o (row i − ``origin`` of ``bands``): flex for
+    |o| ≤ width, the M and C products for 0 ≤ o ≤ width (the others follow by symmetry,
+    :func:`_mirror`); Y (n_free, order, hi − lo, 8) holds y (and y₂) of the nodes
+    lo … hi − 1 (``span``)."""
+    lo, hi = span
+    M, C = mc
+    n_free, order = Y.shape[0], Y.shape[1]
+    y = Y[:, 0]
+    j0, j1 = max(lo, i - width), min(hi, i + width + 1)
+    sel = di >= 0
+    # K⁻¹[d_a(i), d_b(j)] is row d_a(i) of the column K⁻¹ e_{d_b(j)}
+    blk = y[np.where(sel, di, 0), j0 - lo : j1 - lo] * sel[:, None, None]  # (8, nj, 8)
+    k = i - origin
+    bands["flex"][k, j0 - i + width : j1 - i + width] = blk.transpose(1, 0, 2)
+    h1 = min(hi, i + width + 1)
+    zi = Y[:, :, i - lo].reshape(n_free, 8 * order)  # [y_i, (y₂_i)]
+    zw = Y[:, :, i - lo : h1 - lo].reshape(n_free, -1)  # [y_j; (y₂_j)], j = i … h1 − 1
+    nh = h1 - i
+    band = slice(width, width + nh)
+    for X, pre in ((M, "mass"), (C, "damp")):
+        prod = (np.asarray(X @ zi).T @ zw).reshape(order, 8, order, nh, 8)
+        bands[pre][k, band] = prod[0, :, 0].transpose(1, 0, 2)
+        if order == 2:
+            bands[pre + "22"][k, band] = prod[1, :, 1].transpose(1, 0, 2)
+            bands[pre + "12"][k, band] = prod[0, :, 1].transpose(1, 0, 2)
+            # y_{i+o}ᵀ X y₂_i = (y₂_iᵀ X y_{i+o})ᵀ: the mass12/damp12 block of node i + o at −o
+            back = prod[1, :, 0].transpose(1, 2, 0)  # (nh, 8_b, 8_a) = [o, b, a]
+            rows = np.arange(k, k + nh)
+            bands[pre + "12"][rows, width - np.arange(nh)] = back
+
+
+def _mirror(bands: dict[str, FloatArray], width: int) -> None:
+    """Fill the symmetric bands' o < 0 blocks from o > 0: X[i, −o] = X[i − o, o]ᵀ."""
+    n_nodes = bands["flex"].shape[0]
+    for name in ("mass", "damp", "mass22", "damp22"):
+        if name not in bands:
+            continue
+        X = bands[name]
+        for o in range(1, width + 1):
+            X[o:, width - o] = X[: n_nodes - o, width + o].transpose(0, 2, 1)
+
+
+def _krylov_parts(
+    bands: dict[str, FloatArray], lu: Any, M: Any, C: Any, phi: FloatArray, X1: FloatArray
+) -> KrylovBand:
+    """The modal bases and matrices of :class:`KrylovBand` from X₁ = K⁻¹ C Φ."""
+    X2 = np.asarray(lu.solve(np.asarray(C @ X1)))
+    Xm = np.asarray(lu.solve(np.asarray(M @ X1)))
+    Y3 = np.asarray(lu.solve(np.asarray(C @ Xm)))
+    X3 = np.asarray(lu.solve(np.asarray(C @ X2)))
+    e1 = np.asarray(C @ phi).T @ X1
+    xmx = X1.T @ np.asarray(M @ X1)
+    xcx = X1.T @ np.asarray(C @ X1)
+    sym = [0.5 * (a + a.T) for a in (e1, xmx, xcx)]
+    return KrylovBand(
+        damp12=bands["damp12"],
+        mass12=bands["mass12"],
+        mass22=bands["mass22"],
+        damp22=bands["damp22"],
+        rows=np.hstack([X2, Xm, Y3, X3]),
+        e1=sym[0],
+        xmx=sym[1],
+        xcx=sym[2],
+    )

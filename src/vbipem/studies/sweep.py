@@ -25,9 +25,9 @@ import numpy as np
 
 from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
+from vbipem.forked import stop_pool, worker_init
 from vbipem.io import check_writable_dir
 from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, SD_VARIABLES, on_bridge_max_name
-from vbipem.solvers.forked import stop_pool, worker_init
 
 log = logging.getLogger(__name__)
 

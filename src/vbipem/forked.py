@@ -1,4 +1,5 @@
-"""One run's work split over forked worker processes (PEM columns, MCM sample blocks).
+"""One job split over forked worker processes (PEM columns, MCM sample blocks, the residual
+rail's band of node blocks).
 
 The work is handed over by inheritance: the caller puts it in a module-level dict before
 the fork, so nothing large is pickled; the workers return their partial sums. A shared
