@@ -7,5 +7,7 @@
 - :mod:`tests.crosscheck.regenerate`: ``python -m tests.crosscheck.regenerate`` rewrites
   them (``--check`` compares instead);
 - :mod:`tests.crosscheck.moving_load`: a wheelset over a harmonic irregularity against the
-  moving-load receptance of a rail on a viscoelastic foundation (no OpenSees).
+  moving-load receptance of a rail on a viscoelastic foundation (no OpenSees);
+- :mod:`tests.crosscheck.pem_full_fe`: PEM standard deviations against the full
+  finite-element model driven by the same pseudo-excitation columns (no OpenSees).
 """
