@@ -224,8 +224,16 @@ class AnalysisParams(_Model):
         description="If set, keep every mode below this frequency (at most n_modes) instead of "
         "the lowest n_modes.",
     )
-    n_frequencies: Annotated[Int, Field(ge=2, le=100000)] = Field(
-        default=200, description="Frequency points per source of the PSD integral."
+    n_frequencies: Annotated[Int, Field(ge=2, le=100000)] | Literal["auto"] = Field(
+        default="auto",
+        description="Frequency points per source of the PSD integral: auto (chosen per "
+        "source until the SDs meet frequency_tolerance) or a fixed count.",
+    )
+    #: relative, in the norm max_o max_t |σ_fine − σ_coarse| / max_t σ (D-46)
+    frequency_tolerance: Annotated[Float, Field(gt=0.0, lt=1.0)] = Field(
+        default=0.01,
+        description="n_frequencies auto: the relative error estimate every output's SD (per "
+        "source and in total, at every time, relative to its largest SD) must meet.",
     )
     #: frequency grid of the track source: "hybrid" (log below a crossover set by the train
     #: length, uniform above; docs/validation.md), "log" or "uniform"; seismic is always log

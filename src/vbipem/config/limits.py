@@ -77,6 +77,9 @@ MIN_DT_S = 1e-5
 #: integrated time steps (run-in included): 260× the paper case at 210 km/h (3,805 steps);
 #: at the paper case's ≈ 0.05 s per step this is already about 14 hours.
 MAX_TIME_STEPS = 1_000_000
+#: step in s = ln ω of the first pass of ``analysis.n_frequencies = "auto"``: a source's
+#: pilot has at least ln(ω_hi/ω_lo) / AUTO_PILOT_STEP nodes (vbipem.solvers.auto_frequencies)
+AUTO_PILOT_STEP = 0.06
 #: degrees of freedom of the track–bridge structure: ≈ 60× the paper case, ≈ 37 km of track at
 #: the 0.6 m fastener spacing; the 500-mode basis alone is then 2 GB.
 MAX_STRUCTURE_DOFS = 500_000

@@ -12,7 +12,12 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from vbipem.config.limits import MAX_MEMORY_BYTES, MAX_STRUCTURE_DOFS, MAX_TIME_STEPS
+from vbipem.config.limits import (
+    AUTO_PILOT_STEP,
+    MAX_MEMORY_BYTES,
+    MAX_STRUCTURE_DOFS,
+    MAX_TIME_STEPS,
+)
 from vbipem.config.plausibility import _active_sources
 from vbipem.errors import CaseError
 from vbipem.kinematics import analysis_end, analysis_start
@@ -68,13 +73,28 @@ def analysis_window_s(case: Case) -> float:
     return analysis_end(case) - analysis_start(case)
 
 
+def _frequencies(n: int | str, band: tuple[float, float]) -> float:
+    """Frequency nodes of one source: the count, or for ``"auto"`` the pilot pass's least."""
+    if n == "auto":
+        return math.log(band[1] / band[0]) / AUTO_PILOT_STEP
+    return float(n)
+
+
+def _track_band(case: Case) -> tuple[float, float]:
+    """ω = V Ω over the irregularity's wavelength range, rad/s."""
+    lo, hi = case.track.irregularity.wavelength_m
+    v = case.train.speed_m_s
+    return 2.0 * math.pi * v / hi, 2.0 * math.pi * v / lo
+
+
 def analysis_size(case: Case) -> AnalysisSize:
     """Lower-bound estimates of the time steps, structure size and memory of a run of ``case``.
 
     Mirrors the engine's window (:func:`analysis_window_s`), the rail nodes at the fasteners
     along both approaches and the bridge, girder and pier beam nodes, the modal basis, the
     dense operator of a step, the PEM columns (track: n_frequencies per irregularity
-    component; seismic: n_frequencies per ground-motion component, one coherency vector) and
+    component; seismic: n_frequencies per ground-motion component, one coherency vector;
+    ``"auto"``: the least pilot pass) and
     the result variances (one per source, output and output time).
     """
     a = case.analysis
@@ -107,10 +127,12 @@ def analysis_size(case: Case) -> AnalysisSize:
     columns = 0.0
     if a.method == "pem":
         if track_on:
-            columns += a.n_frequencies * len(case.track.irregularity.components)
+            columns += _frequencies(a.n_frequencies, _track_band(case)) * len(
+                case.track.irregularity.components
+            )
         if seismic_on:
             n_dirs = 2 if case.seismic.direction == "lateral+vertical" else 1
-            columns += a.n_frequencies * n_dirs
+            columns += _frequencies(a.n_frequencies, case.seismic.band_rad_s) * n_dirs
     n_sources = int(track_on) + int(seismic_on)
     return AnalysisSize(
         window_s=window,
@@ -213,7 +235,7 @@ def _check_size(case: Case) -> None:
             key=key,
         )
     if not s.memory_bytes <= MAX_MEMORY_BYTES:
-        parts: dict[str, tuple[float, str, float]] = {
+        parts: dict[str, tuple[float, str, object]] = {
             "modal basis": (s.modal_bytes, "analysis.n_modes", a.n_modes),
             "step operator": (s.operator_bytes, "analysis.n_modes", a.n_modes),
             "PEM columns": (s.column_bytes, "analysis.n_frequencies", a.n_frequencies),
@@ -225,6 +247,6 @@ def _check_size(case: Case) -> None:
         raise CaseError(
             f"the run would need at least {_gib(s.memory_bytes)} ({shares}), more than "
             f"{_gib(MAX_MEMORY_BYTES)}; the largest part is the {worst}: "
-            f"{'raise' if mem_key == 'analysis.dt_s' else 'reduce'} {mem_key}={mem_value:g}",
+            f"{'raise' if mem_key == 'analysis.dt_s' else 'reduce'} {mem_key}={mem_value}",
             key=mem_key,
         )

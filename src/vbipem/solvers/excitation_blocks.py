@@ -294,23 +294,29 @@ def make_track_blocks(
 ) -> list[TrackPseudoBlock]:
     """The PEM blocks of the case's irregularity components on an n-point ``kind`` grid, each
     holding ``kinematics`` (the system's, over the run's window)."""
-    irr = case.track.irregularity
-    spec = track_spectrum(case)
     v = kinematics.speed_m_s
     lo, hi = track_band_rad_s(case)
     if kind == "hybrid":
         omega, w = hybrid_grid(lo, hi, n, track_crossover(kinematics.x_w0, v))
     else:
         omega, w = frequency_grid(lo, hi, n, kind)
-    blocks = []
-    for comp in irr.components:
-        dof, scale = COMPONENT_DOF[comp]
-        s_t = time_psd(spec, comp, omega, v)
-        amp = np.sqrt(s_t * w)
-        if scale is None:  # cross-level is an elevation difference: roll = r_c / G
-            amp = amp / case.track.gauge_m
-        blocks.append(TrackPseudoBlock(f"track_{comp}", omega, amp, dof, kinematics))
-    return blocks
+    return [
+        track_block_at(case, kinematics, comp, omega, w)
+        for comp in case.track.irregularity.components
+    ]
+
+
+def track_block_at(
+    case: Case, kinematics: Kinematics, component: str, omega: Array, weights: Array
+) -> TrackPseudoBlock:
+    """The PEM block of one irregularity component on given quadrature nodes ``omega``
+    (rad/s) and weights (rad/s), the weights folded into the amplitudes."""
+    dof, scale = COMPONENT_DOF[component]
+    s_t = time_psd(track_spectrum(case), component, omega, kinematics.speed_m_s)
+    amp = np.sqrt(s_t * weights)
+    if scale is None:  # cross-level is an elevation difference: roll = r_c / G
+        amp = amp / case.track.gauge_m
+    return TrackPseudoBlock(f"track_{component}", omega, amp, dof, kinematics)
 
 
 @dataclass
@@ -443,8 +449,27 @@ def make_seismic_block(
         ground rows.
     """
     s = case.seismic
-    cp = seismic_psd_ref(case)
     omega, w = frequency_grid(s.band_rad_s[0], s.band_rad_s[1], n, kind)
+    return seismic_block_at(case, x_supports, omega, w)
+
+
+def seismic_lag_span_s(case: Case, x_supports: Array) -> float:
+    """The largest difference between two supports' arrival lags of the coherency model, s
+    (0 for a coherent wave at infinite apparent velocity)."""
+    s = case.seismic
+    model = make_coherency_model(s.coherency, v_app=s.v_app_m_s, **s.coherency_params)
+    lags = np.asarray(model.lags(wave_path(case, x_supports)[0]), dtype=np.float64)
+    return float(np.ptp(lags)) if lags.size else 0.0
+
+
+def seismic_block_at(
+    case: Case, x_supports: Array, omega: Array, weights: Array
+) -> SeismicPseudoBlock:
+    """The PEM block of the seismic source on given quadrature nodes ``omega`` (rad/s) and
+    weights (rad/s): n_vec · n_sets columns per node, node-major (:func:`make_seismic_block`)."""
+    s = case.seismic
+    cp = seismic_psd_ref(case)
+    w = weights
     one_sided = 2.0 * cp.psd(omega) * w  # two-sided S over ±ω folded onto ω > 0
     model = make_coherency_model(s.coherency, v_app=s.v_app_m_s, **s.coherency_params)
     xi, start = wave_path(case, x_supports)

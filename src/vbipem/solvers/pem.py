@@ -18,11 +18,12 @@ import xarray as xr
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
-from vbipem.forked import fork_available, map_forked, shared_counter
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import output_layout
+from vbipem.solvers.accumulate import accumulate_split, moment_groups
+from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto
 from vbipem.solvers.deterministic import self_weight_block
-from vbipem.solvers.engine import Engine, time_grid
+from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.results import build_dataset
 from vbipem.solvers.step import build_system, prepare
@@ -31,8 +32,14 @@ log = logging.getLogger(__name__)
 
 
 def pem_blocks(case: Case, system: CoupledSystem) -> tuple[list[Any], list[Any]]:
-    """The track (wheel) and seismic (ground) pseudo-excitation blocks of a case."""
+    """The track (wheel) and seismic (ground) pseudo-excitation blocks of a case (for
+    ``n_frequencies = "auto"``: those of the first pass)."""
     nf = case.analysis.n_frequencies
+    if nf == "auto":
+        pilot = pilot_blocks(case, system)
+        return [b for b in pilot if hasattr(b, "wheel_inputs")], [
+            b for b in pilot if not hasattr(b, "wheel_inputs")
+        ]
     wheel: list[Any] = []
     ground: list[Any] = []
     if "track" in case.analysis.sources and system.n_wheelsets:
@@ -72,6 +79,7 @@ def run_pem(
     else:
         sys_ = build_system(case)
     t_build = _time.perf_counter() - t0
+    auto = case.analysis.n_frequencies == "auto"
     wheel, ground = pem_blocks(case, sys_)
     blocks = [*wheel, *ground]
     times = time_grid(sys_)
@@ -85,21 +93,13 @@ def run_pem(
     n_columns = sum(b.m for b in blocks)
     lam = np.zeros((3, len(blocks), times.size, n_out))
     mean: Any = None
-    if blocks:
-        workers = min(case.analysis.workers, n_columns)
-        log.info(
-            "PEM: %d columns (%s), %d steps, %d worker(s)",
-            n_columns,
-            ", ".join(names),
-            times.size - 1,
-            workers,
-        )
-        if workers > 1:
-            lam, mean = _accumulate_parallel(sys_, blocks, sw, times, n_out, workers, progress)
-        else:
-            lam, mean = accumulate(
-                sys_, blocks, list(range(len(blocks))), sw, times, n_out, progress
-            )
+    extra: dict[str, Any] = {"n_frequencies": case.analysis.n_frequencies}
+    if blocks and auto:
+        res = run_auto(case, sys_, sw, times, n_out, progress)
+        lam, mean, n_columns = res.lam, res.mean, res.n_columns
+        extra.update(res.attrs())
+    elif blocks:
+        lam, mean = _fixed_grid(case, sys_, blocks, sw, times, n_out, progress)
     wall = _time.perf_counter() - t0
     ds = build_dataset(
         case,
@@ -110,7 +110,7 @@ def run_pem(
         lam,
         method="pem",
         extra_attrs={
-            "n_frequencies": case.analysis.n_frequencies,
+            **extra,
             "n_columns": int(n_columns),
             "workers": int(min(case.analysis.workers, max(n_columns, 1))),
             "wall_time_s": wall,
@@ -123,128 +123,26 @@ def run_pem(
     return ds
 
 
-def accumulate(
-    sys_: CoupledSystem,
-    blocks: list[Any],
-    sources: list[int],
-    sw: Any,
-    times: Any,
-    n_out: int,
-    progress: Callable[[int, int], None] | None = None,
-    n_sources: int | None = None,
-) -> tuple[Any, Any]:
-    """Integrate ``blocks`` (plus the optional self-weight column ``sw``) and accumulate
-    λ0, λ1, λ2 per source: returns (lam (3, n_sources, n_t, n_out), mean (n_t, n_out) | None).
-
-    ``sources[i]`` is the source index of ``blocks[i]`` (several blocks may share one when a
-    source is split over workers).
-    """
-    n_src = n_sources if n_sources is not None else len(blocks)
-    lam = np.zeros((3, n_src, times.size, n_out))
-    mean = np.zeros((times.size, n_out)) if sw is not None else None
-    eng = Engine(sys_, [*blocks, *([sw] if sw is not None else [])])
-    # column → source indicator, weighted by ω^0, ω^1, ω^2
-    om = np.concatenate([b.omega for b in blocks])
-    src = np.concatenate([np.full(b.m, sources[i]) for i, b in enumerate(blocks)])
-    ind = np.zeros((om.size, n_src))
-    ind[np.arange(om.size), src] = 1.0
-    # (m, 3 n_src): λ_c of source s at column c n_src + s; one product per step. Complex
-    # outputs are squared as real views (re, im interleaved), so each weight row is doubled.
-    weights = np.stack([ind, ind * om[:, None], ind * (om**2)[:, None]], axis=1)
-    weights = weights.reshape(om.size, 3 * n_src)
-    w2 = np.repeat(weights, 2, axis=0)
-    m = om.size
-
-    def reduce(k: int, Y: Any) -> None:
-        if mean is not None:
-            mean[k] = Y[:, -1].real
-        if np.iscomplexobj(Y):
-            yr = np.ascontiguousarray(Y).view(np.float64)[:, : 2 * m]
-            lam_k = np.square(yr) @ w2
-        else:
-            lam_k = np.square(Y[:, :m]) @ weights
-        lam[:, :, k, :] = lam_k.reshape(-1, 3, n_src).transpose(1, 2, 0)
-
-    total = times.size - 1
-    t_loop = _time.perf_counter()
-
-    def cb(k: int) -> None:
-        if progress is not None:
-            progress(k, total)
-        if k % max(total // 10, 1) == 0:
-            el = _time.perf_counter() - t_loop
-            log.info("PEM step %d/%d, %.1f s, %.2f s/step", k, total, el, el / k)
-
-    eng.run(times, reduce, progress=cb)
-    return lam, mean
-
-
-#: the work of a parallel run, inherited by forked workers (never pickled)
-_JOB: dict[str, Any] = {}
-
-
-def _worker(j: int) -> tuple[Any, Any]:
-    job = _JOB
-    counter = job["counter"]
-
-    def tick(k: int, total: int) -> None:
-        if j == 0:
-            counter.value = k
-
-    return accumulate(
-        job["system"],
-        job["groups"][j],
-        job["sources"][j],
-        job["sw"] if j == 0 else None,
-        job["times"],
-        job["n_out"],
-        tick,
-        n_sources=job["n_sources"],
-    )
-
-
-def _accumulate_parallel(
+def _fixed_grid(
+    case: Case,
     sys_: CoupledSystem,
     blocks: list[Any],
     sw: Any,
     times: Any,
     n_out: int,
-    workers: int,
     progress: Callable[[int, int], None] | None,
 ) -> tuple[Any, Any]:
-    """Split every source's columns over ``workers`` forked processes and add their moments.
-
-    The columns are independent right-hand sides of one operator, so the moments of a split
-    run are sums of the parts (exactly, up to round-off); each worker repeats the per-step
-    operator work (assembly, inverse), which is what limits the speed-up (docs/performance.md).
-    Columns are dealt round-robin so that every worker gets every source and frequency range.
-    """
-    if not fork_available():  # pragma: no cover - non-POSIX
-        log.warning("no fork start method: running PEM in one process")
-        return accumulate(sys_, blocks, list(range(len(blocks))), sw, times, n_out, progress)
-    groups: list[list[Any]] = [[] for _ in range(workers)]
-    sources: list[list[int]] = [[] for _ in range(workers)]
-    for i, b in enumerate(blocks):
-        for j in range(workers):
-            idx = np.arange(j, b.m, workers)
-            if idx.size:
-                groups[j].append(b.subset(idx))
-                sources[j].append(i)
-    counter = shared_counter()
-    _JOB.update(
-        system=sys_,
-        groups=groups,
-        sources=sources,
-        sw=sw,
-        times=times,
-        n_out=n_out,
-        n_sources=len(blocks),
-        counter=counter,
+    """λ0, λ1, λ2 (3, n_src, n_t, n_out) and the mean of one pass over fixed grids."""
+    n_columns = sum(b.m for b in blocks)
+    workers = min(case.analysis.workers, n_columns)
+    log.info(
+        "PEM: %d columns (%s), %d steps, %d worker(s)",
+        n_columns,
+        ", ".join(b.name for b in blocks),
+        times.size - 1,
+        workers,
     )
-    total = times.size - 1
-    try:
-        parts = map_forked(_worker, workers, counter, total, progress)
-    finally:
-        _JOB.clear()
-    lam = sum(p[0] for p in parts)
-    return lam, parts[0][1]
+    n_src = len(blocks)
+    groups = moment_groups(blocks, list(range(n_src)), n_src)
+    acc, mean = accumulate_split(sys_, blocks, groups, sw, times, n_out, workers, progress)
+    return acc.reshape(3, n_src, times.size, n_out), mean

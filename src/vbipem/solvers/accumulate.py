@@ -1,0 +1,165 @@
+"""Accumulating PEM columns: Σ_c g_cs |ỹ_c|² per step into groups, in one process or split
+over forked workers.
+
+Every group is a weighted sum over columns: a spectral moment of a source (weights 1, ω, ω²:
+:func:`moment_groups`), a frequency band's share or its error estimate
+(:mod:`vbipem.solvers.auto_frequencies`). Nothing is stored per (ω, t, DOF).
+"""
+
+from __future__ import annotations
+
+import logging
+import time as _time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from vbipem.coupling.system import CoupledSystem
+from vbipem.forked import fork_available, map_forked, shared_counter
+from vbipem.solvers.engine import Engine
+
+log = logging.getLogger(__name__)
+
+
+def moment_groups(blocks: list[Any], sources: list[int], n_src: int) -> list[Any]:
+    """Per block, its columns' weights (m_i, 3 n_src) in the groups of λ0, λ1, λ2 of every
+    source (group moment · n_src + source; weights 1, ω, ω² in the column's source)."""
+    out = []
+    for b, s in zip(blocks, sources, strict=True):
+        g = np.zeros((b.m, 3, n_src))
+        g[:, 0, s], g[:, 1, s], g[:, 2, s] = 1.0, b.omega, b.omega**2
+        out.append(g.reshape(b.m, 3 * n_src))
+    return out
+
+
+def accumulate_groups(
+    sys_: CoupledSystem,
+    blocks: list[Any],
+    groups: list[Any],
+    sw: Any,
+    times: Any,
+    n_out: int,
+    progress: Callable[[int, int], None] | None = None,
+    dtype: Any = np.float64,
+) -> tuple[Any, Any]:
+    """Integrate ``blocks`` (plus the optional self-weight column ``sw``) and accumulate, at
+    every step, G_g = Σ_c groups[c, g] |ỹ_c|² for every output: returns (G (n_g, n_t, n_out)
+    of ``dtype``, mean (n_t, n_out) | None).
+
+    ``groups[i]`` (m_i, n_g) weighs block i's columns in each group (a spectral moment of a
+    source, a frequency band's share, an error estimate: :mod:`vbipem.solvers.auto_frequencies`).
+    Sparse group matrices (one band per column) are applied as such.
+    """
+    import scipy.sparse as sp
+
+    gmat = np.concatenate(groups, axis=0) if groups else np.zeros((0, 0))
+    n_g = gmat.shape[1]
+    m = gmat.shape[0]
+    acc = np.zeros((n_g, times.size, n_out), dtype=dtype)
+    mean = np.zeros((times.size, n_out)) if sw is not None else None
+    eng = Engine(sys_, [*blocks, *([sw] if sw is not None else [])])
+    # complex outputs are squared as real views (re, im interleaved): each row doubled
+    g2 = np.repeat(gmat, 2, axis=0) if eng.complex else gmat
+    dense = np.count_nonzero(g2) > 0.25 * g2.size or n_g <= 24
+    g_op: Any = g2 if dense else sp.csr_matrix(g2.T)
+
+    def reduce(k: int, Y: Any) -> None:
+        if mean is not None:
+            mean[k] = Y[:, -1].real
+        if eng.complex:
+            sq = np.square(np.ascontiguousarray(Y).view(np.float64)[:, : 2 * m])
+        else:
+            sq = np.square(Y[:, :m])
+        acc[:, k, :] = (sq @ g_op).T if dense else g_op @ sq.T
+
+    total = times.size - 1
+    t_loop = _time.perf_counter()
+
+    def cb(k: int) -> None:
+        if progress is not None:
+            progress(k, total)
+        if k % max(total // 10, 1) == 0:
+            el = _time.perf_counter() - t_loop
+            log.info("PEM step %d/%d, %.1f s, %.2f s/step", k, total, el, el / k)
+
+    eng.run(times, reduce, progress=cb)
+    return acc, mean
+
+
+#: the work of a parallel run, inherited by forked workers (never pickled)
+_JOB: dict[str, Any] = {}
+
+
+def _worker(j: int) -> tuple[Any, Any]:
+    job = _JOB
+    counter = job["counter"]
+
+    def tick(k: int, total: int) -> None:
+        if j == 0:
+            counter.value = k
+
+    return accumulate_groups(
+        job["system"],
+        job["blocks"][j],
+        job["groups"][j],
+        job["sw"] if j == 0 else None,
+        job["times"],
+        job["n_out"],
+        tick,
+        job["dtype"],
+    )
+
+
+def accumulate_split(
+    sys_: CoupledSystem,
+    blocks: list[Any],
+    groups: list[Any],
+    sw: Any,
+    times: Any,
+    n_out: int,
+    workers: int,
+    progress: Callable[[int, int], None] | None,
+    dtype: Any = np.float64,
+) -> tuple[Any, Any]:
+    """:func:`accumulate_groups`, the columns split over ``workers`` forked processes.
+
+    The columns are independent right-hand sides of one operator, so the group sums of a
+    split run are sums of the parts (exactly, up to round-off); each worker repeats the
+    per-step operator work (assembly, inverse), which is what limits the speed-up
+    (docs/performance.md). Columns are dealt round-robin so that every worker gets every
+    source and frequency range.
+    """
+    workers = min(workers, sum(b.m for b in blocks))
+    if workers <= 1 or not fork_available():
+        if workers > 1:  # pragma: no cover - non-POSIX
+            log.warning("no fork start method: running PEM in one process")
+        return accumulate_groups(sys_, blocks, groups, sw, times, n_out, progress, dtype)
+    parts_b: list[list[Any]] = [[] for _ in range(workers)]
+    parts_g: list[list[Any]] = [[] for _ in range(workers)]
+    for b, g in zip(blocks, groups, strict=True):
+        for j in range(workers):
+            idx = np.arange(j, b.m, workers)
+            if idx.size:
+                parts_b[j].append(b.subset(idx))
+                parts_g[j].append(g[idx])
+    counter = shared_counter()
+    _JOB.update(
+        system=sys_,
+        blocks=parts_b,
+        groups=parts_g,
+        sw=sw,
+        times=times,
+        n_out=n_out,
+        dtype=dtype,
+        counter=counter,
+    )
+    total = times.size - 1
+    try:
+        parts = map_forked(_worker, workers, counter, total, progress)
+    finally:
+        _JOB.clear()
+    acc = parts[0][0]
+    for p in parts[1:]:
+        acc += p[0]
+    return acc, parts[0][1]
