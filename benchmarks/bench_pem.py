@@ -2,14 +2,20 @@
 against the machine's dense matrix-multiply rate, measured in the same process.
 
     python benchmarks/bench_pem.py [--set key=value ...] [--json benchmarks/out/pem.json]
+    python benchmarks/bench_pem.py --grids 200 auto auto:2 [--json benchmarks/out/grids.json]
 
 Prints a table and writes JSON. Ratios are the point: absolute times on shared machines vary.
+``--grids`` instead runs the case once per frequency setting (``N`` a fixed grid, ``auto``
+the automatic selection, ``:W`` with W workers) on one built model, one after the other in
+this process, and reports per source the frequencies and columns, the wall times and their
+ratios to the first setting, and the largest SD difference of every output to it.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import os
 import resource
 import sys
 import time
@@ -20,7 +26,9 @@ from _report import report
 from threadpoolctl import threadpool_info, threadpool_limits
 
 import vbipem
+from vbipem.compare import differences
 from vbipem.config import parse_set_option
+from vbipem.solvers.auto_frequencies import NEGLIGIBLE
 
 
 def best_product_time(n: int, m: int, repeats: int, threads: int | None = 1) -> float:
@@ -70,17 +78,61 @@ def step_flops(system: Any, n_real_cols: int) -> float:
     return operator + apply + rows
 
 
+def sd_difference(ds: Any, ref: Any) -> dict[str, float]:
+    """Per output: max over time and element of |σ − σ_ref| / max_t σ_ref over the elements
+    the norm of analysis.frequency_tolerance counts (vbipem.compare.differences)."""
+    return {d.variable: d.max_rel for d in differences(ds, ref, negligible=NEGLIGIBLE)}
+
+
+def grids(case: Any, settings: list[str], json_path: str) -> int:
+    """Wall time, columns and SDs of the case per frequency setting, one sitting."""
+    t0 = time.perf_counter()
+    model = vbipem.build_model(case)
+    res: dict[str, Any] = {"case": case.name, "build_s": time.perf_counter() - t0}
+    first: Any = None
+    for setting in settings:
+        n, _, w = setting.partition(":")
+        run = case.with_overrides(
+            {
+                "analysis.n_frequencies": n if n == "auto" else int(n),
+                "analysis.workers": int(w or 1),
+            }
+        )
+        t1 = time.perf_counter()
+        ds = model.run_pem(run, progress=False)
+        wall = time.perf_counter() - t1
+        row: dict[str, Any] = {"pem_s": wall, "columns": int(ds.attrs["n_columns"])}
+        for k, v in ds.attrs.items():
+            if k.startswith(("n_frequencies_", "frequency_")) or k == "columns_per_pass":
+                row[k] = v.tolist() if hasattr(v, "tolist") else v
+        if first is None:
+            first = (ds, wall)
+        else:
+            row["pem_s_ratio_to_" + settings[0]] = wall / first[1]
+            row["sd_difference_to_" + settings[0]] = sd_difference(ds, first[0])
+        res[setting] = row
+        log_row = {k: v for k, v in row.items() if not k.startswith("sd_difference")}
+        logging.getLogger("bench").info("%s: %s", setting, log_row)
+    res["load_average"] = list(os.getloadavg())
+    report(res, json_path, width=34)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--case", default="paper")
     ap.add_argument("--set", dest="sets", action="append", default=[])
-    ap.add_argument("--json", default="benchmarks/out/pem.json")
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--grids", nargs="*", default=None)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     case = vbipem.load_case(args.case)
     over = dict(parse_set_option(s) for s in args.sets)
     if over:
         case = case.with_overrides(over)
+    if args.grids:
+        return grids(case, args.grids, args.json or "benchmarks/out/grids.json")
+    args.json = args.json or "benchmarks/out/pem.json"
     t0 = time.perf_counter()
     model = vbipem.build_model(case)
     t_build = time.perf_counter() - t0

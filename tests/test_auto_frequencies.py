@@ -306,3 +306,40 @@ def test_auto_pilot_is_counted_in_the_size_estimate(paper_case):
     t_lo, t_hi = track_band_rad_s(paper_case)
     nodes = (math.log(hi / lo) + 3 * math.log(t_hi / t_lo)) / af.PILOT_RHO
     assert auto.column_bytes == pytest.approx(per_column * nodes, rel=1e-9)
+
+
+def test_outputs_negligible_within_their_unit_are_left_out_of_the_norm():
+    """A bridge's vertical response to a lateral wave is round-off (10⁻¹² of the lateral);
+    the norm leaves it out, but not an output alone in its unit, however small."""
+    smax = np.array([0.4, 1e-12, 3e-3, 2e-14, 5.0])
+    units = ["m s-2", "m s-2", "m", "m", "N"]
+    np.testing.assert_array_equal(af.counted(smax, units), [0.4, 0.0, 3e-3, 0.0, 5.0])
+    np.testing.assert_array_equal(af.counted(np.array([1e-20]), ["1"]), [1e-20])
+    np.testing.assert_array_equal(af.counted(smax, None), smax)
+
+
+def test_compare_can_leave_out_what_the_norm_leaves_out():
+    """vbipem.compare.differences(..., negligible=...) drops elements below the fraction of
+    their unit's largest SD, as the selection's norm does."""
+    import xarray as xr
+
+    from vbipem.compare import differences
+
+    t = np.linspace(0.0, 1.0, 5)
+
+    def ds(lat: float, vert: float) -> Any:
+        attrs = {"units": "m s-2"}
+        return xr.Dataset(
+            {
+                "bridge_lateral_acceleration": (("time", "span"), np.full((5, 1), lat), attrs),
+                "bridge_vertical_acceleration": (("time", "span"), np.full((5, 1), vert), attrs),
+            },
+            coords={"time": t, "span": [1]},
+        )
+
+    a, b = ds(0.404, 1.5e-12), ds(0.4, 1e-12)
+    plain = {d.variable: d.max_rel for d in differences(a, b)}
+    kept = {d.variable: d.max_rel for d in differences(a, b, negligible=af.NEGLIGIBLE)}
+    assert plain["bridge_vertical_acceleration"] == pytest.approx(0.5)
+    assert kept["bridge_vertical_acceleration"] == 0.0
+    assert kept["bridge_lateral_acceleration"] == pytest.approx(0.01)

@@ -54,8 +54,23 @@ def _maxima(ds: xr.Dataset, variable: str, element: int) -> tuple[float, float]:
     return m if m is not None else (math.nan, math.nan)
 
 
-def differences(a: xr.Dataset, b: xr.Dataset) -> list[Difference]:
-    """Per variable, the element of largest ``max_rel`` (B is the reference)."""
+def _unit_peaks(b: xr.Dataset) -> dict[str, float]:
+    """The largest SD of B per unit."""
+    peaks: dict[str, float] = {}
+    for v in SD_VARIABLES:
+        if v in b and b[v].size:
+            u = str(b[v].attrs.get("units", ""))
+            peaks[u] = max(peaks.get(u, 0.0), float(np.nanmax(b[v].values)))
+    return peaks
+
+
+def differences(a: xr.Dataset, b: xr.Dataset, negligible: float | None = None) -> list[Difference]:
+    """Per variable, the element of largest ``max_rel`` (B is the reference).
+
+    ``negligible``: leave out elements whose largest SD in B is below this fraction of B's
+    largest SD of the same unit (the norm of ``analysis.frequency_tolerance``, D-46).
+    """
+    unit_peaks = _unit_peaks(b) if negligible is not None else {}
     out: list[Difference] = []
     for v in SD_VARIABLES:
         if v not in a or v not in b:
@@ -72,6 +87,9 @@ def differences(a: xr.Dataset, b: xr.Dataset) -> list[Difference]:
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.nanmax(np.abs(arr_a - arr_b), axis=0) / scale
         rel = np.where(scale > 0, rel, 0.0)
+        if negligible is not None:
+            floor = negligible * unit_peaks.get(str(db.attrs.get("units", "")), 0.0)
+            rel = np.where(scale >= floor, rel, 0.0)
         j = int(np.argmax(rel))
         k = int(np.argmax(arr_b[:, j]))
         pb = float(arr_b[k, j])

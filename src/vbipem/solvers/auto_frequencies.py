@@ -20,8 +20,9 @@ grid (every band one level down), in the norm
 
     ε = max over outputs o and times t of |σ_fine(t, o) − σ_coarse(t, o)| / max_t σ(t, o),
 
-σ(t, o) the SD of output o from all sources together. It is evaluated for every source's SD
-and for the total; all must be ≤ ``analysis.frequency_tolerance``. For a rule that converges
+σ(t, o) the SD of output o from all sources together, over the outputs that are not
+negligible within their unit (:func:`counted`). It is evaluated for every source's SD and for
+the total; all must be ≤ ``analysis.frequency_tolerance``. For a rule that converges
 (O(h²) for the midpoint rule, faster for the Lorentzian peaks of damped resonances) the change
 from the coarser grid bounds the finer grid's error from above.
 
@@ -46,7 +47,7 @@ from numpy.typing import NDArray
 from vbipem.config import Case
 from vbipem.config.limits import AUTO_PILOT_STEP
 from vbipem.coupling.system import CoupledSystem
-from vbipem.response.outputs import output_layout
+from vbipem.response.outputs import OUTPUTS, output_layout
 from vbipem.solvers.accumulate import accumulate_split
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import (
@@ -78,6 +79,9 @@ MAX_BANDS = 24
 #: bands are marked until the predicted estimate is MARK_TARGET × the tolerance
 REFINED_SHARE = 1.0 / 9.0
 MARK_TARGET = 0.5
+#: outputs whose largest SD is below this fraction of the largest of their unit are left out
+#: of the norm (:func:`counted`)
+NEGLIGIBLE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -248,7 +252,23 @@ class Estimate:
     smax: Any  # (n_out,)
 
 
-def estimate(sources: list[Source], n_t: int, n_out: int) -> Estimate:
+def counted(smax: Array, units: list[str] | None) -> Array:
+    """``smax`` with the outputs the norm leaves out set to 0: those whose largest SD is below
+    ``NEGLIGIBLE`` × the largest of the outputs with the same unit (``units`` per output; a
+    bridge's vertical response to a lateral wave is round-off, 10⁻¹² of its lateral one)."""
+    if units is None:
+        return smax
+    out = smax.copy()
+    names = np.asarray(units)
+    for u in set(units):
+        rows = names == u
+        out[rows & (smax < NEGLIGIBLE * smax[rows].max())] = 0.0
+    return out
+
+
+def estimate(
+    sources: list[Source], n_t: int, n_out: int, units: list[str] | None = None
+) -> Estimate:
     """The sums of every source's bands and the error norm ε (module docstring) per source and
     for the total."""
     n_src = len(sources)
@@ -257,7 +277,7 @@ def estimate(sources: list[Source], n_t: int, n_out: int) -> Estimate:
         for b in src.bands:
             lam[:, i] += b.sums[:3]
     tot_f = np.sqrt(np.maximum(lam[0].sum(axis=0), 0.0))
-    smax = tot_f.max(axis=0) if n_t else np.zeros(n_out)
+    smax = counted(tot_f.max(axis=0), units) if n_t else np.zeros(n_out)
     scale = np.divide(1.0, smax, out=np.zeros_like(smax), where=smax > 0.0)
     coarse = lam[0].copy()
     for i, src in enumerate(sources):
@@ -426,14 +446,27 @@ def run_auto(
             np.float32,
         )
 
-    return select(sources, integrate, float(case.analysis.frequency_tolerance), times.size, n_out)
+    layout = output_layout(
+        case.bridge.n_spans, len(system.train.body_vertical_v_index), system.n_wheelsets
+    )
+    units = [""] * n_out
+    for name, sl in layout.slices.items():
+        units[sl] = [OUTPUTS[name][1]] * (sl.stop - sl.start)
+    tol = float(case.analysis.frequency_tolerance)
+    return select(sources, integrate, tol, times.size, n_out, units)
 
 
 def select(
-    sources: list[Source], integrate: Integrate, tol: float, n_t: int, n_out: int
+    sources: list[Source],
+    integrate: Integrate,
+    tol: float,
+    n_t: int,
+    n_out: int,
+    units: list[str] | None = None,
 ) -> AutoResult:
     """Cut ``sources`` into bands and refine them pass by pass until the error estimate of
-    every source and of the total is at most ``tol`` (or ``MAX_PASSES``)."""
+    every source and of the total is at most ``tol`` (or ``MAX_PASSES``); ``units`` (per
+    output) lets the norm leave out negligible outputs (:func:`counted`)."""
     cut_bands(sources, n_t, n_out)
     marked = [(i, j) for i, s in enumerate(sources) for j in range(len(s.bands))]
     mean: Any = None
@@ -460,7 +493,7 @@ def select(
         passes += 1
         n_columns += m
         columns_per_pass.append(m)
-        est = estimate(sources, n_t, n_out)
+        est = estimate(sources, n_t, n_out, units)
         log.info(
             "PEM frequency pass %d: error estimate %s, total %.2g (tolerance %.2g)",
             passes,
@@ -481,7 +514,7 @@ def select(
             break
         marked = mark(sources, est, tol)
     if est is None:
-        est = estimate(sources, n_t, n_out)
+        est = estimate(sources, n_t, n_out, units)
     return AutoResult(
         lam=est.lam,
         mean=mean,
