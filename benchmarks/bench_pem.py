@@ -2,11 +2,12 @@
 against the machine's dense matrix-multiply rate, measured in the same process.
 
     python benchmarks/bench_pem.py [--set key=value ...] [--json benchmarks/out/pem.json]
-    python benchmarks/bench_pem.py --grids 200 auto auto:2 [--json benchmarks/out/grids.json]
+    python benchmarks/bench_pem.py --grids 200 auto:auto [--json benchmarks/out/grids.json]
 
 Prints a table and writes JSON. Ratios are the point: absolute times on shared machines vary.
 ``--grids`` instead runs the case once per frequency setting (``N`` a fixed grid, ``auto``
-the automatic selection, ``:W`` with W workers) on one built model, one after the other in
+the automatic selection, ``:W`` with W workers, ``:auto`` with ``analysis.workers = "auto"``;
+without it one worker) on one built model, one after the other in
 this process, and reports per source the frequencies and columns, the wall times and their
 ratios to the first setting, and the largest SD difference of every output to it.
 """
@@ -28,6 +29,7 @@ from threadpoolctl import threadpool_info, threadpool_limits
 import vbipem
 from vbipem.compare import differences
 from vbipem.config import parse_set_option
+from vbipem.forked import resolve_workers
 from vbipem.solvers.auto_frequencies import NEGLIGIBLE
 
 
@@ -95,13 +97,17 @@ def grids(case: Any, settings: list[str], json_path: str) -> int:
         run = case.with_overrides(
             {
                 "analysis.n_frequencies": n if n == "auto" else int(n),
-                "analysis.workers": int(w or 1),
+                "analysis.workers": w if w == "auto" else int(w or 1),
             }
         )
         t1 = time.perf_counter()
         ds = model.run_pem(run, progress=False)
         wall = time.perf_counter() - t1
-        row: dict[str, Any] = {"pem_s": wall, "columns": int(ds.attrs["n_columns"])}
+        row: dict[str, Any] = {
+            "pem_s": wall,
+            "columns": int(ds.attrs["n_columns"]),
+            "workers": int(ds.attrs["workers"]),
+        }
         for k, v in ds.attrs.items():
             if k.startswith(("n_frequencies_", "frequency_")) or k == "columns_per_pass":
                 row[k] = v.tolist() if hasattr(v, "tolist") else v
@@ -151,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     # machine is shared: its speed drifts within one run); the checks are left out of the
     # stretches' times. With forked workers the checks would compete with them: stretches
     # are then timed without checks.
-    checks = case.analysis.workers == 1
+    workers = resolve_workers(case.analysis.workers)
+    checks = workers == 1
     rng = np.random.default_rng(1)
     ref_a, ref_b = rng.standard_normal((n, n)), rng.standard_normal((n, 2 * m_complex))
     ref_c = np.empty((n, 2 * m_complex))
@@ -224,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
         "gemm_gflops_all_threads": rate_all / 1e9,
         "s_per_step": t_pem / n_steps,
         "s_per_output_step": step_out,
-        "workers": case.analysis.workers,
+        "workers": workers,
         "model_gflop_per_step": flops_step / 1e9,
         "model_gflops_achieved": achieved / 1e9,
         "roofline_fraction": achieved / rate,

@@ -30,7 +30,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--json", default="benchmarks/out/sweep.json")
     args = ap.parse_args(argv)
-    case = load_case("paper")
+    # one process per point in both (an in-process sweep would otherwise split each point
+    # over the cores, and the pool is to be compared with points run one after another)
+    case = load_case("paper").with_overrides({"analysis.workers": 1})
     if not args.full:
         case = case.with_overrides(
             {

@@ -33,7 +33,16 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     short = [] if a.full else ["--set", "analysis.t_end_s=0.3"]
     tag = "pem" if a.full else "pem_short"
-    run(["benchmarks/bench_pem.py", *short, "--json", str(OUT / f"{tag}.json")])
+    run(
+        [
+            "benchmarks/bench_pem.py",
+            *short,
+            "--set",
+            "analysis.workers=1",
+            "--json",
+            str(OUT / f"{tag}.json"),
+        ]
+    )
     run(
         [
             "benchmarks/bench_pem.py",

@@ -43,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tolerance", type=float, default=0.01)
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--json", default=None)
+    ap.add_argument("--keep", default=None, help="folder for every run's netCDF result (<grid>.nc)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     logging.getLogger("vbipem.solvers.accumulate").setLevel(logging.WARNING)
@@ -67,6 +68,11 @@ def main(argv: list[str] | None = None) -> int:
         ds = model.run_pem(base.with_overrides({"analysis.n_frequencies": n}), progress=False)
         wall = time.perf_counter() - t0
         runs[str(n)] = ds
+        if args.keep:
+            from vbipem.io import write_dataset
+
+            Path(args.keep).mkdir(parents=True, exist_ok=True)
+            write_dataset(ds, Path(args.keep) / f"{n}.nc")
         row: dict[str, Any] = {"wall_s": round(wall, 1), "columns": int(ds.attrs["n_columns"])}
         for k, v in ds.attrs.items():
             if k.startswith(("n_frequencies_", "frequency_")) or k == "columns_per_pass":

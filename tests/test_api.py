@@ -25,6 +25,9 @@ def case(small_case):
             "analysis.n_frequencies": 6,
             "analysis.samples": 5,
             "analysis.seed": 7,
+            # in one process: the progress calls of its blocks are asserted (forked workers
+            # report progress by polling a shared counter)
+            "analysis.workers": 1,
         }
     )
 

@@ -22,9 +22,9 @@ LOW, HIGH = 1.0, 300.0
 LAG_S = 2.0  # the oscillation period in ω is 2π / 2 s = 3.1 rad/s
 
 
-def psd_resonance(om: Any) -> Any:
-    """|H|² of a 2 % damped oscillator at 20 rad/s under a flat spectrum."""
-    wn, z = 20.0, 0.02
+def psd_resonance(om: Any, wn: float = 20.0) -> Any:
+    """|H|² of a 2 % damped oscillator at wn (20 rad/s) under a flat spectrum."""
+    z = 0.02
     return 1.0 / ((wn**2 - om**2) ** 2 + (2 * z * wn * om) ** 2) * wn**4
 
 
@@ -37,10 +37,10 @@ def psd_lagged(om: Any) -> Any:
     return lag * mode / (1.0 + (om / 50.0) ** 2) ** 2
 
 
-def integrand(om: Any, which: int) -> Any:
-    """(n_t = 3, n_out = 2) values per node: outputs (resonance, lagged) at three "times"
-    (weights 1, ω/100 and e^{-ω/30})."""
-    base = [psd_resonance, psd_lagged][which](om)
+def integrand(om: Any, which: int, wn: float = 20.0) -> Any:
+    """(n_t = 3, n_out = 2) values per node: outputs (resonance at wn, lagged) at three
+    "times" (weights 1, ω/100 and e^{-ω/30})."""
+    base = psd_resonance(om, wn) if which == 0 else psd_lagged(om)
     t_w = np.stack([np.ones_like(om), om / 100.0, np.exp(-om / 30.0)])
     out = np.zeros((3, 2, om.size))
     out[:, which, :] = t_w * base
@@ -55,6 +55,7 @@ class FakeBlock:
     omega: Any
     weight: Any
     which: int
+    wn: float = 20.0
 
     @property
     def m(self) -> int:
@@ -67,7 +68,7 @@ def exact_integrate(blocks: list[Any], groups: list[Any], first: bool) -> tuple[
     n_g = groups[0].shape[1]
     acc = np.zeros((n_g, 3, 2))
     for b, g in zip(blocks, groups, strict=True):
-        f = integrand(b.omega, b.which) * b.weight  # (3, 2, m)
+        f = integrand(b.omega, b.which, b.wn) * b.weight  # (3, 2, m)
         acc += np.einsum("tom,mg->gto", f, g)
     return acc.astype(np.float32), None
 
@@ -78,18 +79,18 @@ def sources(lagged_map: bool = True) -> list[af.Source]:
 
     lag = LAG_S if lagged_map else 0.0
     return [
-        af.Source("resonance", af.source_map(LOW, HIGH, 0.0), maker("resonance", 0)),
-        af.Source("lagged", af.source_map(LOW, HIGH, lag), maker("lagged", 1)),
+        af.Source("resonance", af.source_map(LOW, HIGH, 0.0), maker("resonance", 0), "track"),
+        af.Source("lagged", af.source_map(LOW, HIGH, lag), maker("lagged", 1), "track"),
     ]
 
 
-def exact_variances() -> Any:
+def exact_variances(wn: float = 20.0) -> Any:
     """(source, t, o) integrals on 2·10⁶ uniform midpoints (relative error < 1e-8 here)."""
     n = 2_000_000
     edges = np.linspace(LOW, HIGH, n + 1)
     om = 0.5 * (edges[1:] + edges[:-1])
     h = edges[1] - edges[0]
-    return np.stack([integrand(om, k).sum(axis=-1) * h for k in (0, 1)])
+    return np.stack([integrand(om, k, wn).sum(axis=-1) * h for k in (0, 1)])
 
 
 def sd_error(lam0: Any, exact: Any) -> list[float]:
@@ -130,7 +131,7 @@ def test_merged_sums_equal_the_direct_midpoint_sums_at_every_level():
     """Pilot + two refinements give, for λ0, λ1 and λ2, the midpoint sums of the finest level
     computed directly, and Δλ0 = (that level) − (the level below)."""
     fmap = af.source_map(LOW, HIGH, 0.0)
-    src = af.Source("resonance", fmap, lambda om, w: FakeBlock("r", om, w, 0))
+    src = af.Source("resonance", fmap, lambda om, w: FakeBlock("r", om, w, 0), "track")
     src.bands = [af.Band(0.0, fmap.s_hi / 2, 2), af.Band(fmap.s_hi / 2, fmap.s_hi / 2, 2)]
     for _ in range(3):
         marked = [(0, 0), (0, 1)]
@@ -183,11 +184,36 @@ def test_the_pilot_estimate_is_not_fooled_by_an_unresolved_resonance_or_lag(monk
         assert e <= est
 
 
-def test_the_lag_part_of_the_map_is_what_keeps_the_estimate_honest():
-    """With the map's fixed step above the crossover (2/3 of the lag period) the lagged
-    source's error is below its estimate and the tolerance; on a purely logarithmic map of
-    the same pilot step (steps beyond the period above 50 rad/s) nested grids alias the
-    lag alike and the estimate misses an error many times the tolerance."""
+def test_a_resonance_anywhere_between_the_nodes_meets_the_tolerance():
+    """Wherever a sharp peak falls relative to the nodes, the result meets the tolerance.
+
+    By Poisson summation the error of an equispaced rule is a sum of harmonics
+    e^{2πi j x₀/h} of the peak's position x₀ (Davis & Rabinowitz, *Methods of Numerical
+    Integration*, §4.6). Trisection's change Δ = A(h) − A(3h) holds the harmonics j ≢ 0
+    (mod 3) and the finer grid's error those with j ≡ 0, so where Δ's leading term vanishes
+    (the phase π/2) so does the finer error's; under halving the finer error is largest
+    there, and a selection on halved grids (same pilot step) stops 11 % off for some of these
+    positions. 25 positions of a 2 % damped resonance between 18 and 22 rad/s (3.3 pilot
+    steps)."""
+    fmap = af.source_map(LOW, HIGH, 0.0)
+    worst = 0.0
+    for wn in np.linspace(18.0, 22.0, 25):
+        src = af.Source(
+            "resonance", fmap, lambda om, w, wn=wn: FakeBlock("r", om, w, 0, wn), "track"
+        )
+        res = af.select([src], exact_integrate, 0.01, 3, 2)
+        exact = exact_variances(wn)[0][:, 0]
+        err = np.max(np.abs(np.sqrt(res.lam[0][0][:, 0]) - np.sqrt(exact))) / np.sqrt(exact).max()
+        assert err <= 0.01 and res.errors[0] <= 0.01, wn
+        worst = max(worst, float(err))
+    assert worst > 1e-5  # a real error, not an exact rule
+
+
+def test_the_lag_part_of_the_map_is_what_keeps_the_estimate_honest(monkeypatch):
+    """With the map's fixed step above the crossover (2/3 of the lag period) the pilot's
+    estimate of the lagged source bounds its error, and the selection meets the tolerance; on
+    a purely logarithmic map of the same pilot step (steps beyond the period above 50 rad/s)
+    the nested grids alias the lag alike and the pilot's estimate is below its error."""
     fmap = af.source_map(LOW, HIGH, LAG_S)
     period = 2 * math.pi / LAG_S
     assert fmap.omega_star * af.PILOT_RHO == pytest.approx(period / af.PILOT_KAPPA)
@@ -195,8 +221,11 @@ def test_the_lag_part_of_the_map_is_what_keeps_the_estimate_honest():
     with_lag = af.select(sources(True), exact_integrate, 0.01, 3, 2)
     err = sd_error(with_lag.lam[0], exact)[1]
     assert err <= with_lag.errors[1] <= 0.01
+    monkeypatch.setattr(af, "MAX_PASSES", 1)
+    pilot = af.select(sources(True), exact_integrate, 0.01, 3, 2)
+    assert 0.01 < sd_error(pilot.lam[0], exact)[1] <= pilot.errors[1]
     log_only = af.select(sources(False), exact_integrate, 0.01, 3, 2)
-    assert sd_error(log_only.lam[0], exact)[1] > 10 * 0.01 > log_only.errors[1]
+    assert sd_error(log_only.lam[0], exact)[1] > log_only.errors[1] > 0.01
 
 
 # --- through PEM --------------------------------------------------------------------------

@@ -119,8 +119,9 @@ def test_workers_split_equals_one_process(small_case):
     """Columns are independent right-hand sides: a run split over 2 forked workers gives the
     same moments (sum of the parts) and the same self-weight mean as one process."""
     case = small_case.with_overrides({"analysis.t_end_s": 0.4})
-    one = run_pem(case)
+    one = run_pem(case.with_overrides({"analysis.workers": 1}))
     two = run_pem(case.with_overrides({"analysis.workers": 2}))
+    assert one.attrs["workers"] == 1
     assert two.attrs["workers"] == 2
     for v in ["bridge_lateral_acceleration", "car_vertical_acceleration", "wheel_left_load"]:
         for suffix in ("_variance", "_lambda1", "_lambda2"):

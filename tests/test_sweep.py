@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from vbipem.cli import main
+from vbipem.forked import AUTO_WORKERS_MAX, fork_available, resolve_workers, usable_cores
 from vbipem.io import read_dataset
 from vbipem.studies.sweep import parse_vary, run_sweep
 
@@ -24,8 +25,32 @@ def tiny(paper_case):
             "analysis.n_modes": 20,
             "analysis.n_frequencies": 6,
             "analysis.dt_s": 0.01,
+            # one process per point everywhere: a run split over workers sums its columns in
+            # another order, and the points are compared bit for bit
+            "analysis.workers": 1,
         }
     )
+
+
+def test_auto_workers_are_one_per_point_in_a_pool_and_the_cores_in_process(tiny, tmp_path):
+    """``analysis.workers = "auto"``: an in-process sweep splits each point over the cores
+    (at most AUTO_WORKERS_MAX); a pool's point workers share the cores, so each runs in one
+    process, and the stored case keeps "auto" (resume compares it unchanged)."""
+    case = tiny.with_overrides({"analysis.workers": "auto"})
+    vary = ["train.speed_kmh=150,200"]
+    inproc = run_sweep(case, vary, tmp_path / "a")
+    pool = run_sweep(case, vary, tmp_path / "b", scheduler="pool:2")
+    cores = resolve_workers("auto")
+    assert cores == (min(usable_cores(), AUTO_WORKERS_MAX) if fork_available() else 1)
+    for fa, fb in zip(inproc, pool, strict=True):
+        da, db = read_dataset(fa), read_dataset(fb)
+        assert da.attrs["workers"] == cores
+        assert db.attrs["workers"] == 1
+        assert 'workers = "auto"' in db.attrs["case_toml"]
+        np.testing.assert_allclose(
+            da["wheel_lateral_force"], db["wheel_lateral_force"], rtol=1e-10, atol=0.0
+        )
+    assert run_sweep(case, vary, tmp_path / "b", scheduler="pool:2", resume=True) == pool
 
 
 def test_parse_vary():

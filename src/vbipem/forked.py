@@ -18,6 +18,40 @@ T = TypeVar("T")
 log = logging.getLogger(__name__)
 
 
+#: ``analysis.workers = "auto"`` uses at most this many processes: each holds its own sums
+#: of a pass and repeats the per-step operator work (D-23)
+AUTO_WORKERS_MAX = 4
+#: set by :func:`share_cores` in a process that runs beside others of its kind
+_SHARED: list[bool] = [False]
+
+
+def usable_cores() -> int:
+    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - no sched_getaffinity (macOS, Windows)
+        return os.cpu_count() or 1
+
+
+def share_cores() -> None:
+    """Mark this process as one of several running side by side (a sweep's point workers):
+    ``"auto"`` workers then mean one process, so that the cores are not oversubscribed."""
+    _SHARED[0] = True
+
+
+def resolve_workers(value: int | str) -> int:
+    """The process count of an ``analysis.workers`` value: an integer as it is; ``"auto"``
+    one per usable core up to ``AUTO_WORKERS_MAX``, or 1 where the platform cannot fork or
+    the process shares the cores with its siblings (:func:`share_cores`)."""
+    if not isinstance(value, str):
+        return int(value)
+    if _SHARED[0] or not fork_available():
+        return 1
+    return max(1, min(usable_cores(), AUTO_WORKERS_MAX))
+
+
 def fork_available() -> bool:
     """Whether the platform can fork (POSIX); callers fall back to one process otherwise."""
     return "fork" in mp.get_all_start_methods()

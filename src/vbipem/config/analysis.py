@@ -242,11 +242,14 @@ class AnalysisParams(_Model):
         description="Frequency grid of the track source: hybrid (log below a crossover set by "
         "the train length, uniform above), log or uniform; seismic is always log.",
     )
-    #: processes one PEM run splits its columns over (1 = in-process); each repeats the
-    #: per-step operator work, so 2 workers on 2 cores give ≈ 1.7× (docs/performance.md)
-    workers: Annotated[Int, Field(ge=1, le=256)] = Field(
-        default=1,
-        description="Processes one PEM run splits its frequency columns over (1 = in-process).",
+    #: processes one PEM or MCM run splits its columns (samples) over: "auto" one per usable
+    #: core up to 4 (one inside a sweep's process pool or Dask workers), or a count
+    #: (1 = in-process); each repeats the per-step operator work (docs/performance.md, D-23)
+    workers: Annotated[Int, Field(ge=1, le=256)] | Literal["auto"] = Field(
+        default="auto",
+        description="Processes one run splits its frequency columns (or samples) over: auto "
+        "(one per core, at most 4; one per point inside a parallel sweep) or a count (1 = "
+        "in-process).",
     )
     #: seconds the train runs on the left approach before t = 0 with the track irregularity
     #: tapered in by a C² smootherstep (the weight acts from −T), so that t = 0 finds it in

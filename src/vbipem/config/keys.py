@@ -106,6 +106,7 @@ NOTES: dict[str, str] = {
     "analysis.n_modes": "(size limits)",
     "analysis.n_frequencies": "or auto; (size limits)",
     "analysis.frequency_tolerance": "used with n_frequencies = auto",
+    "analysis.workers": "or auto (one per core, at most 4)",
     "analysis.max_mode_frequency_hz": "at most n_modes modes below it",
     "analysis.t_end_s": "(size limits)",
     "analysis.end_margin_s": "(size limits)",

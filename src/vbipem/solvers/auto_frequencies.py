@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 from vbipem.config import Case
 from vbipem.config.limits import AUTO_PILOT_STEP
 from vbipem.coupling.system import CoupledSystem
+from vbipem.forked import resolve_workers
 from vbipem.response.outputs import OUTPUTS, output_layout
 from vbipem.solvers.accumulate import accumulate_split
 from vbipem.solvers.engine import time_grid
@@ -75,6 +76,8 @@ MAX_LEVEL = 6
 BAND_BYTES = 384 * 2**20
 MIN_BANDS = 4
 MAX_BANDS = 24
+#: a band count may give this many more pilot nodes than the fewest (for more bands)
+BAND_SLACK = 0.03
 #: the error a refined band is expected to keep (midpoint rule, O(h²): 1/9 per trisection);
 #: bands are marked until the predicted estimate is MARK_TARGET × the tolerance
 REFINED_SHARE = 1.0 / 9.0
@@ -193,6 +196,8 @@ class Source:
     name: str
     fmap: FrequencyMap
     make: Callable[[Array, Array], Any]
+    #: "track" (wheel inputs) or "seismic" (ground inputs)
+    kind: str
     bands: list[Band] = field(default_factory=list)
 
     @property
@@ -213,7 +218,7 @@ def sources_of(case: Case, system: CoupledSystem) -> list[Source]:
             def make(om: Array, w: Array, comp: str = comp) -> Any:
                 return track_block_at(case, kin, comp, om, w)
 
-            out.append(Source(f"track_{comp}", source_map(lo, hi, lag), make))
+            out.append(Source(f"track_{comp}", source_map(lo, hi, lag), make, "track"))
     if "seismic" in case.analysis.sources and case.seismic.intensity != "0":
         xs = system.structure.x_supports
         lo, hi = case.seismic.band_rad_s
@@ -222,21 +227,30 @@ def sources_of(case: Case, system: CoupledSystem) -> list[Source]:
         def make_s(om: Array, w: Array) -> Any:
             return seismic_block_at(case, xs, om, w)
 
-        out.append(Source("seismic", source_map(lo, hi, lag), make_s))
+        out.append(Source("seismic", source_map(lo, hi, lag), make_s, "seismic"))
     return out
+
+
+def band_count(s_hi: float, most: int) -> tuple[int, int]:
+    """(bands, n0) for an s-range of ``s_hi`` with at most ``most`` bands: the pilot step
+    s_hi / (3 n0 · bands) at most ``PILOT_RHO`` with the fewest pilot nodes, and among counts
+    within ``BAND_SLACK`` of the fewest the most bands (finer refinement)."""
+    need = s_hi / (3.0 * PILOT_RHO)  # level-0 intervals the pilot step asks for
+    top = max(1, min(most, math.ceil(need)))
+    options = [(n, max(1, math.ceil(need / n))) for n in range(min(MIN_BANDS, top), top + 1)]
+    fewest = min(n * n0 for n, n0 in options)
+    return max(o for o in options if o[0] * o[1] <= (1.0 + BAND_SLACK) * fewest)
 
 
 def cut_bands(sources: list[Source], n_t: int, n_out: int) -> None:
     """Cut every source's s-range into bands within ``BAND_BYTES``; each band's pilot step is
-    at most ``PILOT_RHO``."""
+    at most ``PILOT_RHO`` (:func:`band_count`)."""
     per_band = 16.0 * n_t * max(n_out, 1)
     n_b = int(BAND_BYTES // (per_band * max(len(sources), 1)))
     for src in sources:
         s_hi = src.fmap.s_hi
-        most = max(1, math.ceil(s_hi / (3.0 * PILOT_RHO)))
-        n = min(max(n_b, MIN_BANDS), MAX_BANDS, most)
+        n, n0 = band_count(s_hi, min(max(n_b, MIN_BANDS), MAX_BANDS))
         width = s_hi / n
-        n0 = max(1, math.ceil(width / (3.0 * PILOT_RHO)))
         src.bands = [Band(k * width, width, n0) for k in range(n)]
 
 
@@ -376,12 +390,16 @@ class AutoResult:
     mean: Any
     names: list[str]
     n_frequencies: list[int]
-    n_columns: int
     errors: list[float]
     total_error: float
     passes: int
     columns_per_pass: list[int]
     tolerance: float
+
+    @property
+    def n_columns(self) -> int:
+        """Columns integrated, all passes."""
+        return sum(self.columns_per_pass)
 
     def attrs(self) -> dict[str, Any]:
         """The result's global attributes of the selection (docs/result-files.md)."""
@@ -397,15 +415,21 @@ class AutoResult:
         return out
 
 
-def pilot_blocks(case: Case, system: CoupledSystem) -> list[Any]:
-    """The blocks of the first pass of ``case`` (every band at level 1)."""
+def pilot_blocks(case: Case, system: CoupledSystem) -> tuple[list[Any], list[Any]]:
+    """The track (wheel) and seismic (ground) blocks of the first pass of ``case`` (every
+    band at level 1)."""
     sources = sources_of(case, system)
     n_out = output_layout(
         case.bridge.n_spans, len(system.train.body_vertical_v_index), system.n_wheelsets
     ).size
     cut_bands(sources, time_grid(system).size, n_out)
     marked = [(i, j) for i, s in enumerate(sources) for j in range(len(s.bands))]
-    return pass_blocks(sources, marked)[0]
+    blocks = pass_blocks(sources, marked)[0]  # one per source: every source has bands
+    kinds = [s.kind for s in sources]
+    return (
+        [b for b, k in zip(blocks, kinds, strict=True) if k == "track"],
+        [b for b, k in zip(blocks, kinds, strict=True) if k == "seismic"],
+    )
 
 
 #: integrate(blocks, groups, first) -> (sums (n_g, n_t, n_out), mean | None): one pass
@@ -419,10 +443,12 @@ def run_auto(
     times: Array,
     n_out: int,
     progress: Callable[[int, int], None] | None = None,
+    sources: list[Source] | None = None,
 ) -> AutoResult:
     """PEM with the frequencies of every source refined until ``analysis.frequency_tolerance``
-    is met (module docstring): the passes of :func:`select` through the coupled system."""
-    sources = sources_of(case, system)
+    is met (module docstring): the passes of :func:`select` through the coupled system
+    (``sources``: those of :func:`sources_of`, if already made)."""
+    sources = sources_of(case, system) if sources is None else sources
     steps = times.size - 1
     passes = [0]
 
@@ -441,7 +467,7 @@ def run_auto(
             sw if first else None,
             times,
             n_out,
-            case.analysis.workers,
+            resolve_workers(case.analysis.workers),
             tick,
             np.float32,
         )
@@ -470,7 +496,6 @@ def select(
     cut_bands(sources, n_t, n_out)
     marked = [(i, j) for i, s in enumerate(sources) for j in range(len(s.bands))]
     mean: Any = None
-    n_columns = 0
     columns_per_pass: list[int] = []
     est: Estimate | None = None
     passes = 0
@@ -491,7 +516,6 @@ def select(
             sources[i].bands[j].merge(acc[4 * k : 4 * k + 4])
         del acc
         passes += 1
-        n_columns += m
         columns_per_pass.append(m)
         est = estimate(sources, n_t, n_out, units)
         log.info(
@@ -520,7 +544,6 @@ def select(
         mean=mean,
         names=[s.name for s in sources],
         n_frequencies=[s.n_frequencies for s in sources],
-        n_columns=n_columns,
         errors=est.errors,
         total_error=est.total_error,
         passes=passes,

@@ -31,7 +31,7 @@ from vbipem.coupling.system import (
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths
-from vbipem.forked import fork_available, map_forked, shared_counter
+from vbipem.forked import fork_available, map_forked, resolve_workers, shared_counter
 from vbipem.response.outputs import OUTPUTS, OutputLayout, output_layout
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
 from vbipem.solvers.engine import Engine, time_grid
@@ -323,7 +323,7 @@ def run_mcm_nested(
         segment=segment,
         tracker=tracker,
     )
-    workers = min(case.analysis.workers, len(edges) - 1)
+    workers = min(resolve_workers(case.analysis.workers), len(edges) - 1)
     parts: list[dict[int, tuple[Array, Array]]]
     if workers > 1 and tracker is None and fork_available():
         parts = _parallel_segment_sums(job, workers, progress)

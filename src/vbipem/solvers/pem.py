@@ -18,10 +18,11 @@ import xarray as xr
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
+from vbipem.forked import resolve_workers
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import output_layout
 from vbipem.solvers.accumulate import accumulate_split, moment_groups
-from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto
+from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto, sources_of
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
@@ -36,10 +37,7 @@ def pem_blocks(case: Case, system: CoupledSystem) -> tuple[list[Any], list[Any]]
     ``n_frequencies = "auto"``: those of the first pass)."""
     nf = case.analysis.n_frequencies
     if nf == "auto":
-        pilot = pilot_blocks(case, system)
-        return [b for b in pilot if hasattr(b, "wheel_inputs")], [
-            b for b in pilot if not hasattr(b, "wheel_inputs")
-        ]
+        return pilot_blocks(case, system)
     wheel: list[Any] = []
     ground: list[Any] = []
     if "track" in case.analysis.sources and system.n_wheelsets:
@@ -80,22 +78,23 @@ def run_pem(
         sys_ = build_system(case)
     t_build = _time.perf_counter() - t0
     auto = case.analysis.n_frequencies == "auto"
-    wheel, ground = pem_blocks(case, sys_)
+    sources = sources_of(case, sys_) if auto else []
+    wheel, ground = ([], []) if auto else pem_blocks(case, sys_)
     blocks = [*wheel, *ground]
     times = time_grid(sys_)
-    names = [b.name for b in blocks]
+    names = [s.name for s in sources] if auto else [b.name for b in blocks]
     layout = output_layout(
         case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
     )
     n_out = layout.size
     # the deterministic mean (self-weight response) rides along as one real column
-    sw = self_weight_block(case, sys_) if blocks else None
+    sw = self_weight_block(case, sys_) if names else None
     n_columns = sum(b.m for b in blocks)
-    lam = np.zeros((3, len(blocks), times.size, n_out))
+    lam = np.zeros((3, len(names), times.size, n_out))
     mean: Any = None
     extra: dict[str, Any] = {"n_frequencies": case.analysis.n_frequencies}
-    if blocks and auto:
-        res = run_auto(case, sys_, sw, times, n_out, progress)
+    if sources:
+        res = run_auto(case, sys_, sw, times, n_out, progress, sources)
         lam, mean, n_columns = res.lam, res.mean, res.n_columns
         extra.update(res.attrs())
     elif blocks:
@@ -112,7 +111,7 @@ def run_pem(
         extra_attrs={
             **extra,
             "n_columns": int(n_columns),
-            "workers": int(min(case.analysis.workers, max(n_columns, 1))),
+            "workers": int(min(resolve_workers(case.analysis.workers), max(n_columns, 1))),
             "wall_time_s": wall,
             "build_time_s": t_build,
         },
@@ -134,7 +133,7 @@ def _fixed_grid(
 ) -> tuple[Any, Any]:
     """λ0, λ1, λ2 (3, n_src, n_t, n_out) and the mean of one pass over fixed grids."""
     n_columns = sum(b.m for b in blocks)
-    workers = min(case.analysis.workers, n_columns)
+    workers = min(resolve_workers(case.analysis.workers), n_columns)
     log.info(
         "PEM: %d columns (%s), %d steps, %d worker(s)",
         n_columns,

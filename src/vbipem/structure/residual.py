@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vbipem.forked import fork_available, map_forked
+from vbipem.forked import fork_available, map_forked, resolve_workers
 from vbipem.structure.eigen import one_blas_thread
 from vbipem.structure.modal import Modes, modal_basis
 from vbipem.structure.model import PART_RAIL, Structure
@@ -230,13 +230,14 @@ def residual_band(
     width: int,
     chunk: int = 64,
     order: int = 1,
-    workers: int = 1,
+    workers: int | str = 1,
 ) -> ResidualBand:
     """The :class:`ResidualBand` of ``structure``: one sparse solve K⁻¹ e per free rail DOF
     (in chunks of ``chunk`` nodes with a halo of ``width`` nodes), the products with M and C
     for node pairs within ``width``, and K⁻¹ C Φ; with ``order = 2`` also y₂ = K⁻¹ C K⁻¹ e
     (a second solve per rail DOF) and the :class:`KrylovBand` products. The chunks are
-    shared among ``workers`` forked processes (where the platform forks)."""
+    shared among ``workers`` forked processes (where the platform forks; ``"auto"``:
+    :func:`vbipem.forked.resolve_workers`)."""
     if order not in (1, 2):
         raise ValueError(f"residual order {order!r}: 1 or 2")
     per_node, local, node = _rail_dof_index(structure)
@@ -246,7 +247,7 @@ def residual_band(
     names += ("mass12", "mass22", "damp12", "damp22") if order == 2 else ()
     lu = structure.k_factor()
     starts = np.arange(0, n_nodes, chunk)
-    workers = max(1, min(workers, starts.size)) if fork_available() else 1
+    workers = max(1, min(resolve_workers(workers), starts.size)) if fork_available() else 1
     shares = np.array_split(starts, workers)
 
     def job(j: int) -> tuple[int, dict[str, FloatArray]]:

@@ -25,7 +25,7 @@ import numpy as np
 
 from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
-from vbipem.forked import stop_pool, worker_init
+from vbipem.forked import share_cores, stop_pool, worker_init
 from vbipem.io import check_writable_dir
 from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, SD_VARIABLES, on_bridge_max_name
 
@@ -169,14 +169,19 @@ def _run_point(
     overrides: dict[str, Any],
     path: str,
     progress: Callable[[int, int], None] | None = None,
+    share: bool = False,
 ) -> str:
     """Worker: run one point and write it atomically (top-level, so it pickles).
 
-    ``progress(done, total)`` over the point's time steps (in-process sweeps)."""
+    ``progress(done, total)`` over the point's time steps (in-process sweeps); ``share``: the
+    process runs beside the sweep's other point workers, so ``analysis.workers = "auto"``
+    means one process (:func:`vbipem.forked.share_cores`)."""
     from vbipem.config import case_from_dict
     from vbipem.io import write_dataset
     from vbipem.solvers.run import run_case
 
+    if share:
+        share_cores()
     case = case_from_dict(tomllib.loads(case_toml)).with_overrides(overrides)
     ds = run_case(case, progress=progress)
     ds.attrs["sweep_overrides"] = repr(overrides)
@@ -354,7 +359,10 @@ def _run_pool(
 ) -> None:
     ex = ProcessPoolExecutor(max_workers=n, initializer=worker_init)
     try:
-        futs = [ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc")) for p in todo]
+        futs = [
+            ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), None, True)
+            for p in todo
+        ]
         _collect(as_completed(futs), progress, done, total)
     except BaseException:
         # interrupted or a point failed: stop the workers now instead of letting them finish
@@ -401,7 +409,9 @@ def _run_dask(
     futs: list[Any] = []
     try:
         futs = [
-            client.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), pure=False)
+            client.submit(
+                _run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), None, True, pure=False
+            )
             for p in todo
         ]
         _collect(d_completed(futs), progress, done, total)
