@@ -302,9 +302,12 @@ def test_pem_auto_matches_a_four_times_finer_fixed_grid_and_reports_what_it_did(
         (["analysis.n_frequencies=0"], "analysis.n_frequencies"),
         (["analysis.n_frequencies=2.5"], "analysis.n_frequencies"),
         (['analysis.n_frequencies="many"'], "analysis.n_frequencies"),
+        (["analysis.workers=0"], "analysis.workers"),
+        (["analysis.workers=2.5"], "analysis.workers"),
+        (['analysis.workers="many"'], "analysis.workers"),
     ],
 )
-def test_bad_frequency_settings_are_refused(tmp_path, sets, key):
+def test_bad_frequency_and_worker_settings_are_refused(tmp_path, sets, key):
     """Exit 2, the key named, no traceback, nothing written."""
     import subprocess
     import sys

@@ -314,7 +314,7 @@ class CoupledSystem:
             if moved.size:
                 rows[moved] = basis[idx[moved]]
         self._rows_cache[key] = (basis, idx, rows)
-        if len(self._rows_cache) > 4:  # a few bases at a time (Φ, [Φ, Φ P], R_g)
+        if len(self._rows_cache) > 8:  # Φ, [Φ, Φ P], R_g, K⁻¹ C Φ, the Krylov rows
             self._rows_cache.pop(next(iter(self._rows_cache)))
         return rows
 
