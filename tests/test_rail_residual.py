@@ -146,7 +146,8 @@ def test_the_second_residual_vector_is_the_rayleigh_ritz_projection(two_spans):
         case = two_spans.with_overrides({"analysis.n_modes": 40, "analysis.residual_order": 2})
         sys_ = build_system(case)
         t = 0.8
-        Ks, Cs, Ms, Czq = res.residual_matrices(sys_, t, sys_.contact_rows(t, sys_.modes.phi)[0])
+        W, Wd, _ = sys_.contact_rows(t, sys_.modes.phi)
+        Ks, Cs, Ms, Czq = res.residual_matrices(sys_, t, W, Wd)[:4]
     assert sys_.residual_order == 2 and sys_.n_z == 6 * sys_.n_wheelsets
     st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
     lu = spl.splu(st.K.tocsc())
@@ -197,7 +198,7 @@ def test_the_second_residual_vector_makes_the_damped_receptance_exact(order_two_
     errs = []
     for s in (sys1, sys2):
         W, Wd, Wdd = s.contact_rows(t, s.modes.phi)
-        b = structure_blocks(s, t, W, Wd, Wdd)
+        b = structure_blocks(s, t, W, Wd, Wdd, convective=False)  # a train at rest
         H = b.W @ np.linalg.solve(b.K + 1j * w * b.C - w * w * b.M, b.W.T)
         errs.append(np.abs(np.abs(np.diag(H)) / np.abs(exact) - 1).max())
     assert errs[1] < tol
@@ -394,7 +395,7 @@ def test_pem_sds_match_the_full_finite_element_model():
     :mod:`tests.crosscheck.pem_full_fe`). Largest SD over time and elements: with two
     residual vectors per wheelset DOF (D-45) every output within 2 % (wheel vertical and
     lateral forces, offload factor, car bodies, bridge); with the default single vector all
-    but the lateral force (2.5 % low, docs/validation.md), and the second vector closer to
+    but the lateral force (2.0 % low, docs/validation.md), and the second vector closer to
     the reference in the lateral force and the offload factor."""
     from tests.crosscheck.pem_full_fe import base_case, reference_sds, vbipem_sds
 
@@ -409,3 +410,40 @@ def test_pem_sds_match_the_full_finite_element_model():
             assert one[k] == pytest.approx(want, rel=0.02), k
     for k in ("wheel_lateral_force", "offload_factor"):
         assert abs(two[k] / ref[k] - 1) < abs(one[k] / ref[k] - 1), k
+
+
+def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(two_spans):
+    """The terms of the residual shapes' motion (decisions.md D-47) that
+    :func:`vbipem.coupling.residual.convective_terms` takes from the band, against the
+    explicit shapes ψ(t) = R Aᵀ (A R Aᵀ)⁻¹ (R = K⁻¹ − Φ Ω⁻² Φᵀ, sparse solves) and their rate
+    by a central difference in time: 2 ψᵀMψ̇ on ż, ψᵀCψ̇ − ψ̇ᵀMψ̇ on z, Φᵀ C ψ̇ in the
+    modal rows. (Coupling distance raised to 30 m, as the explicit shapes keep every pair.)"""
+    from vbipem.coupling import residual as res
+    from vbipem.coupling.system import build_system
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
+        sys_ = build_system(two_spans.with_overrides({"analysis.n_modes": 40}))
+        t = 0.8
+        W, Wd, _ = sys_.contact_rows(t, sys_.modes.phi)
+        got = res.residual_matrices(sys_, t, W, Wd)
+    st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
+    lu = spl.splu(st.K.tocsc())
+
+    def psi(tt):
+        A = _contact_rows(sys_, tt)
+        RA = lu.solve(A.T) - phi @ ((phi.T @ A.T) / om[:, None] ** 2)
+        return RA @ np.linalg.inv(A @ RA)
+
+    h = 2e-6  # s: the wheels move 0.1 mm, inside their rail elements
+    p0 = psi(t)
+    pd = (psi(t + h) - psi(t - h)) / (2 * h)
+    M, C = st.M, st.C
+    want_c = 2.0 * p0.T @ (M @ pd)
+    want_k = p0.T @ (C @ pd) - pd.T @ (M @ pd)
+    want_q = phi.T @ (C @ pd)
+    for g, w in ((got.C_conv, want_c), (got.K_conv, want_k), (got.K_qz, want_q)):
+        assert np.abs(w).max() > 0
+        np.testing.assert_allclose(g, w, atol=1e-5 * np.abs(w).max())
+    # and they are small next to the residual coordinates' own blocks, as (V / c_cr)² says
+    assert np.abs(np.diag(want_k)).max() < 0.05 * np.abs(np.diag(got.K)).min()

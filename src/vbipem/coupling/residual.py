@@ -4,22 +4,23 @@ X = [u_v, (u_w), z, q]: the structure's coordinates are s = [z; q], the residual
 z (one per wheelset DOF y, z, φ: the rail's deflection under the wheels that the bridge modes
 miss, :mod:`vbipem.structure.residual`) and the modal coordinates q. The rail under wheelset
 l moves by W_s s = z_l + W_l q, so the contact rows of s are W_s = [I, W], Ẇ_s = [0, Ẇ],
-Ẅ_s = [0, Ẅ] (the residual shapes move with the wheels; their convective terms are of order
-(V/c_cr)² and left out, D-39), and the structure's own blocks are
+Ẅ_s = [0, Ẅ], and the structure's own blocks are
 
-    M_s = [M_r, 0; 0, I],  C_s = [C_r, C_zq; C_zqᵀ, C_q],  K_s = [K_r, 0; 0, Ω²]
+    M_s = [M_r, 0; 0, I],  C_s = [C_r + C_v, C_zq; C_zqᵀ, C_q],  K_s = [K_r + K_v, 0; K_qz, Ω²]
 
 with the residual stiffness, mass and damping of every wheelset pair closer than
-:data:`RESIDUAL_COUPLING_M` (farther pairs: 0). With ``analysis.residual_order = 2``
-(D-45) each wheelset DOF has a second coordinate along the damping's Krylov direction
-R C ψ₁, made to leave the contact point still: z = [z₁; z₂], W_s = [I, 0, W], K_r
-block-diagonal and M_r, C_r full (:func:`_second_order`).
+:data:`RESIDUAL_COUPLING_M` (farther pairs: 0). The residual shapes move with the wheels:
+C_v, K_v and K_qz are the terms of their motion (:func:`convective_terms`, D-47). With
+``analysis.residual_order = 2`` (D-45) each wheelset DOF has a second coordinate along the
+damping's Krylov direction R C ψ₁, made to leave the contact point still: z = [z₁; z₂],
+W_s = [I, 0, W], K_r block-diagonal and M_r, C_r full (:func:`_second_order`; the terms of
+the shapes' motion are those of the first coordinates).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,11 +55,24 @@ def band_width_nodes(system: CoupledSystem) -> int:
     return int(np.ceil(RESIDUAL_COUPLING_M / dx)) + 2
 
 
-def residual_matrices(
-    system: CoupledSystem, t: float, W: Array
-) -> tuple[Array, Array, Array, Array]:
-    """K_r, C_r, M_r (n_z × n_z) and C_zq (n_z × n_q) at time t (module docstring);
-    W = Γ N Φ of the same time."""
+class ResidualMatrices(NamedTuple):
+    """The residual coordinates' blocks at one time (:func:`residual_matrices`): their own
+    K_r, C_r, M_r (n_z × n_z), the damping coupling C_zq (n_z × n_q), and the terms of the
+    shapes' motion (:func:`convective_terms`, zero at rest): ``C_conv`` on ż, ``K_conv`` on
+    z in the z rows, ``K_qz`` (n_q × n_z) on z in the modal rows."""
+
+    K: Array
+    C: Array
+    M: Array
+    Czq: Array
+    C_conv: Array
+    K_conv: Array
+    K_qz: Array
+
+
+def residual_matrices(system: CoupledSystem, t: float, W: Array, Wd: Array) -> ResidualMatrices:
+    """The residual coordinates' blocks at time t (module docstring); W = Γ N Φ and
+    Ẇ = V Γ N_x Φ of the same time."""
     band = system.residual
     if band is None:
         raise ValueError("the residual coordinates need the residual band (rail_model residual)")
@@ -72,14 +86,10 @@ def residual_matrices(
     bands: tuple[Array, ...] = (band.flex, band.mass, band.damp)
     if kry is not None:
         bands += (kry.damp12, kry.mass12, kry.mass22, kry.damp22)
-    blocks = band.pair_blocks(it.dofs.reshape(nw, 16), coef, pairs, bands)
-    parts = []
-    for blk in blocks:
-        full = np.zeros((nw, 3, nw, 3))
-        full[pairs[:, 0], :, pairs[:, 1], :] = blk
-        parts.append(full.reshape(3 * nw, 3 * nw))
+    dofs = it.dofs.reshape(nw, 16)
+    parts = _full(band.pair_blocks(dofs, coef, pairs, bands), pairs, nw)
     lam = system.modes.omega**-2.0
-    Xc = system.contact_rows(t, band.kinv_c_phi)[0]  # Γ N K⁻¹ C Φ
+    Xc, Xcd, _ = system.contact_rows(t, band.kinv_c_phi)  # Γ N K⁻¹ C Φ and its rate
     Wo = W * lam
     c1t = Xc - Wo @ system.Cq  # (Φᵀ C ψ₁)ᵀ
     F = parts[0] - Wo @ W.T
@@ -88,14 +98,75 @@ def residual_matrices(
     xw = np.repeat(x, 3)
     near = np.abs(xw[:, None] - xw[None, :]) <= RESIDUAL_COUPLING_M
     F, G, D = (0.5 * (a + a.T) * near for a in (F, G, D))
-    if kry is not None:
-        return _second_order(system, t, parts[3:], (F, G, D), (W, c1t), near)
     Kr = np.linalg.inv(F)
     Kr = 0.5 * (Kr + Kr.T)
     Mr = Kr @ G @ Kr
     Cr = Kr @ D @ Kr
-    Czq = Kr @ c1t
-    return Kr, 0.5 * (Cr + Cr.T), 0.5 * (Mr + Mr.T), Czq
+    Mr, Cr = 0.5 * (Mr + Mr.T), 0.5 * (Cr + Cr.T)
+    conv = (np.zeros_like(Kr), np.zeros_like(Kr), np.zeros_like(c1t.T))
+    if system.speed != 0.0:
+        rows_d = system.speed * np.einsum(
+            "dc,lck->ldck", system.gamma, it.N_x.reshape(nw, 4, 4)
+        ).reshape(nw, 3, 16)
+        d_parts = _full(
+            band.pair_blocks(dofs, coef, pairs, bands[:3], coef_right=rows_d), pairs, nw
+        )
+        d_parts += _full(band.pair_blocks(dofs, rows_d, pairs, (band.mass,)), pairs, nw)
+        conv = convective_terms((Kr, Mr, Cr), d_parts, (W, Wd, Xc, Xcd, c1t), lam, system.Cq, near)
+    if kry is not None:
+        Ks, Cs, Ms, Czq = _second_order(system, t, parts[3:], (F, G, D), (W, c1t), near)
+        r = Kr.shape[0]
+        pad = (np.zeros_like(Ks), np.zeros_like(Ks), np.zeros((W.shape[1], 2 * r)))
+        pad[0][:r, :r], pad[1][:r, :r], pad[2][:, :r] = conv
+        return ResidualMatrices(Ks, Cs, Ms, Czq, *pad)
+    return ResidualMatrices(Kr, Cr, Mr, Kr @ c1t, *conv)
+
+
+def _full(blocks: list[Array], pairs: NDArray[np.intp], nw: int) -> list[Array]:
+    """(3 N_w × 3 N_w) arrays of the wheelset-pair blocks ``blocks`` (P, 3, 3) at ``pairs``
+    (the other pairs 0)."""
+    out = []
+    for blk in blocks:
+        full = np.zeros((nw, 3, nw, 3))
+        full[pairs[:, 0], :, pairs[:, 1], :] = blk
+        out.append(full.reshape(3 * nw, 3 * nw))
+    return out
+
+
+def convective_terms(
+    krmc: tuple[Array, Array, Array],
+    d_parts: list[Array],
+    rows: tuple[Array, Array, Array, Array, Array],
+    lam: Array,
+    Cq: Array,
+    near: NDArray[np.bool_],
+) -> tuple[Array, Array, Array]:
+    """The terms of the residual shapes' motion ψ̇ = R (Ḃᵀ − Bᵀ K_r Ḟ) K_r (decisions.md
+    D-47): 2 ψᵀMψ̇ on ż, ψᵀCψ̇ − ψ̇ᵀMψ̇ on z in the z rows, Φᵀ C ψ̇ on z in the modal rows.
+
+    B = Γ N, Ḃ = V Γ N_x; ``d_parts`` are the band products B K⁻¹ Ḃᵀ, B K⁻¹MK⁻¹ Ḃᵀ,
+    B K⁻¹CK⁻¹ Ḃᵀ and Ḃ K⁻¹MK⁻¹ Ḃᵀ, ``rows`` W, Ẇ, B K⁻¹CΦ, Ḃ K⁻¹CΦ and B R C Φ, from which
+    the modal parts of R = K⁻¹ − Φ Ω⁻² Φᵀ are taken off. Galerkin on u = Φ q + ψ z with
+    ΦᵀMψ = 0 at every position (so also ΦᵀMψ̇ = 0); ψᵀMψ̈ = d/dt(ψᵀMψ̇) − ψ̇ᵀMψ̇ is kept
+    without d/dt(ψᵀMψ̇), which vanishes on a uniform rail and is periodic in the fastener
+    spacing with mean zero on a discrete one."""
+    Kr, Mr, Cr = krmc
+    W, Wd, Xc, Xcd, c1t = rows
+    Wo, Wdo = W * lam, Wd * lam
+    f0d, g0d, d0d, gdd = d_parts
+    F0d = (f0d - Wo @ Wd.T) * near
+    G0d = (g0d - (Wo * lam) @ Wd.T) * near
+    D0d = (d0d - Xc @ Wdo.T - Wo @ Xcd.T + Wo @ Cq @ Wdo.T) * near
+    Gdd = (gdd - (Wdo * lam) @ Wd.T) * near
+    Fd = F0d + F0d.T  # Ḟ
+    FK = Fd @ Kr
+    S = Kr @ G0d @ Kr - Mr @ FK  # ψᵀMψ̇
+    psi_c_psid = Kr @ D0d @ Kr - Cr @ FK  # ψᵀCψ̇
+    E = Gdd - G0d.T @ Kr @ Fd - Fd @ Kr @ G0d + Fd @ Mr @ Fd
+    psid_m_psid = Kr @ (0.5 * (E + E.T)) @ Kr  # ψ̇ᵀMψ̇
+    c1d = Xcd - Wdo @ Cq  # Ḃ R C Φ
+    Kqz = (c1d.T - c1t.T @ Kr @ Fd) @ Kr  # Φᵀ C ψ̇
+    return 2.0 * S, psi_c_psid - psid_m_psid, Kqz
 
 
 def _second_order(
@@ -174,15 +245,20 @@ def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
 
 
 def structure_blocks(
-    system: CoupledSystem, t: float, W: Array, Wd: Array, Wdd: Array
+    system: CoupledSystem, t: float, W: Array, Wd: Array, Wdd: Array, convective: bool = True
 ) -> StructureBlocks:
     """W_s, Ẇ_s, Ẅ_s and M_s, C_s, K_s at time t from the modal rows W, Ẇ, Ẅ (cached per
-    time: the engine asks for them once for the operator and again for the outputs)."""
+    time: the engine asks for them once for the operator and again for the outputs). With
+    ``convective = False`` the terms of the shapes' motion are left out (the blocks of a
+    train at rest in the same position: the stationary receptance)."""
     hit = system._blocks_cache
-    if hit is not None and hit[0] == t and hit[1] is W:
+    if convective and hit is not None and hit[0] == t and hit[1] is W:
         return hit[2]
     nc, nq = W.shape
-    Kr, Cr, Mr, Czq = residual_matrices(system, t, W)
+    rm = residual_matrices(system, t, W, Wd)
+    Kr, Cr, Mr, Czq = rm.K, rm.C, rm.M, rm.Czq
+    if convective:
+        Cr, Kr = Cr + rm.C_conv, Kr + rm.K_conv
     r = Kr.shape[0]  # n_z: 3 N_w, or 6 N_w with the second residual vector
     eye = np.eye(nc, r)  # the contact rows of z: [I, 0]
     ns = r + nq
@@ -197,6 +273,8 @@ def structure_blocks(
     C[r:, r:] = system.Cq
     K[:r, :r] = Kr
     K[r:, r:] = system.Kq
+    if convective:
+        K[r:, :r] = rm.K_qz
     out = StructureBlocks(
         W=np.hstack([eye, W]),
         Wd=np.hstack([np.zeros_like(eye), Wd]),
@@ -205,5 +283,6 @@ def structure_blocks(
         C=C,
         K=K,
     )
-    system._blocks_cache = (t, W, out)
+    if convective:
+        system._blocks_cache = (t, W, out)
     return out

@@ -77,12 +77,16 @@ def run_pem(
     else:
         sys_ = build_system(case)
     t_build = _time.perf_counter() - t0
-    auto = case.analysis.n_frequencies == "auto"
-    sources = sources_of(case, sys_) if auto else []
-    wheel, ground = ([], []) if auto else pem_blocks(case, sys_)
-    blocks = [*wheel, *ground]
+    blocks: list[Any] = []
+    if case.analysis.n_frequencies == "auto":
+        sources = sources_of(case, sys_)
+        names = [s.name for s in sources]
+    else:
+        sources = []
+        wheel, ground = pem_blocks(case, sys_)
+        blocks = [*wheel, *ground]
+        names = [b.name for b in blocks]
     times = time_grid(sys_)
-    names = [s.name for s in sources] if auto else [b.name for b in blocks]
     layout = output_layout(
         case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
     )

@@ -7,7 +7,8 @@ A = K + c2 M + c1 C, after which x = s + y, ẋ = c1 y, ẍ = c2 y − p, s ← 
 p ← 2 c2 y − p. The structure coordinates are s = [z; q] (residual coordinates and modes,
 :mod:`vbipem.coupling.residual`) with contact rows W_s = [I, W] ([I, 0, W] with the second
 residual vector). Their own blocks M_s, K_s
-are block-diagonal (M_r, I; K_r, Ω²) and the damping never enters the load, so
+are block-diagonal but for the residual shapes' motion in K_s (M_r, I; K_r, Ω² and K_qz
+below the diagonal) and the damping never enters the load, so
 
     F + M p − K s = b − [0; W_sᵀ Z],
     b = [M_v p_v − K_vv s_v − H_s s_s − C_vw ṙ − K_vw r;  M_s p_s − K_s s_s + f],
@@ -153,6 +154,8 @@ class _ResidualRun:
         blk = last_structure_blocks(sys_, t)  # the structure blocks matrices_at just built
         nz = self.nz
         self.Mr, self.Kr = blk.M[:nz, :nz], blk.K[:nz, :nz]
+        kqz = blk.K[nz:, :nz]  # the residual shapes' motion in the modal rows
+        self.Kqz = kqz if np.any(kqz) else None
 
     @property
     def train(self) -> Any:
@@ -174,6 +177,8 @@ class _ResidualRun:
         R[:nv] = bv
         R[nv : nv + nz] = self.Mr @ pz - self.Kr @ sz
         bq = pq - self.om2 * sq
+        if self.Kqz is not None:
+            bq -= self.Kqz @ sz
         if ex["fg"] is not None:
             bq[:, self.gcols] += self.real(ex["fg"])
         R[nv + nz : n] = bq

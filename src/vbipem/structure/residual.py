@@ -170,19 +170,23 @@ class ResidualBand:
         coef: FloatArray,
         pairs: IntArray,
         bands: tuple[FloatArray, ...] | None = None,
+        coef_right: FloatArray | None = None,
     ) -> list[FloatArray]:
-        """Σ c_a c_b X[d_a, d_b] for the bands X (default K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹) between
+        """Σ c_a c'_b X[d_a, d_b] for the bands X (default K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹) between
         groups of rows.
 
         Group g has the free DOFs ``dofs[g]`` (k,) shared by its rows and the coefficients
         ``coef[g]`` (rows, k) (e.g. a wheelset's three Γ N rows over its 16 rail DOFs);
-        ``pairs`` (P, 2) lists the group pairs (i, j) wanted. Returns one (P, rows, rows)
-        array per band; DOFs more than ``width`` nodes apart count as 0."""
+        ``pairs`` (P, 2) lists the group pairs (i, j) wanted. The right-hand rows c' are
+        ``coef_right`` (e.g. the Γ N_x rows of the same DOFs), by default ``coef``. Returns one
+        (P, rows, rows) array per band; DOFs more than ``width`` nodes apart count as 0."""
         valid = dofs >= 0
         d = np.where(valid, dofs, 0)
         loc = np.where(valid, self.local[d], -1)
         nod = self.node[d]
-        c = coef * (valid & (loc >= 0))[:, None, :]
+        keep = (valid & (loc >= 0))[:, None, :]
+        c = coef * keep
+        cr = c if coef_right is None else coef_right * keep
         loc = np.maximum(loc, 0)
         i, j = pairs[:, 0], pairs[:, 1]
         off = nod[j][:, None, :] - nod[i][:, :, None]  # (P, k, k): node_b − node_a
@@ -194,7 +198,7 @@ class ResidualBand:
         out = []
         for band in (self.flex, self.mass, self.damp) if bands is None else bands:
             vals = band[ni, oi, la, lb] * inside  # (P, k, k)
-            out.append(np.einsum("pra,pab,psb->prs", c[i], vals, c[j]))
+            out.append(np.einsum("pra,pab,psb->prs", c[i], vals, cr[j]))
         return out
 
     def full_parts(
