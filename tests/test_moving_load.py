@@ -42,9 +42,7 @@ def test_the_speed_effect_on_the_wheel_force_is_the_moving_load_closed_forms():
     55 Hz)."""
     f_hz = [35.0, 45.0, 55.0, 70.0, 90.0]
     more = {"train.front_position_m": -100.0, "track.left_approach_m": 200.0}
-    fast, slow = (
-        rigid_base_case(7500.0, **more, **{"train.speed_kmh": v}) for v in (420.0, 100.0)
-    )
+    fast, slow = (rigid_base_case(7500.0, **more, **{"train.speed_kmh": v}) for v in (420.0, 100.0))
     want = closed_form_forces(fast, f_hz) / closed_form_forces(slow, f_hz)
     assert np.abs(want - 1).max() > 0.05
     got = vbipem_wheel_forces(fast, f_hz) / vbipem_wheel_forces(slow, f_hz)

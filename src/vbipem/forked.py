@@ -19,7 +19,7 @@ log = logging.getLogger(__name__)
 
 
 #: ``analysis.workers = "auto"`` uses at most this many processes: each holds its own sums
-#: of a pass and repeats the per-step operator work (D-23)
+#: of a pass (D-23)
 AUTO_WORKERS_MAX = 4
 #: set by :func:`share_cores` in a process that runs beside others of its kind
 _SHARED: list[bool] = [False]

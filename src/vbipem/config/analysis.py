@@ -244,7 +244,7 @@ class AnalysisParams(_Model):
     )
     #: processes one PEM or MCM run splits its columns (samples) over: "auto" one per usable
     #: core up to 4 (one inside a sweep's process pool or Dask workers), or a count
-    #: (1 = in-process); each repeats the per-step operator work (docs/performance.md, D-23)
+    #: (1 = in-process); on the residual rail they share the per-step operator (D-23)
     workers: Annotated[Int, Field(ge=1, le=256)] | Literal["auto"] = Field(
         default="auto",
         description="Processes one run splits its frequency columns (or samples) over: auto "

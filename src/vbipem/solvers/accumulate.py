@@ -17,9 +17,15 @@ import numpy as np
 
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import fork_available, map_forked, shared_counter
-from vbipem.solvers.engine import Engine
+from vbipem.solvers.engine import Engine, run_in_steps
+from vbipem.solvers.shared_operator import OperatorRing
+from vbipem.solvers.step_residual import operator_layout, uses_trapezoid_residual
 
 log = logging.getLogger(__name__)
+
+#: forked workers of one run share the per-step operator where their steps agree
+#: (:mod:`vbipem.solvers.shared_operator`); False makes each compute its own (benchmarks)
+SHARE_OPERATOR = True
 
 
 def moment_groups(blocks: list[Any], sources: list[int], n_src: int) -> list[Any]:
@@ -42,6 +48,7 @@ def accumulate_groups(
     n_out: int,
     progress: Callable[[int, int], None] | None = None,
     dtype: Any = np.float64,
+    share: tuple[OperatorRing, int] | None = None,
 ) -> tuple[Any, Any]:
     """Integrate ``blocks`` (plus the optional self-weight column ``sw``) and accumulate, at
     every step, G_g = Σ_c groups[c, g] |ỹ_c|² for every output: returns (G (n_g, n_t, n_out)
@@ -49,7 +56,8 @@ def accumulate_groups(
 
     ``groups[i]`` (m_i, n_g) weighs block i's columns in each group (a spectral moment of a
     source, a frequency band's share, an error estimate: :mod:`vbipem.solvers.auto_frequencies`).
-    Sparse group matrices (one band per column) are applied as such.
+    Sparse group matrices (one band per column) are applied as such. ``share`` = (ring,
+    worker): this process is that worker of a split run sharing the per-step operators.
     """
     import scipy.sparse as sp
 
@@ -59,6 +67,7 @@ def accumulate_groups(
     acc = np.zeros((n_g, times.size, n_out), dtype=dtype)
     mean = np.zeros((times.size, n_out)) if sw is not None else None
     eng = Engine(sys_, [*blocks, *([sw] if sw is not None else [])])
+    eng.operator_share = share
     # complex outputs are squared as real views (re, im interleaved): each row doubled
     g2 = np.repeat(gmat, 2, axis=0) if eng.complex else gmat
     dense = np.count_nonzero(g2) > 0.25 * g2.size or n_g <= 24
@@ -108,6 +117,7 @@ def _worker(j: int) -> tuple[Any, Any]:
         job["n_out"],
         tick,
         job["dtype"],
+        None if job["ring"] is None else (job["ring"], j),
     )
 
 
@@ -125,10 +135,11 @@ def accumulate_split(
     """:func:`accumulate_groups`, the columns split over ``workers`` forked processes.
 
     The columns are independent right-hand sides of one operator, so the group sums of a
-    split run are sums of the parts (exactly, up to round-off); each worker repeats the
-    per-step operator work (assembly, inverse), which is what limits the speed-up
-    (docs/performance.md). Columns are dealt round-robin so that every worker gets every
-    source and frequency range.
+    split run are sums of the parts (exactly, up to round-off). Columns are dealt
+    round-robin so that every worker gets every source and frequency range. Where every
+    worker integrates the same steps the per-step operator (assembly, inverse) is computed
+    once between them (:func:`_operator_ring`); elsewhere each worker repeats it, which is
+    what limits the speed-up (docs/performance.md).
     """
     workers = min(workers, sum(b.m for b in blocks))
     if workers <= 1 or not fork_available():
@@ -144,7 +155,9 @@ def accumulate_split(
                 parts_b[j].append(b.subset(idx))
                 parts_g[j].append(g[idx])
     counter = shared_counter()
+    ring = _operator_ring(sys_, parts_b, sw, times)
     _JOB.update(
+        ring=ring,
         system=sys_,
         blocks=parts_b,
         groups=parts_g,
@@ -163,3 +176,23 @@ def accumulate_split(
     for p in parts[1:]:
         acc += p[0]
     return acc, parts[0][1]
+
+
+def _operator_ring(
+    sys_: CoupledSystem, parts: list[list[Any]], sw: Any, times: Any
+) -> OperatorRing | None:
+    """A ring for the workers' per-step operators, or None where they do not share one:
+    sharing is off, the step has none to share (not the residual rail's), or the workers'
+    runs differ in their steps (a run-in for some only)."""
+    if not SHARE_OPERATOR or not uses_trapezoid_residual(sys_) or len(parts) < 2:
+        return None
+    dt = float(times[1] - times[0]) if times.size > 1 else sys_.case.analysis.dt_s
+    k0 = {
+        run_in_steps(sys_.case, [*p, *([sw] if j == 0 and sw is not None else [])], dt)
+        for j, p in enumerate(parts)
+    }
+    if len(k0) > 1:
+        return None
+    ring = OperatorRing(len(parts), operator_layout(sys_))
+    log.info("workers share the per-step operator (%.1f MiB of slots)", ring.nbytes / 2**20)
+    return ring

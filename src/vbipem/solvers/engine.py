@@ -75,6 +75,8 @@ class Engine:
         #: use the damping-free trapezoidal step where it applies (perfect contact, a train
         #: on the structure, no raw state wanted); False forces the general Newmark path
         self.fast = fast
+        #: (ring, worker) where forked workers share the per-step operator (accumulate)
+        self.operator_share: Any = None
         self.sys = system
         self.blocks = list(blocks)
         self.m = sum(b.m for b in self.blocks)

@@ -21,6 +21,10 @@ contact force and F_c = Z + B_s y_s + B_v y_v the total one (B_s = G_s + c1 (2 M
 product T [b; Z] gives y, F_c and the bridge rows O y_q, with
 
     T = [A⁻¹, −A⁻¹_{:,s} W_sᵀ;  B̂ A⁻¹, I − B̂ A⁻¹_{:,s} W_sᵀ;  O A⁻¹_{q,:}, −O A⁻¹_{q,s} W_sᵀ].
+
+T and the blocks the load needs depend on the time only: forked workers that split the
+columns of one run compute each step's once between them
+(:mod:`vbipem.solvers.shared_operator`).
 """
 
 from __future__ import annotations
@@ -33,7 +37,12 @@ import scipy.sparse as sp
 
 from vbipem.coupling.residual import last_structure_blocks
 
-__all__ = ["run_trapezoid_residual", "seismic_columns", "uses_trapezoid_residual"]
+__all__ = [
+    "operator_layout",
+    "run_trapezoid_residual",
+    "seismic_columns",
+    "uses_trapezoid_residual",
+]
 
 
 def uses_trapezoid_residual(system: Any) -> bool:
@@ -59,16 +68,50 @@ def run_trapezoid_residual(
     run.start(engine.inputs(0, engine.t0 - k0 * dt))
     if k0 == 0:
         reduce(0, run.initial_outputs())
+    share = getattr(engine, "operator_share", None)  # (ring, worker) of a split run
+    member = None
+    if share is not None:
+        ring, worker = share
+        member = ring.member(
+            worker, n_steps, lambda j: run.compute_operator(engine.t0 + (j - k0) * dt)
+        )
     for k in range(1, n_steps + 1):
         t = engine.t0 + (k - k0) * dt
-        run.operator(t)
+        run.use_operator(member.get(k) if member else run.compute_operator(t))
         ex = engine.excitation(t, reuse=True)
         run.form_load(ex)
         y = run.solve(outputs=k >= k0)
         if k >= k0:
             reduce(k - k0, run.outputs(ex, y))
         run.advance()
+        if member:
+            member.done(k)
         tick(k)
+
+
+def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
+    """The arrays of one step's operator (:meth:`_ResidualRun.compute_operator`) and their
+    shapes, for ``system``."""
+    tr = system.train
+    n, r, nz, nq = system.n, 3 * system.n_wheelsets, system.n_z, system.n_q
+    st = system.structure
+    no = st.midspan_rows("y").shape[0] + st.midspan_rows("z").shape[0]
+    nh = _vehicle_rows(tr).size
+    ns = nz + nq
+    return {
+        "T": (n + r + no, n + r),
+        "Ws": (r, ns),
+        "Gs": (r, ns),
+        "Hs": (nh, ns),
+        "Mr": (nz, nz),
+        "Kr": (nz, nz),
+        "Kqz": (nq, nz),
+    }
+
+
+def _vehicle_rows(tr: Any) -> Any:
+    """The vehicle rows that the wheelsets' contact rows reach."""
+    return np.flatnonzero(np.abs(tr.K_vw).sum(axis=1) + np.abs(tr.C_vw).sum(axis=1))
 
 
 def seismic_columns(gi: Any, cplx: bool, m: int) -> Any:
@@ -100,8 +143,7 @@ class _ResidualRun:
         )
         self.Mv, self.Kvv, self.Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
         self.Bv = np.asarray(tr.K_wv + self.c1 * tr.C_wv)
-        self.hv = np.flatnonzero(np.abs(tr.K_vw).sum(axis=1) + np.abs(tr.C_vw).sum(axis=1))
-        # the vehicle rows that the wheelsets' contact rows reach (H_s is formed there only)
+        self.hv = _vehicle_rows(tr)  # H_s is formed on these rows only
         self.Kvw_h, self.Cvw_h = tr.K_vw[self.hv], tr.C_vw[self.hv]
         self.gcols = seismic_columns(engine.seismic_idx, self.cplx, engine.m)
 
@@ -127,8 +169,9 @@ class _ResidualRun:
         s, p = self.back(self.s), self.back(self.p)
         return self.engine.outputs(0, 0.0, s, np.zeros_like(s), p)
 
-    def operator(self, t: float) -> None:
-        """A, its inverse and T at time t, and the contact rows the load needs."""
+    def compute_operator(self, t: float) -> dict[str, Any]:
+        """T at time t (from A and its inverse) and the contact blocks the load needs
+        (:func:`operator_layout`)."""
         sys_, tr = self.sys, self.train
         nv, r, n, c1, c2 = self.nv, self.r, self.n, self.c1, self.c2
         M, C, K, (Ws, Wsd, Wsdd) = sys_.matrices_at(t)
@@ -148,14 +191,23 @@ class _ResidualRun:
         qo = nv + self.nz
         T[n + r :, :n] = O @ Ainv[qo:]
         T[n + r :, n:] = -(O @ AW[qo:])
-        self.T = T
-        self.Ws, self.Gs = Ws, Gs
-        self.Hs = self.Kvw_h @ Ws + self.Cvw_h @ Wsd
         blk = last_structure_blocks(sys_, t)  # the structure blocks matrices_at just built
         nz = self.nz
-        self.Mr, self.Kr = blk.M[:nz, :nz], blk.K[:nz, :nz]
-        kqz = blk.K[nz:, :nz]  # the residual shapes' motion in the modal rows
-        self.Kqz = kqz if np.any(kqz) else None
+        return {
+            "T": T,
+            "Ws": Ws,
+            "Gs": Gs,
+            "Hs": self.Kvw_h @ Ws + self.Cvw_h @ Wsd,
+            "Mr": blk.M[:nz, :nz],
+            "Kr": blk.K[:nz, :nz],
+            "Kqz": blk.K[nz:, :nz],  # the residual shapes' motion in the modal rows
+        }
+
+    def use_operator(self, op: dict[str, Any]) -> None:
+        """Take step's operator arrays (:meth:`compute_operator`, or a shared slot's)."""
+        self.T, self.Ws, self.Gs, self.Hs = op["T"], op["Ws"], op["Gs"], op["Hs"]
+        self.Mr, self.Kr = op["Mr"], op["Kr"]
+        self.Kqz = op["Kqz"] if np.any(op["Kqz"]) else None
 
     @property
     def train(self) -> Any:
