@@ -3,10 +3,12 @@ wheelset DOF, against the paper's method (modal rail, 500 modes, 8 girder elemen
 measured in one sitting: wall time and peak memory of each, one process per run, one after
 the other.
 
-    python benchmarks/bench_rail.py [--workers 2] [--repeat 1] [--json benchmarks/out/rail.json]
+    python benchmarks/bench_rail.py [--workers 2] [--repeat 1] [--own-operator]
+                                    [--json benchmarks/out/rail.json]
 
 The ratio of the wall times is the figure; the machine's load (1-minute average) is printed
-before and after.
+before and after. With ``--own-operator`` the residual rail runs also with every worker
+computing each step's operator itself (the forked workers share it by default).
 """
 
 from __future__ import annotations
@@ -20,20 +22,29 @@ from pathlib import Path
 
 from vbipem.config import PAPER_METHOD
 
+PAPER = "paper method (modal rail, 500 modes, 8 el/span)"
+DEFAULT = "default (residual rail)"
+ORDER2 = "residual rail, two residual vectors per wheelset DOF"
+#: name: (share the per-step operator between the workers, case settings)
 VARIANTS = {
-    "paper method (modal rail, 500 modes, 8 el/span)": [
-        f"{key}={json.dumps(value)}" for key, value in PAPER_METHOD.items()
-    ],
-    "default (residual rail)": [],
-    "residual rail, two residual vectors per wheelset DOF": ["analysis.residual_order=2"],
+    PAPER: (True, [f"{key}={json.dumps(value)}" for key, value in PAPER_METHOD.items()]),
+    DEFAULT: (True, []),
+    ORDER2: (True, ["analysis.residual_order=2"]),
+}
+#: with --own-operator: the residual rail's workers each computing every step's operator
+OWN = {
+    DEFAULT + ", each worker its own operator": (False, []),
+    ORDER2 + ", each worker its own operator": (False, ["analysis.residual_order=2"]),
 }
 
 CHILD = """
 import json, resource, sys, time
 import vbipem
 from vbipem.config import load_case, parse_set_option
+from vbipem.solvers import accumulate
+accumulate.SHARE_OPERATOR = sys.argv[2] == "share"
 case = load_case("paper").with_overrides(
-    dict(parse_set_option(s) for s in sys.argv[2:]) | {"analysis.workers": int(sys.argv[1])}
+    dict(parse_set_option(s) for s in sys.argv[3:]) | {"analysis.workers": int(sys.argv[1])}
 )
 t0 = time.perf_counter()
 ds = vbipem.run_pem(case)
@@ -50,22 +61,29 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--json", type=Path, default=Path("benchmarks/out/rail.json"))
+    ap.add_argument(
+        "--own-operator",
+        action="store_true",
+        help="also the residual rail with every worker computing its own per-step operator",
+    )
     args = ap.parse_args()
     out: dict[str, object] = {"load_before": os.getloadavg()[0]}
-    for name, sets in VARIANTS.items():
+    variants = VARIANTS | (OWN if args.own_operator else {})
+    for name, (share, sets) in variants.items():
         runs = []
         for _ in range(args.repeat):
-            cmd = [sys.executable, "-c", CHILD, str(args.workers), *sets]
+            flag = "share" if share else "own"
+            cmd = [sys.executable, "-c", CHILD, str(args.workers), flag, *sets]
             res = subprocess.run(cmd, check=True, capture_output=True, text=True)
             runs.append(json.loads(res.stdout.strip().splitlines()[-1]))
         out[name] = runs
         print(name, runs, flush=True)
     out["load_after"] = os.getloadavg()[0]
-    walls = [min(r["wall_s"] for r in out[n]) for n in VARIANTS]  # type: ignore[index]
-    out["ratio_default_over_paper"] = walls[1] / walls[0]
-    out["ratio_order2_over_paper"] = walls[2] / walls[0]
-    print(f"wall time ratio default / paper method: {walls[1] / walls[0]:.2f}")
-    print(f"wall time ratio two residual vectors / paper method: {walls[2] / walls[0]:.2f}")
+    walls = {n: min(r["wall_s"] for r in out[n]) for n in variants}  # type: ignore[attr-defined]
+    for n in variants:
+        if n != PAPER:
+            out[f"ratio {n} / paper method"] = ratio = walls[n] / walls[PAPER]
+            print(f"wall time ratio {n} / paper method: {ratio:.2f}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=1))
 

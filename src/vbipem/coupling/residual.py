@@ -114,7 +114,7 @@ def residual_matrices(system: CoupledSystem, t: float, W: Array, Wd: Array) -> R
         d_parts += _full(band.pair_blocks(dofs, rows_d, pairs, (band.mass,)), pairs, nw)
         conv = convective_terms((Kr, Mr, Cr), d_parts, (W, Wd, Xc, Xcd, c1t), lam, system.Cq, near)
     if kry is not None:
-        Ks, Cs, Ms, Czq = _second_order(system, t, parts[3:], (F, G, D), (W, c1t), near)
+        Ks, Cs, Ms, Czq = _second_order(system, t, parts[3:], (F, G, D, Kr), (W, c1t), near)
         r = Kr.shape[0]
         pad = (np.zeros_like(Ks), np.zeros_like(Ks), np.zeros((W.shape[1], 2 * r)))
         pad[0][:r, :r], pad[1][:r, :r], pad[2][:, :r] = conv
@@ -173,7 +173,7 @@ def _second_order(
     system: CoupledSystem,
     t: float,
     full: list[Array],
-    fgd: tuple[Array, Array, Array],
+    fgdk: tuple[Array, Array, Array, Array],
     wc: tuple[Array, Array],
     near: NDArray[np.bool_],
 ) -> tuple[Array, Array, Array, Array]:
@@ -188,7 +188,7 @@ def _second_order(
     band = system.residual
     assert band is not None and band.krylov is not None
     kry = band.krylov
-    F, G, D = fgd
+    F, G, D, Kr = fgdk  # Kr = F⁻¹
     W, c1t = wc
     nq = W.shape[1]
     lam = system.modes.omega**-2.0
@@ -207,8 +207,6 @@ def _second_order(
     c2 = h - system.Cq @ (lam[:, None] * c1)  # Φᵀ C ψ₂
     P, S, U = (0.5 * (a + a.T) * near for a in (P, S, U))
     Q = Q * near
-    Kr = np.linalg.inv(F)
-    Kr = 0.5 * (Kr + Kr.T)
     KrD = Kr @ D
     K22 = P - D @ KrD
     K22 = 0.5 * (K22 + K22.T)
