@@ -11,6 +11,7 @@ vbipem runs with the same spring here (:func:`same_lateral_contact`). Tested (21
 in tests/test_rail_residual.py (slow); the table of docs/validation.md is
 
     python -m tests.crosscheck.pem_full_fe [--speed 210] [--cache results/full_fe_210.npz]
+                                           [--dts 2,1,0.5]
 
 (the reference takes about 15 minutes; ``--cache`` keeps it for the next call).
 """
@@ -125,7 +126,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--speed", type=float, default=210.0)
     ap.add_argument("--cache", type=Path, default=None)
+    ap.add_argument("--dts", default="2,1", help="vbipem's time steps, ms, comma-separated")
     args = ap.parse_args()
+    dts = [1e-3 * float(v) for v in args.dts.split(",")]
     base = base_case(args.speed)
     if args.cache is not None and args.cache.exists():
         ref = {k: float(v) for k, v in np.load(args.cache).items()}
@@ -138,7 +141,7 @@ def main() -> None:
     print(f"{args.speed:g} km/h | " + " | ".join(keys))
     print("full FE, 0.5 ms | " + " | ".join(f"{ref[k]:.4g}" for k in keys))
     for order in (1, 2):
-        for dt in (2e-3, 1e-3):
+        for dt in dts:
             got = vbipem_sds(base, residual_order=order, dt_s=dt)
             cells = " | ".join(f"{100 * (got[k] / ref[k] - 1):+.1f} %" for k in keys)
             print(f"residual order {order}, {1e3 * dt:g} ms | {cells}", flush=True)
