@@ -112,7 +112,7 @@ def residual_matrices(system: CoupledSystem, t: float, W: Array, Wd: Array) -> R
             band.pair_blocks(dofs, coef, pairs, bands[:3], coef_right=rows_d), pairs, nw
         )
         d_parts += _full(band.pair_blocks(dofs, rows_d, pairs, (band.mass,)), pairs, nw)
-        conv = convective_terms((Kr, Mr, Cr), d_parts, (W, Wd, Xc, Xcd, c1t), lam, system.Cq, near)
+        conv = convective_terms((Kr, Mr, Cr), d_parts, (W, Wd, Xcd, c1t), lam, system.Cq, near)
     if kry is not None:
         Ks, Cs, Ms, Czq = _second_order(system, t, parts[3:], (F, G, D, Kr), (W, c1t), near)
         r = Kr.shape[0]
@@ -136,7 +136,7 @@ def _full(blocks: list[Array], pairs: NDArray[np.intp], nw: int) -> list[Array]:
 def convective_terms(
     krmc: tuple[Array, Array, Array],
     d_parts: list[Array],
-    rows: tuple[Array, Array, Array, Array, Array],
+    rows: tuple[Array, Array, Array, Array],
     lam: Array,
     Cq: Array,
     near: NDArray[np.bool_],
@@ -145,18 +145,18 @@ def convective_terms(
     D-47): 2 ψᵀMψ̇ on ż, ψᵀCψ̇ − ψ̇ᵀMψ̇ on z in the z rows, Φᵀ C ψ̇ on z in the modal rows.
 
     B = Γ N, Ḃ = V Γ N_x; ``d_parts`` are the band products B K⁻¹ Ḃᵀ, B K⁻¹MK⁻¹ Ḃᵀ,
-    B K⁻¹CK⁻¹ Ḃᵀ and Ḃ K⁻¹MK⁻¹ Ḃᵀ, ``rows`` W, Ẇ, B K⁻¹CΦ, Ḃ K⁻¹CΦ and B R C Φ, from which
+    B K⁻¹CK⁻¹ Ḃᵀ and Ḃ K⁻¹MK⁻¹ Ḃᵀ, ``rows`` W, Ẇ, Ḃ K⁻¹CΦ and B R C Φ, from which
     the modal parts of R = K⁻¹ − Φ Ω⁻² Φᵀ are taken off. Galerkin on u = Φ q + ψ z with
     ΦᵀMψ = 0 at every position (so also ΦᵀMψ̇ = 0); ψᵀMψ̈ = d/dt(ψᵀMψ̇) − ψ̇ᵀMψ̇ is kept
     without d/dt(ψᵀMψ̇), which vanishes on a uniform rail and is periodic in the fastener
     spacing with mean zero on a discrete one."""
     Kr, Mr, Cr = krmc
-    W, Wd, Xc, Xcd, c1t = rows
+    W, Wd, Xcd, c1t = rows
     Wo, Wdo = W * lam, Wd * lam
     f0d, g0d, d0d, gdd = d_parts
     F0d = (f0d - Wo @ Wd.T) * near
     G0d = (g0d - (Wo * lam) @ Wd.T) * near
-    D0d = (d0d - Xc @ Wdo.T - Wo @ Xcd.T + Wo @ Cq @ Wdo.T) * near
+    D0d = (d0d - c1t @ Wdo.T - Wo @ Xcd.T) * near  # B K⁻¹CΦ − W Ω⁻² C_q = B R C Φ
     Gdd = (gdd - (Wdo * lam) @ Wd.T) * near
     Fd = F0d + F0d.T  # Ḟ
     FK = Fd @ Kr
