@@ -8,7 +8,9 @@ the other.
 
 The ratio of the wall times is the figure; the machine's load (1-minute average) is printed
 before and after. With ``--own-operator`` the residual rail runs also with every worker
-computing each step's operator itself (the forked workers share it by default).
+computing each step's operator itself (the forked workers share it by default); with
+``--still`` the default also without the terms of the residual shapes' motion (D-47);
+``--only NAME ...`` runs the paper method and the variants whose names contain a NAME.
 """
 
 from __future__ import annotations
@@ -25,24 +27,31 @@ from vbipem.config import PAPER_METHOD
 PAPER = "paper method (modal rail, 500 modes, 8 el/span)"
 DEFAULT = "default (residual rail)"
 ORDER2 = "residual rail, two residual vectors per wheelset DOF"
-#: name: (share the per-step operator between the workers, case settings)
+#: name: (how the child runs: "share" the per-step operator between the workers, "own"
+#: each worker its own, "share-still" without the shapes' motion; case settings)
 VARIANTS = {
-    PAPER: (True, [f"{key}={json.dumps(value)}" for key, value in PAPER_METHOD.items()]),
-    DEFAULT: (True, []),
-    ORDER2: (True, ["analysis.residual_order=2"]),
+    PAPER: ("share", [f"{key}={json.dumps(value)}" for key, value in PAPER_METHOD.items()]),
+    DEFAULT: ("share", []),
+    ORDER2: ("share", ["analysis.residual_order=2"]),
 }
 #: with --own-operator: the residual rail's workers each computing every step's operator
 OWN = {
-    DEFAULT + ", each worker its own operator": (False, []),
-    ORDER2 + ", each worker its own operator": (False, ["analysis.residual_order=2"]),
+    DEFAULT + ", each worker its own operator": ("own", []),
+    ORDER2 + ", each worker its own operator": ("own", ["analysis.residual_order=2"]),
 }
+#: with --still: the default without the terms of the residual shapes' motion (D-47)
+STILL = {DEFAULT + ", without the shapes' motion": ("share-still", [])}
 
 CHILD = """
 import json, resource, sys, time
 import vbipem
 from vbipem.config import load_case, parse_set_option
 from vbipem.solvers import accumulate
-accumulate.SHARE_OPERATOR = sys.argv[2] == "share"
+accumulate.SHARE_OPERATOR = sys.argv[2].startswith("share")
+if sys.argv[2].endswith("still"):  # the residual shapes' motion (D-47) left out
+    import functools
+    from vbipem.coupling import residual, system
+    system.structure_blocks = functools.partial(residual.structure_blocks, convective=False)
 case = load_case("paper").with_overrides(
     dict(parse_set_option(s) for s in sys.argv[3:]) | {"analysis.workers": int(sys.argv[1])}
 )
@@ -66,13 +75,19 @@ def main() -> None:
         action="store_true",
         help="also the residual rail with every worker computing its own per-step operator",
     )
+    ap.add_argument(
+        "--still", action="store_true", help="also the default without the shapes' motion"
+    )
+    ap.add_argument("--only", nargs="+", default=None, help="variant names to run (substrings)")
     args = ap.parse_args()
     out: dict[str, object] = {"load_before": os.getloadavg()[0]}
-    variants = VARIANTS | (OWN if args.own_operator else {})
-    for name, (share, sets) in variants.items():
+    variants = VARIANTS | (OWN if args.own_operator else {}) | (STILL if args.still else {})
+    if args.only:
+        keep = [n for n in variants if n == PAPER or any(o in n for o in args.only)]
+        variants = {n: variants[n] for n in keep}
+    for name, (flag, sets) in variants.items():
         runs = []
         for _ in range(args.repeat):
-            flag = "share" if share else "own"
             cmd = [sys.executable, "-c", CHILD, str(args.workers), flag, *sets]
             res = subprocess.run(cmd, check=True, capture_output=True, text=True)
             runs.append(json.loads(res.stdout.strip().splitlines()[-1]))

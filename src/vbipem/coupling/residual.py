@@ -70,9 +70,12 @@ class ResidualMatrices(NamedTuple):
     K_qz: Array
 
 
-def residual_matrices(system: CoupledSystem, t: float, W: Array, Wd: Array) -> ResidualMatrices:
+def residual_matrices(
+    system: CoupledSystem, t: float, W: Array, Wd: Array, convective: bool = True
+) -> ResidualMatrices:
     """The residual coordinates' blocks at time t (module docstring); W = Γ N Φ and
-    Ẇ = V Γ N_x Φ of the same time."""
+    Ẇ = V Γ N_x Φ of the same time. ``convective = False`` leaves the terms of the shapes'
+    motion zero (a train at rest)."""
     band = system.residual
     if band is None:
         raise ValueError("the residual coordinates need the residual band (rail_model residual)")
@@ -104,7 +107,7 @@ def residual_matrices(system: CoupledSystem, t: float, W: Array, Wd: Array) -> R
     Cr = Kr @ D @ Kr
     Mr, Cr = 0.5 * (Mr + Mr.T), 0.5 * (Cr + Cr.T)
     conv = (np.zeros_like(Kr), np.zeros_like(Kr), np.zeros_like(c1t.T))
-    if system.speed != 0.0:
+    if convective and system.speed != 0.0:
         rows_d = system.speed * np.einsum(
             "dc,lck->ldck", system.gamma, it.N_x.reshape(nw, 4, 4)
         ).reshape(nw, 3, 16)
@@ -238,7 +241,7 @@ def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
     hit = system._blocks_cache
     if hit is None or hit[0] != t:
         raise ValueError(f"no structure blocks of t = {t:g} s: call system.matrices_at(t) first")
-    blocks: StructureBlocks = hit[2]
+    blocks: StructureBlocks = hit[3]
     return blocks
 
 
@@ -250,13 +253,11 @@ def structure_blocks(
     ``convective = False`` the terms of the shapes' motion are left out (the blocks of a
     train at rest in the same position: the stationary receptance)."""
     hit = system._blocks_cache
-    if convective and hit is not None and hit[0] == t and hit[1] is W:
-        return hit[2]
+    if hit is not None and hit[0] == t and hit[1] is W and hit[2] == convective:
+        return hit[3]
     nc, nq = W.shape
-    rm = residual_matrices(system, t, W, Wd)
-    Kr, Cr, Mr, Czq = rm.K, rm.C, rm.M, rm.Czq
-    if convective:
-        Cr, Kr = Cr + rm.C_conv, Kr + rm.K_conv
+    rm = residual_matrices(system, t, W, Wd, convective)
+    Kr, Cr, Mr, Czq = rm.K + rm.K_conv, rm.C + rm.C_conv, rm.M, rm.Czq
     r = Kr.shape[0]  # n_z: 3 N_w, or 6 N_w with the second residual vector
     eye = np.eye(nc, r)  # the contact rows of z: [I, 0]
     ns = r + nq
@@ -271,8 +272,7 @@ def structure_blocks(
     C[r:, r:] = system.Cq
     K[:r, :r] = Kr
     K[r:, r:] = system.Kq
-    if convective:
-        K[r:, :r] = rm.K_qz
+    K[r:, :r] = rm.K_qz
     out = StructureBlocks(
         W=np.hstack([eye, W]),
         Wd=np.hstack([np.zeros_like(eye), Wd]),
@@ -281,6 +281,5 @@ def structure_blocks(
         C=C,
         K=K,
     )
-    if convective:
-        system._blocks_cache = (t, W, out)
+    system._blocks_cache = (t, W, convective, out)
     return out
