@@ -70,7 +70,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     case = vbipem.load_case("paper").with_overrides(
-        {"analysis.sources": [args.source], "seismic.intensity": "VI", "analysis.seed": args.seed}
+        {
+            "analysis.sources": [args.source],
+            "seismic.intensity": "VI",
+            "analysis.seed": args.seed,
+            # one discrete model on both routes: MCM's samples cannot be prewarped (D-48)
+            "analysis.frequency_prewarp": False,
+        }
     )
     if args.sets:
         case = case.with_overrides(dict(parse_set_option(s) for s in args.sets))

@@ -77,6 +77,7 @@ def one_span(paper_case):
             "analysis.n_modes": 30,
             "bridge.elements_per_span": 8,
             "track.rail_elements_per_spacing": 1,
+            "analysis.run_in_s": 0.0,  # the filter acts on outputs; no run-in needed
         }
     )
 

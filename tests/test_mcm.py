@@ -38,7 +38,13 @@ N_SAMPLES = 400
 @pytest.fixture(scope="module")
 def mcm_case(small_case):
     return small_case.with_overrides(
-        {"analysis.n_frequencies": 96, "analysis.samples": N_SAMPLES, "analysis.seed": 7}
+        {
+            "analysis.n_frequencies": 96,
+            "analysis.samples": N_SAMPLES,
+            "analysis.seed": 7,
+            # the same discrete model on both routes: MCM's samples are not prewarped (D-48)
+            "analysis.frequency_prewarp": False,
+        }
     )
 
 

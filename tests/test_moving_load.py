@@ -17,9 +17,9 @@ from tests.crosscheck.moving_load import closed_form_forces, rigid_base_case, vb
         (7500.0, 1, [20.0, 35.0, 70.0, 90.0]),
         # the paper's fastener damping (c ω / k ≈ 0.5 at 55 Hz): below the resonance; above
         # it the single residual vector's receptance overestimates |α| (docs/validation.md)
-        (None, 1, [20.0, 35.0, 45.0]),
+        pytest.param(None, 1, [20.0, 35.0, 45.0], marks=pytest.mark.slow),
         # with the damping's Krylov direction as a second vector (D-45): on both sides
-        (None, 2, [20.0, 35.0, 45.0, 55.0, 70.0, 90.0]),
+        pytest.param(None, 2, [20.0, 35.0, 45.0, 55.0, 70.0, 90.0], marks=pytest.mark.slow),
     ],
     ids=["light damping", "paper damping", "paper damping, two residual vectors"],
 )
@@ -33,6 +33,7 @@ def test_wheel_force_on_a_harmonic_irregularity_is_the_moving_load_closed_form(
     np.testing.assert_allclose(got, want, rtol=0.025)
 
 
+@pytest.mark.slow
 def test_the_speed_effect_on_the_wheel_force_is_the_moving_load_closed_forms():
     """The rail's own motion under a moving wheel: the force ratio between 420 and 100 km/h,
     vbipem's against the closed form's α(Ω, V), with a tenth of the paper's fastener

@@ -73,6 +73,7 @@ def test_the_band_gives_the_residual_flexibility_and_mass_of_its_definition(
     assert 0.005 < abs(F[1, 5] / F[1, 1]) < 0.1
 
 
+@pytest.mark.slow
 def test_the_band_is_the_same_from_two_forked_workers(structure_and_modes):
     """The node chunks shared among two forked workers (each node's blocks written by the
     worker that owns it, the mirrored ones filled after the merge) give the band of one
@@ -132,6 +133,7 @@ def _contact_rows(system, t):
     return np.vstack([system.gamma @ nm[4 * w : 4 * w + 4] for w in range(system.n_wheelsets)])
 
 
+@pytest.mark.slow
 def test_the_second_residual_vector_is_the_rayleigh_ritz_projection(two_spans):
     """The order-2 blocks that :mod:`vbipem.coupling.residual` assembles from the band and the
     modal rows equal the Rayleigh–Ritz matrices of M, C, K on the explicit vectors
@@ -389,27 +391,30 @@ def test_the_papers_contact_is_perfect_contact_on_the_modal_rail(two_spans):
 def test_pem_sds_match_the_full_finite_element_model():
     """PEM through both models, one motor car at 210 km/h over two spans, the track source
     (24 frequencies per component), elastic contact with the same lateral spring in both
-    (decisions.md D-40): the SDs of the residual rail (40 bridge modes, dt = 1 ms) against
+    (decisions.md D-40): the SDs of the residual rail (40 bridge modes, dt = 2 ms) against
     the full finite-element model driven by the same pseudo-excitation columns (dt = 0.5 ms,
     Σ |ỹ|² over the columns, its bridge accelerations through the same 30 Hz low-pass;
-    :mod:`tests.crosscheck.pem_full_fe`). Largest SD over time and elements: with two
-    residual vectors per wheelset DOF (D-45) every output within 2 % (wheel vertical and
-    lateral forces, offload factor, car bodies, bridge); with the default single vector all
-    but the lateral force (2.0 % low, docs/validation.md), and the second vector closer to
-    the reference in the lateral force and the offload factor."""
+    :mod:`tests.crosscheck.pem_full_fe`). Largest SD over time and elements: at the default
+    (one residual vector, prewarped track input, D-48) and with two residual vectors per
+    wheelset DOF (D-45) every output within 2 % (wheel vertical and lateral forces, offload
+    factor, car bodies, bridge), the second vector closer in the lateral force and the
+    offload factor; without the prewarp the lateral force and the bridge's vertical
+    acceleration are more than 2 % off at this time step."""
     from tests.crosscheck.pem_full_fe import base_case, reference_sds, vbipem_sds
 
     base = base_case(210.0)
     ref = reference_sds(base)
-    one = vbipem_sds(base, residual_order=1)
-    two = vbipem_sds(base, residual_order=2)
+    one = vbipem_sds(base, dt_s=2e-3)
+    two = vbipem_sds(base, dt_s=2e-3, residual_order=2)
+    plain = vbipem_sds(base, dt_s=2e-3, frequency_prewarp=False)
     assert set(one) == set(two) == set(ref)
     for k, want in ref.items():
+        assert one[k] == pytest.approx(want, rel=0.02), k
         assert two[k] == pytest.approx(want, rel=0.02), k
-        if k != "wheel_lateral_force":
-            assert one[k] == pytest.approx(want, rel=0.02), k
     for k in ("wheel_lateral_force", "offload_factor"):
         assert abs(two[k] / ref[k] - 1) < abs(one[k] / ref[k] - 1), k
+    for k in ("wheel_lateral_force", "bridge_vertical_acceleration"):
+        assert abs(plain[k] / ref[k] - 1) > 0.02, k
 
 
 def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(two_spans):

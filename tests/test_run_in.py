@@ -44,6 +44,8 @@ def track_case(small_case):
             "analysis.t_end_s": 0.8,
             "analysis.n_modes": 40,
             "analysis.dt_s": 0.002,
+            # the same discrete model on both routes: MCM's samples are not prewarped (D-48)
+            "analysis.frequency_prewarp": False,
         }
     )
 

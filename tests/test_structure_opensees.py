@@ -63,9 +63,16 @@ def test_reduced_bridge_with_bearing_offset_matches_stored_opensees() -> None:
     np.testing.assert_allclose(ours, ref, rtol=1e-5)
 
 
-@pytest.mark.parametrize("name", sorted(BRIDGE_CASES))
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.slow) if n == "paper_bridge" else n
+        for n in sorted(BRIDGE_CASES)
+    ],
+)
 def test_stored_bridge_frequencies_are_what_opensees_gives(name: str) -> None:
-    """OpenSees run now (about 3 s for the paper bridge) gives the stored frequencies."""
+    """OpenSees run now gives the stored frequencies (the paper bridge's, about a minute on
+    the 2-core machine, with the slow set)."""
     pytest.importorskip("openseespy.opensees")
     from tests.crosscheck.opensees_model import bridge_frequencies_hz
 

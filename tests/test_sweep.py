@@ -59,6 +59,7 @@ def test_parse_vary():
     assert parse_vary("seismic.v_app_m_s=100,inf")[1] == [100, float("inf")]
 
 
+@pytest.mark.slow
 def test_inprocess_equals_pool_and_resume(tiny, tmp_path):
     vary = ["train.speed_kmh=150:250:50"]
     a = run_sweep(tiny, vary, tmp_path / "a")
@@ -99,6 +100,7 @@ def test_bad_vary_exit_2(spec, tmp_path, capsys):
     assert "Traceback" not in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume(tiny, tmp_path):
     """A sweep killed with SIGKILL loses at most the point in flight; --resume completes it
     and the index equals an uninterrupted run's; no partial file remains."""

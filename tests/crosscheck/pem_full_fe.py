@@ -11,7 +11,7 @@ vbipem runs with the same spring here (:func:`same_lateral_contact`). Tested (21
 in tests/test_rail_residual.py (slow); the table of docs/validation.md is
 
     python -m tests.crosscheck.pem_full_fe [--speed 210] [--cache results/full_fe_210.npz]
-                                           [--dts 2,1,0.5]
+                                           [--dts 2,1,0.5] [--unwarped]
 
 (the reference takes about 15 minutes; ``--cache`` keeps it for the next call).
 """
@@ -62,13 +62,15 @@ def base_case(speed_kmh: float = 210.0) -> Case:
 def reference_sds(base: Case) -> dict[str, float]:
     """Largest SD of every output of :data:`OUTPUTS` and of the offload factor through the
     full model (dt = 0.5 ms), Σ |ỹ|² over the PEM columns."""
+    from vbipem.response.low_pass import low_pass_sos
     from vbipem.solvers.full_fe import simulate_full
     from vbipem.solvers.pem import pem_blocks
     from vbipem.solvers.step import build_system
 
     ref_case = base.with_overrides({"analysis.dt_s": DT_REF, "analysis.n_modes": 10})
     ref_sys = build_system(ref_case)
-    sos = ss.butter(4, CUTOFF_HZ, fs=1 / DT_REF, output="sos")
+    # the pseudo-excitation runs at prewarped frequencies (D-48): the filter matched to them
+    sos = low_pass_sos(CUTOFF_HZ, DT_REF, prewarped_input=ref_case.analysis.frequency_prewarp)
     names = (*OUTPUTS, "wheel_left_load", "wheel_right_load")
     var: dict[str, Any] = {}
     for block in pem_blocks(ref_case, ref_sys)[0]:
@@ -127,6 +129,11 @@ def main() -> None:
     ap.add_argument("--speed", type=float, default=210.0)
     ap.add_argument("--cache", type=Path, default=None)
     ap.add_argument("--dts", default="2,1", help="vbipem's time steps, ms, comma-separated")
+    ap.add_argument(
+        "--unwarped",
+        action="store_true",
+        help="also vbipem without the prewarped track input (analysis.frequency_prewarp)",
+    )
     args = ap.parse_args()
     dts = [1e-3 * float(v) for v in args.dts.split(",")]
     base = base_case(args.speed)
@@ -140,11 +147,13 @@ def main() -> None:
     keys = list(ref)
     print(f"{args.speed:g} km/h | " + " | ".join(keys))
     print("full FE, 0.5 ms | " + " | ".join(f"{ref[k]:.4g}" for k in keys))
-    for order in (1, 2):
-        for dt in dts:
-            got = vbipem_sds(base, residual_order=order, dt_s=dt)
-            cells = " | ".join(f"{100 * (got[k] / ref[k] - 1):+.1f} %" for k in keys)
-            print(f"residual order {order}, {1e3 * dt:g} ms | {cells}", flush=True)
+    for warp in (True, False) if args.unwarped else (True,):
+        for order in (1, 2):
+            for dt in dts:
+                got = vbipem_sds(base, residual_order=order, dt_s=dt, frequency_prewarp=warp)
+                cells = " | ".join(f"{100 * (got[k] / ref[k] - 1):+.1f} %" for k in keys)
+                label = "" if warp else ", not prewarped"
+                print(f"residual order {order}, {1e3 * dt:g} ms{label} | {cells}", flush=True)
 
 
 if __name__ == "__main__":

@@ -277,6 +277,13 @@ class AnalysisParams(_Model):
     seismic_damping_term: Bool = Field(
         default=False, description="Keep the damping term of Eq. 39 that Eq. 40 drops."
     )
+    frequency_prewarp: Bool = Field(
+        default=True,
+        description="PEM: drive every track pseudo-excitation column at the prewarped "
+        "frequency (2/dt) arctan(ω dt/2), so that the time integration returns the "
+        "continuous system's steady response at ω (removes the time step's frequency error "
+        "of the track source; MCM samples are not prewarped; the paper's method: false).",
+    )
     contact: Literal["perfect", "hertz_linear", "paper", "static_correction"] = Field(
         default="perfect",
         description="Wheel–rail contact: perfect (Eqs. 30–32), hertz_linear (a linearized "

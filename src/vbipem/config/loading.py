@@ -16,13 +16,14 @@ PRESETS = ("paper",)
 #: the overrides that turn the paper preset's converged defaults into the paper's own method
 #: (docs/decisions.md D-39, D-43): perfect contact on the lowest 500 modes of the whole
 #: structure, 8 girder elements per span, rail nodes at the fasteners only, unfiltered bridge
-#: accelerations
+#: accelerations, the track's pseudo-excitation at its own frequency (D-48)
 PAPER_METHOD: dict[str, object] = {
     "analysis.contact": "paper",
     "analysis.n_modes": 500,
     "bridge.elements_per_span": 8,
     "track.rail_elements_per_spacing": 1,
     "analysis.bridge_acceleration_cutoff_hz": "none",
+    "analysis.frequency_prewarp": False,
 }
 
 

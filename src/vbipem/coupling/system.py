@@ -21,8 +21,7 @@ f_q is the inertial seismic load on the structure (Eq. 40 / 39) or, in the absol
 formulation, −Φᵀ(K_fg u_g + C_fg u̇_g + M_fg ü_g). The operator's constant part (structure in
 modal coordinates, vehicles) is built once; only the wheel-local W, Ẇ, Ẅ change per step.
 
-This module is Eq. 32 and nothing of its integration: the time step that advances it
-(integrator coefficients, the step operator and its constants) is :mod:`vbipem.solvers.step`.
+This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.step`).
 """
 
 from __future__ import annotations
@@ -549,6 +548,7 @@ MODEL_FREE_KEYS = (
     "analysis.t_end_s",
     "analysis.end_margin_s",
     "analysis.seismic_damping_term",
+    "analysis.frequency_prewarp",
 )
 
 

@@ -83,6 +83,8 @@ class Engine:
         self.has_ground = any(hasattr(b, "ground_inputs") for b in self.blocks)
         self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
         self.complex = any(getattr(b, "complex", True) for b in self.blocks)
+        #: the columns run at prewarped frequencies (D-48): the low-pass is matched to them
+        self.prewarped = any(getattr(b, "prewarped", False) for b in self.blocks)
         self.load_cols, self.seismic_idx = self._column_groups()
         case = system.case
         st = system.structure
@@ -352,10 +354,21 @@ class Engine:
         cut = self.sys.case.analysis.bridge_acceleration_low_pass_hz
         if cut is None:
             return reduce
-        low_pass = StepLowPass(cut, dt, bridge_acceleration_rows(self.layout.slices))
+        rows = bridge_acceleration_rows(self.layout.slices)
+        if not self.prewarped:
+            filters = [StepLowPass(cut, dt, rows)]
+        else:  # prewarped columns (D-48) through the filter matched to them, others not
+            edges = np.cumsum([0] + [b.m for b in self.blocks])
+            warped = np.zeros(self.m, dtype=bool)
+            for b, lo, hi in zip(self.blocks, edges[:-1], edges[1:], strict=True):
+                warped[lo:hi] = getattr(b, "prewarped", False)
+            filters = [StepLowPass(cut, dt, rows, True, cols=np.flatnonzero(warped))]
+            if not warped.all():
+                filters.append(StepLowPass(cut, dt, rows, cols=np.flatnonzero(~warped)))
 
         def filtered(k: int, Y: Any) -> None:
-            low_pass(Y)
+            for low_pass in filters:
+                low_pass(Y)
             reduce(k, Y)
 
         return filtered

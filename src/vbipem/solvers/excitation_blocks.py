@@ -33,6 +33,7 @@ from vbipem.excitation.seismic import (
 )
 from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
 from vbipem.kinematics import Kinematics
+from vbipem.solvers.newmark import prewarped_frequency
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -209,7 +210,9 @@ class TrackPseudoBlock:
 
     r̃_l(t) = √(S_t(ω) Δω) e^{iω(t − τ_l)} on the DOF the component drives (Eqs. 50–51),
     τ_l = (x_1,0 − x_l,0)/V; ṙ = iω r̃, r̈ = −ω² r̃. S_t is the one-sided time-domain PSD
-    S(ω/V)/V (Eq. 19).
+    S(ω/V)/V (Eq. 19). With ``time_omega`` (prewarped, decisions.md D-48) the time runs at
+    ω_t instead, r̃_l(t) = √(S_t Δω) e^{i(ω_t t − ω τ_l)}, while ṙ = iω r̃, r̈ = −ω² r̃ and
+    the lags keep ω: the time integration then answers as the continuous system at ω.
     """
 
     name: str
@@ -220,6 +223,14 @@ class TrackPseudoBlock:
     #: system's object; the input is tapered in over the run-in before the window starts
     #: (run_in_taper)
     kinematics: Kinematics
+    #: the frequency the columns run at in time, rad/s (default ``omega``; prewarped:
+    #: :func:`vbipem.solvers.newmark.prewarped_frequency`)
+    time_omega: Array | None = None
+
+    @property
+    def prewarped(self) -> bool:
+        """Whether the columns run at a prewarped frequency (``time_omega`` is not ω)."""
+        return self.time_omega is not None and not np.array_equal(self.time_omega, self.omega)
 
     @property
     def x_w0(self) -> Array:
@@ -242,11 +253,13 @@ class TrackPseudoBlock:
 
     def subset(self, idx: Any) -> TrackPseudoBlock:
         """The same source on a subset of its columns (for splitting a run over workers)."""
-        return dataclasses.replace(self, omega=self.omega[idx], amp=self.amp[idx])
+        wt = None if self.time_omega is None else self.time_omega[idx]
+        return dataclasses.replace(self, omega=self.omega[idx], amp=self.amp[idx], time_omega=wt)
 
     def _phase(self, t: float) -> Any:
         tau = self.kinematics.lags
-        return np.exp(1j * self.omega[None, :] * (t - tau[:, None])) * self.amp[None, :]
+        w, wt = self.omega[None, :], self.omega if self.time_omega is None else self.time_omega
+        return np.exp(1j * (wt[None, :] * t - w * tau[:, None])) * self.amp[None, :]
 
     def wheel_inputs(self, t: float) -> tuple[Any, Any, Any]:
         r = np.zeros((3 * self.x_w0.size, self.m), dtype=complex)
@@ -316,7 +329,9 @@ def track_block_at(
     amp = np.sqrt(s_t * weights)
     if scale is None:  # cross-level is an elevation difference: roll = r_c / G
         amp = amp / case.track.gauge_m
-    return TrackPseudoBlock(f"track_{component}", omega, amp, dof, kinematics)
+    a = case.analysis
+    wt = prewarped_frequency(omega, a.dt_s) if a.frequency_prewarp else None
+    return TrackPseudoBlock(f"track_{component}", omega, amp, dof, kinematics, time_omega=wt)
 
 
 @dataclass

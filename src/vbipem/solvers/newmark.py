@@ -53,6 +53,17 @@ class StepSystem(Protocol):
         ...
 
 
+def prewarped_frequency(omega: Any, dt: float) -> Any:
+    """ω_t = (2/Δt) arctan(ωΔt/2): the frequency at which to drive the average-acceleration
+    rule so that its steady response is the continuous system's at ω (decisions.md D-48).
+
+    The rule is the trapezoidal rule on (x, ẋ), whose steady response to a sampled harmonic
+    e^{iω_t t_k} is the continuous response at ω̂ = (2/Δt) tan(ω_tΔt/2) (the bilinear
+    transform, exact for a time-invariant system); with ω_t as here ω̂ = ω. ω_t < π/Δt for
+    every ω, and ω_t → ω as ωΔt → 0."""
+    return 2.0 / dt * np.arctan(0.5 * dt * np.asarray(omega, dtype=np.float64))
+
+
 def _inverse(a: Array) -> Array:
     return np.asarray(sla.inv(a, check_finite=False))
 

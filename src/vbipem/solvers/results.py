@@ -250,6 +250,8 @@ def _global_attrs(
         "residual_order": system.residual_order if system.n_z else 0,
         # Hz, or "none": the low-pass of the bridge accelerations (D-43)
         "bridge_acceleration_cutoff_hz": case.analysis.bridge_acceleration_cutoff_hz,
+        # 1: the track's pseudo-excitation ran at prewarped frequencies (PEM only, D-48)
+        "frequency_prewarp": int(method == "pem" and case.analysis.frequency_prewarp),
         "vbipem_version": __version__,
         "case_toml": case.to_toml(),
         "seismic_formulation": case.analysis.seismic_formulation,

@@ -68,7 +68,7 @@ def run_trapezoid_residual(
     run.start(engine.inputs(0, engine.t0 - k0 * dt))
     if k0 == 0:
         reduce(0, run.initial_outputs())
-    share = getattr(engine, "operator_share", None)  # (ring, worker) of a split run
+    share = engine.operator_share  # (ring, worker) of a split run, or None
     member = None
     if share is not None:
         ring, worker = share
@@ -146,6 +146,8 @@ class _ResidualRun:
         self.hv = _vehicle_rows(tr)  # H_s is formed on these rows only
         self.Kvw_h, self.Cvw_h = tr.K_vw[self.hv], tr.C_vw[self.hv]
         self.gcols = seismic_columns(engine.seismic_idx, self.cplx, engine.m)
+        #: the residual shapes move (K_qz ≠ 0, D-47) unless the train stands still
+        self.moving = sys_.speed != 0.0
 
     def real(self, z: Any) -> Any:
         return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
@@ -204,10 +206,10 @@ class _ResidualRun:
         }
 
     def use_operator(self, op: dict[str, Any]) -> None:
-        """Take step's operator arrays (:meth:`compute_operator`, or a shared slot's)."""
+        """Take a step's operator arrays (:meth:`compute_operator`, or a shared slot's)."""
         self.T, self.Ws, self.Gs, self.Hs = op["T"], op["Ws"], op["Gs"], op["Hs"]
         self.Mr, self.Kr = op["Mr"], op["Kr"]
-        self.Kqz = op["Kqz"] if np.any(op["Kqz"]) else None
+        self.Kqz = op["Kqz"] if self.moving else None
 
     @property
     def train(self) -> Any:
