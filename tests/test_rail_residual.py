@@ -394,8 +394,8 @@ def test_pem_sds_match_the_full_finite_element_model():
     (decisions.md D-40): the SDs of the residual rail (40 bridge modes, dt = 2 ms) against
     the full finite-element model driven by the same pseudo-excitation columns (dt = 0.5 ms,
     Σ |ỹ|² over the columns, its bridge accelerations through the same 30 Hz low-pass;
-    :mod:`tests.crosscheck.pem_full_fe`). Largest SD over time and elements: at the default
-    (one residual vector, prewarped track input, D-48) and with two residual vectors per
+    :mod:`tests.crosscheck.pem_full_fe`). Largest SD over time and elements: with one
+    residual vector and the prewarped track input (D-48), as by default, and with two per
     wheelset DOF (D-45) every output within 2 % (wheel vertical and lateral forces, offload
     factor, car bodies, bridge), the second vector closer in the lateral force and the
     offload factor; without the prewarp the lateral force and the bridge's vertical
