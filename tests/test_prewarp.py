@@ -2,8 +2,9 @@
 
 The average-acceleration Newmark rule is the trapezoidal rule on (x, ẋ); its steady response
 to a sampled harmonic e^{iω_t t_k} is the continuous response at ω̂ = (2/Δt) tan(ω_tΔt/2)
-(the bilinear transform: Oppenheim & Schafer, Discrete-Time Signal Processing, §7.1.2, and
-for Newmark's rule Hughes, The Finite Element Method, §9.3). A PEM column that stands for ω
+(the bilinear transformation: Oppenheim & Schafer, Discrete-Time Signal Processing, §7.1;
+Newmark's average-acceleration rule as the trapezoidal rule: Hughes, The Finite Element
+Method, ch. 9). A PEM column that stands for ω
 is therefore driven at ω_t = (2/Δt) arctan(ωΔt/2), with its amplitudes (ṙ = iω r, r̈ = −ω² r)
 and wheelset lags at ω.
 """
