@@ -246,14 +246,17 @@ def _store(Y, k, y):
 
 def _wheel_sds(case):
     r = vbipem.run_pem(case)
-    return {k: float(r[k].max()) for k in ("wheel_vertical_force", "wheel_lateral_force")}
+    keys = ("wheel_vertical_force", "wheel_lateral_force", "bridge_vertical_acceleration")
+    return {k: float(r[k].max()) for k in keys}
 
 
 def test_wheel_forces_do_not_depend_on_the_mode_count(two_spans):
-    """Doubling the bridge modes (40 → 80) moves the wheel-force SDs of the residual model
-    by less than 0.5 %; the paper's modal rail moves them by more than 20 % from 40 to 400
-    modes, when its basis takes in the rails' own modes (its forces are a property of the
-    truncation)."""
+    """From 40 bridge modes to all of them below the rails' lowest mode (55 here, D-49) the
+    residual model's wheel-force SDs and the bridge's vertical acceleration move by less
+    than 1 % (a basis that took the girder-like modes above the cut-on moved the vertical
+    force by 2.6 and the bridge by 3.9 points in docs/validation.md); the paper's modal rail moves
+    its vertical force by more than 20 % from 40 to 400 modes, when its basis takes in the
+    rails' own modes (its forces are a property of the truncation)."""
     case = two_spans.with_overrides(
         {
             "analysis.sources": ["track"],
@@ -264,14 +267,14 @@ def test_wheel_forces_do_not_depend_on_the_mode_count(two_spans):
     )
     res = [
         _wheel_sds(case.with_overrides({"analysis.rail_model": "residual", "analysis.n_modes": n}))
-        for n in (40, 80)
+        for n in (40, 250)
     ]
     modal = [
         _wheel_sds(case.with_overrides({"analysis.rail_model": "modal", "analysis.n_modes": n}))
         for n in (40, 400)
     ]
     for key in res[0]:
-        assert res[1][key] == pytest.approx(res[0][key], rel=5e-3)
+        assert res[1][key] == pytest.approx(res[0][key], rel=1e-2), key
     assert abs(modal[1]["wheel_vertical_force"] / modal[0]["wheel_vertical_force"] - 1) > 0.2
 
 
@@ -398,42 +401,74 @@ def test_pem_sds_match_the_full_finite_element_model():
     residual vector and the prewarped track input (D-48), as by default, and with two per
     wheelset DOF (D-45) every output within 2 % (wheel vertical and lateral forces, offload
     factor, car bodies, bridge), the second vector closer in the lateral force and the
-    offload factor; without the prewarp the lateral force and the bridge's vertical
-    acceleration are more than 2 % off at this time step."""
-    from tests.crosscheck.pem_full_fe import base_case, reference_sds, vbipem_sds
+    offload factor; the same with every bridge mode below the rails' lowest mode (D-49);
+    the bridge's vertical acceleration, with the residual shapes' girder motion, within 1 %;
+    without the prewarp the lateral force is more than 2 % off at this time step, and the
+    vertical force and the bridge's vertical acceleration further off than with it. The
+    basis with the mode clusters above the rails' cut-on and every wheelset pair coupled
+    agrees with the default's within 0.5 %; the one that took only their girder-like members
+    with the 6 m coupling has the vertical force more than 1.5 % higher."""
+    from tests.crosscheck.pem_full_fe import base_case, reference_sds, uncapped_sds, vbipem_sds
 
     base = base_case(210.0)
     ref = reference_sds(base)
     one = vbipem_sds(base, dt_s=2e-3)
     two = vbipem_sds(base, dt_s=2e-3, residual_order=2)
+    every = vbipem_sds(base, dt_s=2e-3, n_modes=250)
     plain = vbipem_sds(base, dt_s=2e-3, frequency_prewarp=False)
-    assert set(one) == set(two) == set(ref)
+    assert set(one) == set(two) == set(every) == set(ref)
     for k, want in ref.items():
-        assert one[k] == pytest.approx(want, rel=0.02), k
-        assert two[k] == pytest.approx(want, rel=0.02), k
+        for got in (one, two, every):
+            assert got[k] == pytest.approx(want, rel=0.02), k
+    for got in (one, two, every):
+        assert got["bridge_vertical_acceleration"] == pytest.approx(
+            ref["bridge_vertical_acceleration"], rel=0.01
+        )
     for k in ("wheel_lateral_force", "offload_factor"):
         assert abs(two[k] / ref[k] - 1) < abs(one[k] / ref[k] - 1), k
-    for k in ("wheel_lateral_force", "bridge_vertical_acceleration"):
-        assert abs(plain[k] / ref[k] - 1) > 0.02, k
+    assert abs(plain["wheel_lateral_force"] / ref["wheel_lateral_force"] - 1) > 0.02
+    # D-49: the basis taking the mode clusters above the cut-on (rail share ≤ 0.95) with every
+    # wheelset pair coupled agrees with the basis stopped below it; the basis that took only
+    # their girder-like members, with the short-range coupling, has the vertical force high
+    check = uncapped_sds(base, 0.95, 250, 30.0)
+    before = uncapped_sds(base, 0.5, 72, 6.0)
+    for k, want in every.items():
+        assert check[k] == pytest.approx(want, rel=5e-3), k
+    vert = "wheel_vertical_force"
+    assert before[vert] / every[vert] - 1 > 0.015
+    for k in ("wheel_vertical_force", "bridge_vertical_acceleration"):
+        assert abs(plain[k] / ref[k] - 1) > abs(one[k] / ref[k] - 1) + 0.005, k
 
 
-def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(two_spans):
+@pytest.fixture(scope="module")
+def all_pairs_system(two_spans):
+    """The two-span system (40 bridge modes) with its residual band as wide as a 30 m
+    coupling distance needs: the explicit shapes below keep every wheelset pair, so the
+    tests compare with the coupling distance raised to 30 m (set again while they run)."""
+    from vbipem.coupling import residual as res
+    from vbipem.coupling.system import build_system
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
+        return build_system(two_spans.with_overrides({"analysis.n_modes": 40}))
+
+
+def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(all_pairs_system):
     """The terms of the residual shapes' motion (decisions.md D-47) that
     :func:`vbipem.coupling.residual.convective_terms` takes from the band, against the
     explicit shapes ψ(t) = R Aᵀ (A R Aᵀ)⁻¹ (R = K⁻¹ − Φ Ω⁻² Φᵀ, sparse solves) and their rate
     by a central difference in time: 2 ψᵀMψ̇ on ż, ψᵀCψ̇ − ψ̇ᵀMψ̇ on z, Φᵀ C ψ̇ in the
     modal rows. (Coupling distance raised to 30 m, as the explicit shapes keep every pair.)"""
     from vbipem.coupling import residual as res
-    from vbipem.coupling.system import build_system
 
+    sys_ = all_pairs_system
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
-        sys_ = build_system(two_spans.with_overrides({"analysis.n_modes": 40}))
         t = 0.8
         W, Wd, _ = sys_.contact_rows(t, sys_.modes.phi)
         got = res.residual_matrices(sys_, t, W, Wd)
     st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
-    lu = spl.splu(st.K.tocsc())
+    lu = st.k_factor()
 
     def psi(tt):
         A = _contact_rows(sys_, tt)
@@ -452,3 +487,54 @@ def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(two_spans):
         np.testing.assert_allclose(g, w, atol=1e-5 * np.abs(w).max())
     # and they are small next to the residual coordinates' own blocks, as (V / c_cr)² says
     assert np.abs(np.diag(want_k)).max() < 0.05 * np.abs(np.diag(got.K)).min()
+
+
+def test_bridge_modes_stop_below_the_structures_lowest_rail_mode(structure_and_modes, caplog):
+    """Asked for more bridge modes than lie below the lowest rail mode (rail share > 0.5), the
+    basis is every mode below it (the full spectrum's lowest modes, none left out) and says
+    so; asked for fewer, the lowest ones (decisions.md D-49)."""
+    st, _ = structure_and_modes
+    spectrum = modal_basis(st, 120)
+    rail = rail_energy_fraction(st, spectrum) > 0.5
+    first = int(np.argmax(rail))
+    assert rail.any() and 40 < first < 100
+    with caplog.at_level("WARNING", logger="vbipem.structure.residual"):
+        capped = bridge_modes(st, 250)
+    assert "lowest rail mode" in caplog.text
+    np.testing.assert_allclose(capped.frequency_hz, spectrum.frequency_hz[:first], rtol=1e-8)
+    few = bridge_modes(st, 30)
+    np.testing.assert_allclose(few.frequency_hz, spectrum.frequency_hz[:30], rtol=1e-8)
+
+
+def test_the_residual_output_rows_are_those_of_the_explicit_shapes(all_pairs_system):
+    """The bridge outputs' rows of the residual coordinates (decisions.md D-49) against the
+    explicit shapes ψ(t) = R Aᵀ K_r (R = K⁻¹ − Φ Ω⁻² Φᵀ by sparse solves, A = Γ N of the
+    wheels at t): P = O ψ, and its rates with K_r held (central differences of O R A(t)ᵀ K_r
+    in time). Coupling distance raised to 30 m, as the explicit shapes keep every pair."""
+    from vbipem.coupling import residual as res
+
+    sys_ = all_pairs_system
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
+        t = 0.8
+        sys_.matrices_at(t)
+        P, Pd, Pdd = res.output_rows(sys_, t)
+        Kr = res.residual_matrices(sys_, t, *sys_.contact_rows(t, sys_.modes.phi)[:2]).K
+    st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
+    lu = st.k_factor()
+    O = np.vstack([st.midspan_rows("y").toarray(), st.midspan_rows("z").toarray()])
+
+    def out_rows(tt):
+        A = _contact_rows(sys_, tt)
+        RA = lu.solve(A.T) - phi @ ((phi.T @ A.T) / om[:, None] ** 2)
+        return O @ RA
+
+    h = 2e-6  # s: the wheels move 0.1 mm, inside their rail elements
+    lo, mid, hi = out_rows(t - h) @ Kr, out_rows(t) @ Kr, out_rows(t + h) @ Kr
+    # the explicit shapes' contact rows are the residual coordinates: A ψ = I
+    A = _contact_rows(sys_, t)
+    RA = lu.solve(A.T) - phi @ ((phi.T @ A.T) / om[:, None] ** 2)
+    np.testing.assert_allclose(A @ RA @ Kr, np.eye(Kr.shape[0]), atol=1e-6)
+    for got, want in ((P, mid), (Pd, (hi - lo) / (2 * h)), (Pdd, (hi - 2 * mid + lo) / h**2)):
+        assert np.abs(want).max() > 0
+        np.testing.assert_allclose(got, want, atol=2e-3 * np.abs(want).max())

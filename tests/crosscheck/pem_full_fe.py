@@ -11,7 +11,8 @@ vbipem runs with the same spring here (:func:`same_lateral_contact`). Tested (21
 in tests/test_rail_residual.py (slow); the table of docs/validation.md is
 
     python -m tests.crosscheck.pem_full_fe [--speed 210] [--cache results/full_fe_210.npz]
-                                           [--dts 2,1,0.5] [--unwarped]
+                                           [--dts 2,1,0.5] [--modes 40,250] [--unwarped]
+                                           [--basis-check]
 
 (the reference takes about 15 minutes; ``--cache`` keeps it for the next call).
 """
@@ -124,11 +125,40 @@ def vbipem_sds(base: Case, **overrides: Any) -> dict[str, float]:
     return {k: float(ds[k].max()) for k in (*OUTPUTS, "offload_factor")}
 
 
+def uncapped_sds(base: Case, share: float, n_modes: int, coupling_m: float) -> dict[str, float]:
+    """:func:`vbipem_sds` at dt = 2 ms with the bridge basis not stopped at the rails' lowest
+    mode (decisions.md D-49): the lowest ``n_modes`` modes of rail energy share ≤ ``share``
+    among the structure's lowest 1,500, and wheelsets up to ``coupling_m`` apart sharing
+    residual terms (the default stops the basis and couples within 6 m)."""
+    import vbipem.coupling.residual as cres
+    import vbipem.coupling.system as csys
+    from vbipem.structure.modal import Modes, modal_basis
+    from vbipem.structure.residual import rail_energy_fraction
+
+    def basis(structure: Any, n: int, max_frequency_hz: float | None = None) -> Modes:
+        m = modal_basis(structure, 1500)
+        idx = np.flatnonzero(rail_energy_fraction(structure, m) <= share)[:n]
+        return Modes(m.omega[idx], m.phi[:, idx])
+
+    saved = csys.bridge_modes, cres.RESIDUAL_COUPLING_M
+    csys.bridge_modes, cres.RESIDUAL_COUPLING_M = basis, coupling_m  # type: ignore[assignment]
+    try:
+        return vbipem_sds(base, dt_s=2e-3, n_modes=n_modes)
+    finally:
+        csys.bridge_modes, cres.RESIDUAL_COUPLING_M = saved
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--speed", type=float, default=210.0)
     ap.add_argument("--cache", type=Path, default=None)
     ap.add_argument("--dts", default="2,1", help="vbipem's time steps, ms, comma-separated")
+    ap.add_argument("--modes", default="40", help="vbipem's bridge modes, comma-separated")
+    ap.add_argument(
+        "--basis-check",
+        action="store_true",
+        help="also the bases not stopped at the rails' lowest mode (decisions.md D-49)",
+    )
     ap.add_argument(
         "--unwarped",
         action="store_true",
@@ -147,13 +177,27 @@ def main() -> None:
     keys = list(ref)
     print(f"{args.speed:g} km/h | " + " | ".join(keys))
     print("full FE, 0.5 ms | " + " | ".join(f"{ref[k]:.4g}" for k in keys))
-    for warp in (True, False) if args.unwarped else (True,):
-        for order in (1, 2):
-            for dt in dts:
-                got = vbipem_sds(base, residual_order=order, dt_s=dt, frequency_prewarp=warp)
-                cells = " | ".join(f"{100 * (got[k] / ref[k] - 1):+.1f} %" for k in keys)
-                label = "" if warp else ", not prewarped"
-                print(f"residual order {order}, {1e3 * dt:g} ms{label} | {cells}", flush=True)
+    for n_modes in (int(v) for v in args.modes.split(",")):
+        for warp in (True, False) if args.unwarped else (True,):
+            for order in (1, 2):
+                for dt in dts:
+                    got = vbipem_sds(
+                        base, residual_order=order, dt_s=dt, frequency_prewarp=warp, n_modes=n_modes
+                    )
+                    cells = " | ".join(f"{100 * (got[k] / ref[k] - 1):+.1f} %" for k in keys)
+                    label = f"{n_modes} modes, residual order {order}, {1e3 * dt:g} ms"
+                    label += "" if warp else ", not prewarped"
+                    print(f"{label} | {cells}", flush=True)
+
+    if args.basis_check:
+        for label, share, n_modes, coupling in (
+            ("rail share <= 0.95, 250 modes, 30 m coupling", 0.95, 250, 30.0),
+            ("rail share <= 0.5, 72 modes, 6 m coupling", 0.5, 72, 6.0),
+            ("rail share <= 0.5, 250 modes, 6 m coupling", 0.5, 250, 6.0),
+        ):
+            got = uncapped_sds(base, share, n_modes, coupling)
+            cells = " | ".join(f"{100 * (got[k] / ref[k] - 1):+.1f} %" for k in keys)
+            print(f"{label}, 2 ms | {cells}", flush=True)
 
 
 if __name__ == "__main__":

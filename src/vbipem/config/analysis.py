@@ -214,8 +214,9 @@ class AnalysisParams(_Model):
     )
     n_modes: Annotated[Int, Field(ge=1, le=20000)] = Field(
         default=250,
-        description="Modes kept: bridge modes under the residual rail, modes of the whole "
-        "structure under the modal rail (paper: 500).",
+        description="Modes kept: bridge modes under the residual rail (at most those below "
+        "the structure's lowest rail mode), modes of the whole structure under the modal rail "
+        "(paper: 500).",
     )
     #: Hz; if set, the structure keeps every mode below it (at most n_modes) instead of the
     #: lowest n_modes, so the basis does not change with the modelled approach length (D-28)

@@ -38,7 +38,8 @@ RESIDUAL_COUPLING_M = 6.0
 @dataclass(frozen=True)
 class StructureBlocks:
     """The structure's part of the operator at one time, on s = [z; q]: contact rows
-    W_s, Ẇ_s, Ẅ_s (3 N_w × n_s) and M_s, C_s, K_s (n_s × n_s)."""
+    W_s, Ẇ_s, Ẅ_s (3 N_w × n_s), M_s, C_s, K_s (n_s × n_s) and the residual shapes'
+    coefficients S (:class:`ResidualMatrices`)."""
 
     W: Array
     Wd: Array
@@ -46,6 +47,7 @@ class StructureBlocks:
     M: Array
     C: Array
     K: Array
+    S: Array
 
 
 def band_width_nodes(system: CoupledSystem) -> int:
@@ -59,7 +61,9 @@ class ResidualMatrices(NamedTuple):
     """The residual coordinates' blocks at one time (:func:`residual_matrices`): their own
     K_r, C_r, M_r (n_z × n_z), the damping coupling C_zq (n_z × n_q), and the terms of the
     shapes' motion (:func:`convective_terms`, zero at rest): ``C_conv`` on ż, ``K_conv`` on
-    z in the z rows, ``K_qz`` (n_q × n_z) on z in the modal rows."""
+    z in the z rows, ``K_qz`` (n_q × n_z) on z in the modal rows; ``S`` maps z onto the
+    static shapes: the structure's residual motion is [R Bᵀ, R C R Bᵀ] S z (K_r with one
+    vector per wheelset DOF, the order-2 change of coordinates with two)."""
 
     K: Array
     C: Array
@@ -68,6 +72,7 @@ class ResidualMatrices(NamedTuple):
     C_conv: Array
     K_conv: Array
     K_qz: Array
+    S: Array
 
 
 def residual_matrices(
@@ -117,12 +122,12 @@ def residual_matrices(
         d_parts += _full(band.pair_blocks(dofs, rows_d, pairs, (band.mass,)), pairs, nw)
         conv = convective_terms((Kr, Mr, Cr), d_parts, (W, Wd, Xcd, c1t), lam, system.Cq, near)
     if kry is not None:
-        Ks, Cs, Ms, Czq = _second_order(system, t, parts[3:], (F, G, D, Kr), (W, c1t), near)
+        Ks, Cs, Ms, Czq, T = _second_order(system, t, parts[3:], (F, G, D, Kr), (W, c1t), near)
         r = Kr.shape[0]
         pad = (np.zeros_like(Ks), np.zeros_like(Ks), np.zeros((W.shape[1], 2 * r)))
         pad[0][:r, :r], pad[1][:r, :r], pad[2][:, :r] = conv
-        return ResidualMatrices(Ks, Cs, Ms, Czq, *pad)
-    return ResidualMatrices(Kr, Cr, Mr, Kr @ c1t, *conv)
+        return ResidualMatrices(Ks, Cs, Ms, Czq, *pad, T)
+    return ResidualMatrices(Kr, Cr, Mr, Kr @ c1t, *conv, Kr)
 
 
 def _full(blocks: list[Array], pairs: NDArray[np.intp], nw: int) -> list[Array]:
@@ -179,8 +184,9 @@ def _second_order(
     fgdk: tuple[Array, Array, Array, Array],
     wc: tuple[Array, Array],
     near: NDArray[np.bool_],
-) -> tuple[Array, Array, Array, Array]:
-    """The order-2 blocks on [ψ₁ K_r, (ψ₂ − ψ₁ F⁻¹ D) σ] (decisions.md D-45).
+) -> tuple[Array, Array, Array, Array, Array]:
+    """The order-2 blocks on [ψ₁ K_r, (ψ₂ − ψ₁ F⁻¹ D) σ] = [ψ₁, ψ₂] T (decisions.md D-45),
+    and T.
 
     ψ₂ = R C ψ₁ (R = K⁻¹ − Φ Ω⁻² Φᵀ, u₁ = C ψ₁): the Ritz matrices on [ψ₁, ψ₂] are
     K̂ = [F, D; D, P], M̂ = [G, Q; Qᵀ, S], Ĉ = [D, P; P, U] with P = u₁ᵀ R u₁,
@@ -232,7 +238,7 @@ def _second_order(
     Ks[:r, :r] = Kr
     Ks[r:, r:] = sig[:, None] * K22 * sig[None, :]
     Czq = T.T @ np.vstack([c1t, c2.T])
-    return Ks, 0.5 * (Cs + Cs.T), 0.5 * (Ms + Ms.T), Czq
+    return Ks, 0.5 * (Cs + Cs.T), 0.5 * (Ms + Ms.T), Czq, T
 
 
 def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
@@ -280,6 +286,31 @@ def structure_blocks(
         M=M,
         C=C,
         K=K,
+        S=rm.S,
     )
     system._blocks_cache = (t, W, convective, out)
     return out
+
+
+def output_rows(system: CoupledSystem, t: float) -> tuple[Array, Array, Array]:
+    """The bridge outputs' rows of the residual coordinates at time t (decisions.md D-49):
+    the residual motion [R Bᵀ, R C R Bᵀ] S z moves the output rows O (``Engine.Oyz``'s rows)
+    by P z, P = [B R Oᵀ, B R C R Oᵀ]ᵀ S, and accelerates them by P z̈ + 2 Ṗ ż + P̈ z with
+    Ṗ, P̈ the rates of the wheels' positions in B (Ḃ = V Γ N_x, B̈ = V² Γ N_xx); the rates of S
+    (K_r changes as the wheels pass fasteners, above the bridge outputs' low-pass) are left
+    out. Returns P, Ṗ, P̈ (n_out × n_z); the structure blocks of t must be built
+    (``system.matrices_at(t)``)."""
+    band = system.residual
+    if band is None or band.outputs is None:
+        raise ValueError("the residual output rows need the residual band (rail_model residual)")
+    S = last_structure_blocks(system, t).S
+    r = 3 * system.n_wheelsets
+    no = band.outputs.shape[1] // system.residual_order
+    rows = system.contact_rows(t, band.outputs)  # each (r, order × n_out)
+    out = []
+    for L in rows:
+        P = L[:, :no].T @ S[:r]
+        if system.residual_order == 2:
+            P += L[:, no:].T @ S[r:]
+        out.append(P)
+    return out[0], out[1], out[2]

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
+from vbipem.coupling.residual import output_rows
 from vbipem.coupling.system import CoupledSystem
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
@@ -303,6 +304,12 @@ class Engine:
         sys_ = self.sys
         o = sys_.q_offset
         d_yz, a_yz = rmatmul(self.Oyz, x[o:]), rmatmul(self.Oyz, a[o:])
+        if self.residual_outputs:  # the girder motion of the residual shapes (D-49)
+            P, Pd, Pdd = self.residual_output_rows(t)
+            z0 = o - sys_.n_z
+            z, zd, zdd = x[z0:o], v[z0:o], a[z0:o]
+            d_yz = d_yz + rmatmul(P, z)
+            a_yz = a_yz + rmatmul(P, zdd) + rmatmul(2.0 * Pd, zd) + rmatmul(Pdd, z)
         Fc = None
         if sys_.n_wheelsets:
             Fc = sys_.contact_force(
@@ -311,6 +318,21 @@ class Engine:
             if c["loads"] is not None and sys_.contact == "perfect":
                 Fc = Fc + c["loads"]  # under the static correction Fc already is the total
         return self.stack(c, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+
+    @property
+    def residual_outputs(self) -> bool:
+        """Whether the bridge outputs take in the residual coordinates' girder motion (the
+        residual rail with a train on it, decisions.md D-49)."""
+        band = self.sys.residual
+        return bool(self.sys.n_z) and band is not None and band.outputs is not None
+
+    def residual_output_rows(self, t: float) -> tuple[Any, Any, Any]:
+        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t (building the
+        structure blocks of t if the last ones built are of another time)."""
+        hit = self.sys._blocks_cache
+        if hit is None or hit[0] != t:
+            self.sys.matrices_at(t)
+        return output_rows(self.sys, t)
 
     def stack(
         self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any

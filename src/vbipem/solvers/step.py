@@ -533,7 +533,7 @@ class _TrapezoidRun:
     def initial_outputs(self) -> Any:
         """The outputs of the state at rest."""
         s, p = self.back(self.s), self.back(self.p)
-        return self.engine.outputs(0, 0.0, s, np.zeros_like(s), p)
+        return self.engine.outputs(0, self.engine.t0, s, np.zeros_like(s), p)
 
     def form_load(self, op: TrapezoidOperator, ex: dict[str, Any]) -> None:
         """g [b; Z] into R: the predicted contact force Z and the right-hand side b."""

@@ -22,6 +22,8 @@ product T [b; Z] gives y, F_c and the bridge rows O y_q, with
 
     T = [A⁻¹, −A⁻¹_{:,s} W_sᵀ;  B̂ A⁻¹, I − B̂ A⁻¹_{:,s} W_sᵀ;  O A⁻¹_{q,:}, −O A⁻¹_{q,s} W_sᵀ].
 
+The bridge rows add the residual shapes' girder motion P z, P z̈ + 2 Ṗ ż + P̈ z
+(:func:`vbipem.coupling.residual.output_rows`, D-49) from z = s + y, ż = c1 y, z̈ = c2 y − p.
 T and the blocks the load needs depend on the time only: forked workers that split the
 columns of one run compute each step's once between them
 (:mod:`vbipem.solvers.shared_operator`).
@@ -35,7 +37,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from vbipem.coupling.residual import last_structure_blocks
+from vbipem.coupling.residual import last_structure_blocks, output_rows
 
 __all__ = [
     "operator_layout",
@@ -106,6 +108,8 @@ def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
         "Mr": (nz, nz),
         "Kr": (nz, nz),
         "Kqz": (nq, nz),
+        # the output rows of the residual coordinates and their rates (D-49)
+        **{k: (no, nz) for k in ("P", "Pd", "Pdd")},
     }
 
 
@@ -169,7 +173,7 @@ class _ResidualRun:
 
     def initial_outputs(self) -> Any:
         s, p = self.back(self.s), self.back(self.p)
-        return self.engine.outputs(0, 0.0, s, np.zeros_like(s), p)
+        return self.engine.outputs(0, self.engine.t0, s, np.zeros_like(s), p)
 
     def compute_operator(self, t: float) -> dict[str, Any]:
         """T at time t (from A and its inverse) and the contact blocks the load needs
@@ -195,7 +199,11 @@ class _ResidualRun:
         T[n + r :, n:] = -(O @ AW[qo:])
         blk = last_structure_blocks(sys_, t)  # the structure blocks matrices_at just built
         nz = self.nz
+        P, Pd, Pdd = output_rows(sys_, t)
         return {
+            "P": P,
+            "Pd": 2.0 * Pd,
+            "Pdd": Pdd,
             "T": T,
             "Ws": Ws,
             "Gs": Gs,
@@ -210,6 +218,7 @@ class _ResidualRun:
         self.T, self.Ws, self.Gs, self.Hs = op["T"], op["Ws"], op["Gs"], op["Hs"]
         self.Mr, self.Kr = op["Mr"], op["Kr"]
         self.Kqz = op["Kqz"] if self.moving else None
+        self.P, self.Pd2, self.Pdd = op["P"], op["Pd"], op["Pdd"]
 
     @property
     def train(self) -> Any:
@@ -257,6 +266,12 @@ class _ResidualRun:
         pq = self.p[self.nv + self.nz :]
         d_yz = O @ sq + oy
         a_yz = c2 * oy - O @ pq
+        # the residual shapes' girder motion (D-49): z = s + y, ż = c1 y, z̈ = c2 y − p
+        zs = slice(self.nv, self.nv + self.nz)
+        yz = y[zs]
+        z = self.s[zs] + yz
+        d_yz += self.P @ z
+        a_yz += self.P @ (c2 * yz - self.p[zs]) + self.Pd2 @ (self.c1 * yz) + self.Pdd @ z
         car_y = c2 * y[eng.body_y] - self.p[eng.body_y]
         car_z = c2 * y[eng.body_z] - self.p[eng.body_z]
         b = self.back

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from vbipem.forked import fork_available, map_forked, resolve_workers
@@ -34,7 +35,14 @@ from vbipem.structure.eigen import one_blas_thread
 from vbipem.structure.modal import Modes, modal_basis
 from vbipem.structure.model import PART_RAIL, Structure
 
-__all__ = ["KrylovBand", "ResidualBand", "bridge_modes", "rail_energy_fraction", "residual_band"]
+__all__ = [
+    "KrylovBand",
+    "ResidualBand",
+    "bridge_modes",
+    "output_shapes",
+    "rail_energy_fraction",
+    "residual_band",
+]
 
 log = logging.getLogger(__name__)
 
@@ -62,14 +70,28 @@ def bridge_modes(
 ) -> Modes:
     """The lowest ``n_modes`` modes of the structure that are not rail modes (rail energy
     share ≤ :data:`RAIL_MODE_FRACTION`), or every such mode below ``max_frequency_hz``
-    (then ``n_modes`` bounds how many modes of all kinds are solved for).
+    (then ``n_modes`` bounds how many modes of all kinds are solved for); in both cases only
+    modes below the structure's lowest rail mode (decisions.md D-49).
 
-    The rail's own modes cluster above the rails' cut-on frequencies √(k_f/(s m))/2π; the
-    eigenproblem is solved for more modes until enough bridge modes are found."""
+    The rail's own modes cluster above the rails' cut-on frequencies √(k_f/(s m))/2π, and
+    there the girder's modes mix with them: a basis that took the girder-like modes of such
+    a cluster would leave their partners, whose girder motion reaches along the whole span,
+    to the residual coordinates, whose coupling between wheelsets is short-range
+    (:data:`vbipem.coupling.residual.RESIDUAL_COUPLING_M`). The eigenproblem is solved for
+    more modes until enough bridge modes or the first rail mode are found."""
     n_free = structure.n_free
     if max_frequency_hz is not None:
         modes = modal_basis(structure, n_free, max_frequency_hz=max_frequency_hz)
-        return _subset(modes, rail_energy_fraction(structure, modes) <= RAIL_MODE_FRACTION)
+        keep = _below_rail_modes(structure, modes)
+        if not keep.all():
+            log.warning(
+                "analysis.max_mode_frequency_hz = %g: the bridge modes stop at the "
+                "structure's lowest rail mode (%.4g Hz); the residual coordinates carry the "
+                "modes above it",
+                max_frequency_hz,
+                modes.frequency_hz[int(keep.sum())],
+            )
+        return _subset(modes, keep, int(keep.sum()))
     # there are about as many bridge modes as non-rail DOFs: never look for more, and look
     # among at most MAX_SEARCH_FACTOR × n_modes modes on a large structure
     target = min(n_modes, int(np.count_nonzero(structure.dof_part != PART_RAIL)))
@@ -77,30 +99,47 @@ def bridge_modes(
     k = min(n_modes, n_free)
     while True:
         modes = modal_basis(structure, k)
-        keep = np.flatnonzero(rail_energy_fraction(structure, modes) <= RAIL_MODE_FRACTION)
-        if keep.size >= target or k >= k_max:
+        keep = _below_rail_modes(structure, modes)
+        # a rail mode among the k lowest: every mode below it is solved for
+        if keep.sum() >= target or not keep[-1] or k >= k_max:
             break
-        # the rails' modes crowd above their cut-on: solve for many more
         k = k_max if 3 * k >= k_max else 3 * k
-    if keep.size < n_modes:
+    return _subset(modes, keep, n_modes)
+
+
+def _below_rail_modes(structure: Structure, modes: Modes) -> NDArray[np.bool_]:
+    """Which of ``modes`` (ascending) are bridge modes below the lowest rail mode among them."""
+    rail = rail_energy_fraction(structure, modes) > RAIL_MODE_FRACTION
+    first = int(np.argmax(rail)) if rail.any() else modes.n_modes
+    keep = np.zeros(modes.n_modes, dtype=bool)
+    keep[:first] = True
+    return keep
+
+
+def _subset(modes: Modes, keep: NDArray[np.bool_], n_modes: int) -> Modes:
+    """The first ``n_modes`` of the modes ``keep`` selects, with a warning if fewer."""
+    idx = np.flatnonzero(keep)
+    if idx.size < n_modes and idx.size < modes.n_modes:  # stopped at a rail mode
+        log.warning(
+            "analysis.n_modes = %d: %d bridge modes lie below the structure's lowest rail "
+            "mode (%.4g Hz); the residual coordinates carry the modes above it",
+            n_modes,
+            idx.size,
+            modes.frequency_hz[idx.size],
+        )
+    elif idx.size < n_modes:
         log.warning(
             "analysis.n_modes = %d bridge modes asked for, %d found among the lowest %d "
             "modes of the structure",
             n_modes,
-            keep.size,
+            idx.size,
             modes.n_modes,
         )
-    sel = np.zeros(modes.n_modes, dtype=bool)
-    sel[keep[:n_modes]] = True
-    return _subset(modes, sel)
-
-
-def _subset(modes: Modes, keep: NDArray[np.bool_]) -> Modes:
-    out = Modes(modes.omega[keep], modes.phi[:, keep])
+    idx = idx[:n_modes]
+    out = Modes(modes.omega[idx], modes.phi[:, idx])
     log.info(
-        "%d bridge modes kept, %d rail modes left to the residual coordinates (%.4g-%.4g Hz)",
+        "%d bridge modes kept, the rest left to the residual coordinates (%.4g-%.4g Hz)",
         out.n_modes,
-        int((~keep).sum()),
         out.frequency_hz[0] if out.n_modes else 0.0,
         out.frequency_hz[-1] if out.n_modes else 0.0,
     )
@@ -148,6 +187,10 @@ class ResidualBand:
         K⁻¹ C Φ, whose contact rows give the damping coupling of z to the modes.
     krylov : KrylovBand or None
         The second residual vector's parts (order 2), or None (order 1).
+    outputs : ndarray, shape (n_free, order × n_out) or None
+        R Oᵀ (and R C R Oᵀ with the second vector) for the bridge's output rows O
+        (midspan lateral, then vertical, of every span), R = K⁻¹ − Φ Ω⁻² Φᵀ: their contact
+        rows give the output rows of the residual shapes (decisions.md D-49).
     """
 
     width: int
@@ -158,6 +201,7 @@ class ResidualBand:
     node: IntArray
     kinv_c_phi: FloatArray
     krylov: KrylovBand | None = None
+    outputs: FloatArray | None = None
 
     @property
     def order(self) -> int:
@@ -283,11 +327,32 @@ def residual_band(
     with one_blas_thread():
         X1 = np.asarray(lu.solve(np.asarray(C @ modes.phi)))
         krylov = _krylov_parts(bands, lu, M, C, modes.phi, X1) if order == 2 else None
+        outputs = output_shapes(structure, modes, order)
     log.info(
         "residual band: %d rail nodes x %d neighbours, order %d, %d worker(s)",
         *(n_nodes, nb, order, workers),
     )
-    return ResidualBand(width, bands["flex"], bands["mass"], bands["damp"], local, node, X1, krylov)
+    return ResidualBand(
+        width, bands["flex"], bands["mass"], bands["damp"], local, node, X1, krylov, outputs
+    )
+
+
+def output_shapes(structure: Structure, modes: Modes, order: int = 1) -> FloatArray:
+    """R Oᵀ, R = K⁻¹ − Φ Ω⁻² Φᵀ, for the bridge's output rows O (midspan lateral rows of
+    every span, then vertical), and with ``order = 2`` also R C R Oᵀ beside it: by the
+    symmetry of R their contact rows B R Oᵀ, B R C R Oᵀ are the outputs' rows of the residual
+    shapes R Bᵀ, R C R Bᵀ (decisions.md D-49). Two sparse solves per output row."""
+    rows = sp.vstack([structure.midspan_rows("y"), structure.midspan_rows("z")]).tocsr()
+    lu = structure.k_factor()
+    phi, lam = modes.phi, modes.omega**-2.0
+
+    def residual(x: FloatArray) -> FloatArray:
+        return np.asarray(lu.solve(x)) - phi @ (lam[:, None] * (phi.T @ x))
+
+    X = residual(np.asarray(rows.T.toarray()))
+    if order == 2:
+        X = np.hstack([X, residual(np.asarray(structure.C @ X))])
+    return X
 
 
 def _chunk_blocks(
