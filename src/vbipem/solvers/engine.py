@@ -84,8 +84,6 @@ class Engine:
         self.has_ground = any(hasattr(b, "ground_inputs") for b in self.blocks)
         self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
         self.complex = any(getattr(b, "complex", True) for b in self.blocks)
-        #: the columns run at prewarped frequencies (D-48): the low-pass is matched to them
-        self.prewarped = any(getattr(b, "prewarped", False) for b in self.blocks)
         self.load_cols, self.seismic_idx = self._column_groups()
         case = system.case
         st = system.structure
@@ -167,13 +165,18 @@ class Engine:
         instead of at rest: those of the blocks that ask for it (``static_start``: the
         train's weight on a track already deflected under it, D-42); complex column j is
         real columns 2j, 2j + 1."""
+        mask = self.block_columns("static_start")
+        return np.repeat(mask, 2) if self.complex else mask
+
+    def block_columns(self, flag: str) -> NDArray[np.bool_]:
+        """The columns (of the m) of the blocks whose attribute ``flag`` is true."""
         mask = np.zeros(self.m, dtype=bool)
         col = 0
         for b in self.blocks:
-            if getattr(b, "static_start", False):
+            if getattr(b, flag, False):
                 mask[col : col + b.m] = True
             col += b.m
-        return np.repeat(mask, 2) if self.complex else mask
+        return mask
 
     def _approach_ground(self) -> ApproachGround | None:
         """The travelling approach ground at the wheels (D-36), or None where it vanishes;
@@ -377,13 +380,10 @@ class Engine:
         if cut is None:
             return reduce
         rows = bridge_acceleration_rows(self.layout.slices)
-        if not self.prewarped:
+        warped = self.block_columns("prewarped")  # run at prewarped frequencies (D-48)
+        if not warped.any():
             filters = [StepLowPass(cut, dt, rows)]
-        else:  # prewarped columns (D-48) through the filter matched to them, others not
-            edges = np.cumsum([0] + [b.m for b in self.blocks])
-            warped = np.zeros(self.m, dtype=bool)
-            for b, lo, hi in zip(self.blocks, edges[:-1], edges[1:], strict=True):
-                warped[lo:hi] = getattr(b, "prewarped", False)
+        else:  # prewarped columns through the filter matched to them, others not
             filters = [StepLowPass(cut, dt, rows, True, cols=np.flatnonzero(warped))]
             if not warped.all():
                 filters.append(StepLowPass(cut, dt, rows, cols=np.flatnonzero(~warped)))
