@@ -109,7 +109,7 @@ def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
         "Kr": (nz, nz),
         "Kqz": (nq, nz),
         # the output rows of the residual coordinates and their rates (D-49)
-        **{k: (no, nz) for k in ("P", "Pd", "Pdd")},
+        **{k: (no, nz) for k in ("P", "Pd2", "Pdd")},
     }
 
 
@@ -202,7 +202,7 @@ class _ResidualRun:
         P, Pd, Pdd = output_rows(sys_, t)
         return {
             "P": P,
-            "Pd": 2.0 * Pd,
+            "Pd2": 2.0 * Pd,
             "Pdd": Pdd,
             "T": T,
             "Ws": Ws,
@@ -218,7 +218,7 @@ class _ResidualRun:
         self.T, self.Ws, self.Gs, self.Hs = op["T"], op["Ws"], op["Gs"], op["Hs"]
         self.Mr, self.Kr = op["Mr"], op["Kr"]
         self.Kqz = op["Kqz"] if self.moving else None
-        self.P, self.Pd2, self.Pdd = op["P"], op["Pd"], op["Pdd"]
+        self.P, self.Pd2, self.Pdd = op["P"], op["Pd2"], op["Pdd"]
 
     @property
     def train(self) -> Any:
