@@ -1,7 +1,8 @@
 """Convergence of the paper case at the default residual rail (docs/validation.md,
 "Converged wheel–rail forces"): the default against doubled bridge modes, a halved time
-step, doubled girder and rail meshes, two residual vectors per wheelset DOF instead of one
-(the order of the correction), and the paper's method (modal rail), at one speed.
+step, doubled girder and rail meshes, one or two residual vectors per wheelset DOF (the
+order of the correction; the default's "auto" takes one or the other by the speed,
+decisions.md D-50), and the paper's method (modal rail), at one speed.
 
     python scripts/rail_convergence.py [--speed 210] [--only default,dt,...]
                                        [--json results/rail_convergence_210.json]
@@ -47,6 +48,7 @@ def variants(base: object) -> dict[str, dict[str, object]]:
         "rail mesh x2": {"track.rail_elements_per_spacing": 2 * tk.rail_elements_per_spacing},
         "modes x2": {"analysis.n_modes": 2 * an.n_modes},
         "residual order 2": {"analysis.residual_order": 2},
+        "residual order 1": {"analysis.residual_order": 1},
     }
 
 

@@ -71,6 +71,17 @@ def test_same_model_is_accepted(system, override):
     assert model_differences(system.case, system.case.with_overrides(override)) == []
 
 
+def test_a_residual_order_that_auto_resolves_otherwise_is_another_model(paper_case):
+    """``analysis.residual_order = "auto"`` follows the irregularity's shortest wavelength
+    (decisions.md D-50), which is not a model key: a shorter one that takes the residual
+    rail to two vectors is another model, one that keeps the order is not."""
+    base = paper_case.with_overrides({"train.speed_kmh": 210.0})
+    shorter = base.with_overrides({"track.irregularity.wavelength_m": [1.0, 120.0]})
+    slightly = base.with_overrides({"track.irregularity.wavelength_m": [1.08, 120.0]})
+    assert "analysis.residual_order (resolved)" in model_differences(base, shorter)
+    assert model_differences(base, slightly) == []
+
+
 def test_system_without_seismic_influence_is_refused(small_case):
     bare = build_system(small_case.with_overrides({"analysis.n_modes": 20}), with_seismic=False)
     with pytest.raises(CaseError) as exc:

@@ -286,6 +286,36 @@ def test_static_correction_does_not_apply_to_the_residual_rail(paper_case):
     assert err.value.key.endswith("contact")
 
 
+def test_auto_residual_order_follows_the_fasteners_loss_factor_at_the_bands_top(paper_case):
+    """``analysis.residual_order = "auto"`` (the default, decisions.md D-50): two vectors
+    where the fasteners' loss factor c ω/k at the track band's top, ω = 2π V/λ_min, exceeds
+    0.7. On the paper's track the lateral fastener (c/k = 6e4/3e7 s; vertically 1.5e-3 s)
+    crosses it at V = 0.7 λ_min k/(2π c) = 61.84 m/s = 222.6 km/h with λ_min = 1.11 m: one
+    vector for the paper case at 210 km/h, two from 223 km/h; undamped fasteners never need
+    the damping's direction; an explicit order is kept."""
+    from vbipem.coupling.residual import residual_order
+
+    def order(**sets):
+        return residual_order(paper_case.with_overrides(sets))
+
+    v_cross = 0.7 * 1.11 * 3.0e7 / (2 * np.pi * 6.0e4) * 3.6
+    assert v_cross == pytest.approx(222.6, abs=0.05)
+    assert paper_case.analysis.residual_order == "auto" and order() == 1
+    assert order(**{"train.speed_kmh": v_cross - 0.1}) == 1
+    assert order(**{"train.speed_kmh": v_cross + 0.1}) == 2
+    assert order(**{"train.speed_kmh": 420.0, "analysis.residual_order": 1}) == 1
+    assert order(**{"train.speed_kmh": 110.0, "analysis.residual_order": 2}) == 2
+    undamped = {
+        "track.fastener_lateral_damping_ns_m": 0.0,
+        "track.fastener_vertical_damping_ns_m": 0.0,
+    }
+    assert order(**{"train.speed_kmh": 420.0, **undamped}) == 1
+    # vertically c/k = 1.5e-3 s alone crosses 0.7 at 0.7 λ_min/(2π 1.5e-3 s) = 296.7 km/h
+    lateral_undamped = {"track.fastener_lateral_damping_ns_m": 0.0}
+    assert order(**{"train.speed_kmh": 296.0, **lateral_undamped}) == 1
+    assert order(**{"train.speed_kmh": 298.0, **lateral_undamped}) == 2
+
+
 @pytest.mark.parametrize(
     "sets",
     [
@@ -293,11 +323,13 @@ def test_static_correction_does_not_apply_to_the_residual_rail(paper_case):
         ['analysis.rail_model="modal"', "analysis.residual_order=2"],
         ["analysis.residual_order=3"],
         ['analysis.residual_order="2"'],
+        ['analysis.residual_order="bogus"'],
     ],
 )
 def test_a_residual_order_that_does_not_apply_is_refused(tmp_path, sets):
-    """A residual order on the modal rail (the paper's contact, or rail_model modal), or one
-    that is not 1 or 2: exit 2, the key named, no traceback, nothing written."""
+    """A second residual vector on the modal rail (the paper's contact, or rail_model modal),
+    or an order that is not 1, 2 or "auto": exit 2, the key named, no traceback, nothing
+    written."""
     import subprocess
     import sys
 
@@ -438,6 +470,27 @@ def test_pem_sds_match_the_full_finite_element_model():
     assert before[vert] / every[vert] - 1 > 0.015
     for k in ("wheel_vertical_force", "bridge_vertical_acceleration"):
         assert abs(plain[k] / ref[k] - 1) > abs(one[k] / ref[k] - 1) + 0.005, k
+
+
+@pytest.mark.slow
+def test_at_300_kmh_the_default_takes_two_vectors_and_matches_the_full_model():
+    """The same comparison as above at 300 km/h, where the track band reaches 75 Hz and the
+    lateral fasteners' c ω/k 0.94 there: the default (``residual_order = "auto"``, two
+    vectors here, decisions.md D-50) is within 2 % of the full finite-element model for
+    every output and within 1 % for the bridge's vertical acceleration; a single vector
+    leaves the lateral force more than 2 % low."""
+    from tests.crosscheck.pem_full_fe import base_case, reference_sds, vbipem_sds
+
+    base = base_case(300.0)
+    ref = reference_sds(base)
+    default = vbipem_sds(base, dt_s=2e-3)
+    one = vbipem_sds(base, dt_s=2e-3, residual_order=1)
+    for k, want in ref.items():
+        assert default[k] == pytest.approx(want, rel=0.02), k
+    assert default["bridge_vertical_acceleration"] == pytest.approx(
+        ref["bridge_vertical_acceleration"], rel=0.01
+    )
+    assert one["wheel_lateral_force"] / ref["wheel_lateral_force"] - 1 < -0.02
 
 
 @pytest.fixture(scope="module")

@@ -59,6 +59,8 @@ def rigid_base_case(fastener_damping_ns_m: float | None = None, **more: object):
         "analysis.run_in_s": 0.3,
         "analysis.t_end_s": 0.6,
         "analysis.dt_s": 5e-4,
+        # one residual vector unless asked (the "auto" order follows the speed, D-50)
+        "analysis.residual_order": 1,
         "vehicles.motor.primary_vertical_stiffness_n_m": 100.0,
         "vehicles.motor.primary_vertical_damping_ns_m": 0.0,
         "vehicles.motor.half_wheelbase_m": 4.0,

@@ -299,12 +299,13 @@ class AnalysisParams(_Model):
         "residual coordinate per wheelset DOF with the exact static flexibility and mass "
         "of what they miss).",
     )
-    residual_order: Annotated[Int, Field(ge=1, le=2)] = Field(
-        default=1,
+    residual_order: Annotated[Int, Field(ge=1, le=2)] | Literal["auto"] = Field(
+        default="auto",
         description="rail_model residual: residual vectors per wheelset DOF, 1 (the static "
-        "one: exact statics and mass) or 2 (also the damping's Krylov direction, which keeps "
-        "the damped rail receptance exact where the fasteners' c ω/k nears 1; about twice "
-        "the cost).",
+        "one: exact statics and mass), 2 (also the damping's Krylov direction, which keeps "
+        "the damped rail receptance exact where the fasteners' c ω/k nears 1; about 1.6 "
+        "times the cost) or auto (2 where the fasteners' loss factor c ω/k at the track "
+        "band's top frequency V/λ_min exceeds 0.7, else 1).",
     )
     hertz_constant: PositiveFloat = Field(
         default=HERTZ_CONSTANT_M_N23,
@@ -355,7 +356,7 @@ class AnalysisParams(_Model):
                 f"only; the case has contact = {self.contact!r}",
                 key="hertz_constant",
             )
-        if self.effective_rail_model != "residual" and self.residual_order != 1:
+        if self.effective_rail_model != "residual" and self.residual_order == 2:
             raise CaseError(
                 "analysis.residual_order applies to the residual rail only; the case has "
                 f"rail_model = {self.rail_model!r}, contact = {self.contact!r} (the modal rail)",

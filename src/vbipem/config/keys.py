@@ -115,7 +115,7 @@ NOTES: dict[str, str] = {
     "seismic.v_app_m_s": "above the train's speed when the wave travels with it",
     "analysis.hertz_constant": "set only with contact = hertz_linear",
     "analysis.rail_model": "residual: contact perfect or hertz_linear",
-    "analysis.residual_order": "2 only with the residual rail",
+    "analysis.residual_order": "or auto; 2 only with the residual rail",
     "analysis.bridge_acceleration_cutoff_hz": "or none; from 1/(2 dt) up: none",
 }
 _VEHICLE_NOTES = {

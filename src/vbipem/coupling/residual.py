@@ -19,6 +19,7 @@ the shapes' motion are those of the first coordinates).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -26,13 +27,49 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
+    from vbipem.config import Case
     from vbipem.coupling.system import CoupledSystem
 
 Array = NDArray[np.float64]
 
+log = logging.getLogger(__name__)
+
 #: wheelsets closer than this share residual terms, m (the rail's static deflection under a
 #: wheel decays as exp(−β x), 1/β ≈ 0.5–0.8 m: at 6 m below 10⁻³ of the wheel's own)
 RESIDUAL_COUPLING_M = 6.0
+
+
+#: the fasteners' loss factor c ω/k at the track band's top frequency above which
+#: ``analysis.residual_order = "auto"`` takes the damping's Krylov direction (D-50)
+LOSS_FACTOR_FOR_ORDER_2 = 0.7
+
+
+def residual_order(case: Case) -> int:
+    """Residual vectors per wheelset DOF for ``analysis.residual_order``: its value, or for
+    ``"auto"`` 2 where the fasteners' loss factor c ω/k at the track band's top frequency,
+    ω = 2π V/λ_min, exceeds :data:`LOSS_FACTOR_FOR_ORDER_2` laterally or vertically, else 1
+    (decisions.md D-50: the single static vector's damped receptance error grows with
+    c ω/k, D-45). It depends on the model's keys and the irregularity's shortest
+    wavelength, not on the sources, so that one built system serves every source."""
+    order = case.analysis.residual_order
+    if order != "auto":
+        return int(order)
+    tr = case.track
+    omega = 2.0 * np.pi * case.train.speed_kmh / 3.6 / tr.irregularity.wavelength_m[0]
+    eta = omega * max(
+        tr.fastener_lateral_damping_ns_m / tr.fastener_lateral_stiffness_n_m,
+        tr.fastener_vertical_damping_ns_m / tr.fastener_vertical_stiffness_n_m,
+    )
+    chosen = 2 if eta > LOSS_FACTOR_FOR_ORDER_2 else 1
+    log.debug(
+        "analysis.residual_order = auto: %d (the fasteners' loss factor %.3g at the track "
+        "band's top, %.4g Hz; 2 above %g)",
+        chosen,
+        eta,
+        omega / (2.0 * np.pi),
+        LOSS_FACTOR_FOR_ORDER_2,
+    )
+    return chosen
 
 
 @dataclass(frozen=True)

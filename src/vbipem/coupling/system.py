@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from vbipem.config import Case
 from vbipem.coupling.contact import gamma_matrix, hertz_stiffness, residual_table
-from vbipem.coupling.residual import band_width_nodes, structure_blocks
+from vbipem.coupling.residual import band_width_nodes, residual_order, structure_blocks
 from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis
@@ -102,9 +102,8 @@ class CoupledSystem:
     #: ground DOF offsets of every seismic component (``seismic.direction``), in the order
     #: of the ground inputs: n_g = n_b · len(seismic_directions) rows, direction-major
     seismic_directions: tuple[int, ...] = (1,)
-    #: "perfect" (Eq. 30–32, wheelsets eliminated), "static_correction" (wheelsets kept as
-    #: DOFs on the rail's residual static flexibility, decisions.md D-18) or "hertz_linear"
-    #: (that flexibility in series with a linearized Hertzian spring at each wheel, D-38)
+    #: "perfect" (Eq. 30–32), "static_correction" (wheelsets kept as DOFs on the rail's
+    #: residual static flexibility, D-18) or "hertz_linear" (a Hertzian spring too, D-38)
     contact: str = "perfect"
     #: residual contact flexibility F_res tabulated along the track (static correction)
     fres_x: Array | None = None
@@ -114,7 +113,7 @@ class CoupledSystem:
     rail_model: str = "modal"
     #: K⁻¹, K⁻¹MK⁻¹, K⁻¹CK⁻¹ between nearby rail DOFs (rail_model residual)
     residual: ResidualBand | None = None
-    #: residual vectors per wheelset DOF: 1, or 2 with the damping's Krylov direction (D-45)
+    #: residual vectors per wheelset DOF: 1, or 2 with the damping's direction (D-45, D-50)
     residual_order: int = 1
     _gamma: Array = field(init=False, repr=False)
     #: what an integrator keeps from one run to the next (the trapezoidal step's constants
@@ -450,10 +449,8 @@ class CoupledSystem:
         nv = self.n_v
         if self.keeps_wheelsets:
             if kres is None:
-                raise ValueError(
-                    "contact_force under the static correction needs kres, the residual "
-                    "contact stiffness K_res(t) of residual_stiffness(t)"
-                )
+                msg = "contact_force under the static correction needs kres = K_res(t)"
+                raise ValueError(msg)
             o = self.s_offset
             rel = x[nv:o] - rmatmul(W, x[o:])
             reld = v[nv:o] - rmatmul(W, v[o:]) - rmatmul(Wd, x[o:])
@@ -514,15 +511,16 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         fres_x=fres_x,
         fres=fres,
         rail_model=rail_model,
-        residual_order=an.residual_order if rail_model == "residual" else 1,
+        residual_order=residual_order(case) if rail_model == "residual" else 1,
     )
     if rail_model == "residual" and train.x_w0.size:
         width, order = band_width_nodes(system), system.residual_order
         system.residual = residual_band(structure, modes, width, order=order, workers=an.workers)
     log.info(
         "coupled system: %d vehicle DOFs + %d modes (of %d structural DOFs), %d wheelsets, "
-        "%d residual coordinates",
+        "%d residual coordinates (order %d)",
         *(train.M_v.shape[0], phi.shape[1], structure.n_free, train.x_w0.shape[0], system.n_z),
+        system.residual_order,
     )
     return system
 
@@ -555,11 +553,13 @@ MODEL_FREE_KEYS = (
 def model_differences(built: Case, wanted: Case) -> list[str]:
     """The case keys (dotted) in which ``wanted`` needs another coupled system than the one
     built from ``built``: the train, vehicles, track (not its irregularity), bridge, mode
-    basis, contact and seismic formulation, and the approach lengths the time window needs
-    (``"auto"`` approaches grow with the run-in and the end of the analysis)."""
+    basis, contact, seismic formulation, and what ``"auto"`` resolves: the approach lengths
+    (they grow with the run-in and the analysis's end) and the residual order."""
     keys = built.differing_keys(wanted, ignore=MODEL_FREE_KEYS)
     if built.approach_lengths_m() != wanted.approach_lengths_m():
         keys.append("track.left_approach_m/right_approach_m (resolved)")
+    if residual_order(built) != residual_order(wanted):
+        keys.append("analysis.residual_order (resolved)")
     return keys
 
 
