@@ -123,8 +123,19 @@ def lowest_eigenpairs(
 def _dense_eigh(
     K: sp.spmatrix | sp.sparray, M: sp.spmatrix | sp.sparray, n: int
 ) -> tuple[FloatArray, FloatArray]:
-    """Lowest ``n`` eigenpairs by LAPACK ``eigh`` on the full matrices."""
-    return sla.eigh(np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1])
+    """Lowest ``n`` eigenpairs by LAPACK ``eigh`` on the full matrices, refined by one
+    Rayleigh–Ritz step on the vectors it returns.
+
+    Why the step: the subset driver (``?sygvx``, bisection and inverse iteration) leaves
+    residuals ‖Kφ − λMφ‖/‖Kφ‖ near 3·10⁻⁹ in some LAPACK builds (scipy 1.17's OpenBLAS), and
+    eigenvalues 1.4·10⁻⁹ off their own Rayleigh quotients, where shift-invert ARPACK is at
+    10⁻¹³. The Ritz values of the returned subspace are accurate to the square of its
+    error; the step costs two sparse products and an n × n ``eigh``."""
+    _, phi = sla.eigh(np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1])
+    k_s = phi.T @ np.asarray(K @ phi)
+    m_s = phi.T @ np.asarray(M @ phi)
+    lam, q = sla.eigh(0.5 * (k_s + k_s.T), 0.5 * (m_s + m_s.T))
+    return lam, phi @ q
 
 
 def _normalised(
