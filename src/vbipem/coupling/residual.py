@@ -50,8 +50,11 @@ def residual_order(case: Case) -> int:
     ω = 2π V/λ_min, exceeds :data:`LOSS_FACTOR_FOR_ORDER_2` laterally or vertically, else 1
     (decisions.md D-50: the single static vector's damped receptance error grows with
     c ω/k, D-45). It depends on the model's keys and the irregularity's shortest
-    wavelength, not on the sources, so that one built system serves every source."""
+    wavelength, not on the sources, so that one built system serves every source. 1 where
+    no residual rail runs (the modal rail, or no train)."""
     order = case.analysis.residual_order
+    if case.analysis.effective_rail_model != "residual" or not case.train.cars:
+        return 1
     if order != "auto":
         return int(order)
     tr = case.track

@@ -511,7 +511,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
         fres_x=fres_x,
         fres=fres,
         rail_model=rail_model,
-        residual_order=residual_order(case) if rail_model == "residual" else 1,
+        residual_order=residual_order(case),
     )
     if rail_model == "residual" and train.x_w0.size:
         width, order = band_width_nodes(system), system.residual_order
