@@ -35,6 +35,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 
 from vbipem.coupling.residual import last_structure_blocks, output_rows
@@ -181,7 +182,7 @@ class _ResidualRun:
         sys_, tr = self.sys, self.train
         nv, r, n, c1, c2 = self.nv, self.r, self.n, self.c1, self.c2
         M, C, K, (Ws, Wsd, Wsdd) = sys_.matrices_at(t)
-        Ainv = np.linalg.inv(K + c1 * C + c2 * M)
+        Ainv = sla.inv(K + c1 * C + c2 * M, overwrite_a=True, check_finite=False)
         Gs = tr.M_w @ Wsdd + tr.C_ww @ Wsd + tr.K_ww @ Ws
         Bs = Gs + c1 * (2.0 * (tr.M_w @ Wsd) + tr.C_ww @ Ws) + c2 * (tr.M_w @ Ws)
         Bhat = np.hstack([self.Bv, Bs])  # (r, n)

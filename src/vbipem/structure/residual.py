@@ -224,6 +224,20 @@ class ResidualBand:
         ``pairs`` (P, 2) lists the group pairs (i, j) wanted. The right-hand rows c' are
         ``coef_right`` (e.g. the Γ N_x rows of the same DOFs), by default ``coef``. Returns one
         (P, rows, rows) array per band; DOFs more than ``width`` nodes apart count as 0."""
+        left, right, values = self.pair_values(dofs, coef, pairs, bands, coef_right)
+        right_t = right.transpose(0, 2, 1)
+        return [left @ vals @ right_t for vals in values]  # batched over the P pairs
+
+    def pair_values(
+        self,
+        dofs: IntArray,
+        coef: FloatArray,
+        pairs: IntArray,
+        bands: tuple[FloatArray, ...] | None = None,
+        coef_right: FloatArray | None = None,
+    ) -> tuple[FloatArray, FloatArray, list[FloatArray]]:
+        """The factors of :meth:`pair_blocks`: the pairs' left and right coefficients
+        (P, rows, k) and, per band, its values between their DOFs (P, k, k)."""
         valid = dofs >= 0
         d = np.where(valid, dofs, 0)
         loc = np.where(valid, self.local[d], -1)
@@ -239,11 +253,8 @@ class ResidualBand:
         ni = np.broadcast_to(nod[i][:, :, None], oi.shape)
         la = np.broadcast_to(loc[i][:, :, None], oi.shape)
         lb = np.broadcast_to(loc[j][:, None, :], oi.shape)
-        out = []
-        for band in (self.flex, self.mass, self.damp) if bands is None else bands:
-            vals = band[ni, oi, la, lb] * inside  # (P, k, k)
-            out.append(np.einsum("pra,pab,psb->prs", c[i], vals, cr[j]))
-        return out
+        chosen = (self.flex, self.mass, self.damp) if bands is None else bands
+        return c[i], cr[j], [band[ni, oi, la, lb] * inside for band in chosen]
 
     def full_parts(
         self, dofs: IntArray, coef: FloatArray
