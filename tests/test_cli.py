@@ -154,7 +154,10 @@ def test_run_writes_a_readable_file_with_progress_lines(py, tmp_path):
     out = tmp_path / "r.nc"
     old = os.umask(0o022)
     try:
-        r = vbipem(py, "run", *TINY, "--speed", "250", "--out", str(out))
+        # one process: its progress lines come at every tenth of the steps; forked workers
+        # are polled every 0.5 s, so a run of about a second may show only its last line
+        one = ["--set", "analysis.workers=1"]
+        r = vbipem(py, "run", *TINY, *one, "--speed", "250", "--out", str(out))
     finally:
         os.umask(old)
     assert r.returncode == 0, r.stderr
