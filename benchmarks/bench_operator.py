@@ -7,7 +7,10 @@ alternating on the same matrices (so that both forms share the machine's load).
 - the inverse of A = K + c1 C + c2 M (``solvers/step_residual.py``): ``scipy.linalg.inv``
   (LAPACK getrf + getri) against ``numpy.linalg.inv`` (a solve of A X = I);
 - the residual matrices (``coupling.residual.residual_matrices``) with the band's pair blocks
-  as batched matrix products (``ResidualBand.pair_blocks``) against a three-operand einsum.
+  as batched matrix products (``ResidualBand.pair_blocks``) against a three-operand einsum;
+- A itself, assembled directly (``coupling.residual.OperatorMatrix``: one contact product)
+  against K + c1 C + c2 M from ``CoupledSystem.matrices_at`` (both build the step's
+  structure blocks and contact rows).
 
 One BLAS thread (as the engine). Prints medians and minima (ms) and the largest relative
 difference of the two forms' results.
@@ -25,7 +28,7 @@ from _report import report
 from threadpoolctl import threadpool_limits
 
 import vbipem
-from vbipem.coupling.residual import residual_matrices
+from vbipem.coupling.residual import OperatorMatrix, residual_matrices
 from vbipem.solvers.engine import time_grid
 from vbipem.structure.residual import ResidualBand
 
@@ -61,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     matmul_form = ResidualBand.pair_blocks
     ms: dict[str, list[float]] = {k: [] for k in ("numpy.linalg.inv", "scipy.linalg.inv")}
     ms.update({"residual matrices, einsum": [], "residual matrices, matmul": []})
-    worst = {"inverse": 0.0, "residual matrices": 0.0}
+    ms.update({"A from matrices_at": [], "A assembled directly": []})
+    worst = {"inverse": 0.0, "residual matrices": 0.0, "A": 0.0}
+    direct = OperatorMatrix(system, c1, c2)
 
     def timed(key: str, f: Any) -> Any:
         t0 = time.perf_counter()
@@ -99,6 +104,14 @@ def main(argv: list[str] | None = None) -> int:
                 worst["residual matrices"] = max(
                     worst["residual matrices"], *(rel(a, b) for a, b in zip(r1, r2, strict=True))
                 )
+
+                def summed(t: float = float(t)) -> Any:
+                    M, C, K, _ = system.matrices_at(t)
+                    return K + c1 * C + c2 * M
+
+                a1 = timed("A from matrices_at", summed)
+                a2 = timed("A assembled directly", lambda t=t: direct(float(t))[0])
+                worst["A"] = max(worst["A"], rel(a1, a2))
     res: dict[str, Any] = {"case": case.name, "operator size": int(system.n)}
     for k, v in ms.items():
         res[f"{k}: median ms"] = float(np.median(v))

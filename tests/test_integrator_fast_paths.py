@@ -178,3 +178,24 @@ def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation)
         assert fast.shape == ref.shape and np.abs(ref).max() > 0
         scale = np.abs(ref).max(axis=(0, 2), keepdims=True)
         np.testing.assert_allclose(fast / scale, ref / scale, rtol=0, atol=1e-9)
+
+
+def test_residual_operator_matrix_equals_the_assembled_matrices(system):
+    """The residual step's directly assembled A = K + c1 C + c2 M (one contact product,
+    vehicle blocks combined once) equals the sum of matrices_at's M, C, K, with the same
+    contact rows, at times when the wheelsets stand on different rail elements."""
+    from vbipem.coupling.residual import OperatorMatrix
+
+    case = system.case.with_overrides({"analysis.rail_model": "residual", "analysis.n_modes": 30})
+    sys_ = build_system(case)
+    dt = case.analysis.dt_s
+    c1, c2 = 2.0 / dt, 4.0 / dt**2
+    op = OperatorMatrix(sys_, c1, c2)
+    for t in (0.0, 0.137, 0.61):
+        M, C, K, rows = sys_.matrices_at(t)
+        want = K + c1 * C + c2 * M
+        got, got_rows = op(t)
+        assert np.abs(want[: sys_.n_v, sys_.n_v :]).max() > 0  # the coupling is there
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+        for a, b in zip(got_rows, rows, strict=True):
+            np.testing.assert_array_equal(a, b)

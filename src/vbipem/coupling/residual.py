@@ -332,6 +332,42 @@ def structure_blocks(
     return out
 
 
+class OperatorMatrix:
+    """A(t) = K + c1 C + c2 M of the coupled system under the residual rail with the
+    wheelsets condensed (perfect contact), assembled directly: the same matrix as from
+    ``system.matrices_at(t)`` (Eq. 32 with the structure blocks of :func:`structure_blocks`),
+    with the contact terms in one product W_sᵀ [(K_w + c1 C_w + c2 M_w) W_s + (C_w + 2 c1 M_w)
+    Ẇ_s + M_w Ẅ_s] instead of one per matrix, and the time-invariant vehicle blocks combined
+    once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s)) and leaves the structure blocks of t in
+    the system's cache (:func:`last_structure_blocks`)."""
+
+    def __init__(self, system: CoupledSystem, c1: float, c2: float) -> None:
+        if system.keeps_wheelsets or not system.n_z:
+            raise ValueError("OperatorMatrix needs the residual rail with condensed wheelsets")
+        tr = system.train
+        self.system, self.c1, self.c2 = system, c1, c2
+        self.A_vv = tr.K_vv + c1 * tr.C_vv + c2 * tr.M_v
+        self.A_wv = tr.K_wv + c1 * tr.C_wv
+        self.C_vw = tr.C_vw
+        self.K_vw = tr.K_vw
+        self.w0 = tr.K_ww + c1 * tr.C_ww + c2 * tr.M_w
+        self.w1 = tr.C_ww + 2.0 * c1 * tr.M_w
+        self.w2 = tr.M_w
+
+    def __call__(self, t: float) -> tuple[Array, tuple[Array, Array, Array]]:
+        sys_, c1, c2 = self.system, self.c1, self.c2
+        nv, n = sys_.n_v, sys_.n
+        blk = structure_blocks(sys_, t, *sys_.contact_rows(t, sys_.modes.phi))
+        Ws, Wsd, Wsdd = blk.W, blk.Wd, blk.Wdd
+        A = np.empty((n, n))
+        A[:nv, :nv] = self.A_vv
+        A[:nv, nv:] = self.K_vw @ Ws + self.C_vw @ (Wsd + c1 * Ws)
+        A[nv:, :nv] = Ws.T @ self.A_wv
+        A[nv:, nv:] = blk.K + c1 * blk.C + c2 * blk.M
+        A[nv:, nv:] += Ws.T @ (self.w0 @ Ws + self.w1 @ Wsd + self.w2 @ Wsdd)
+        return A, (Ws, Wsd, Wsdd)
+
+
 def output_rows(system: CoupledSystem, t: float) -> tuple[Array, Array, Array]:
     """The bridge outputs' rows of the residual coordinates at time t (decisions.md D-49):
     the residual motion [R Bᵀ, R C R Bᵀ] S z moves the output rows O (``Engine.Oyz``'s rows)

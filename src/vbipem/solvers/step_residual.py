@@ -38,7 +38,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from vbipem.coupling.residual import last_structure_blocks, output_rows
+from vbipem.coupling.residual import OperatorMatrix, last_structure_blocks, output_rows
 
 __all__ = [
     "operator_layout",
@@ -153,6 +153,7 @@ class _ResidualRun:
         self.gcols = seismic_columns(engine.seismic_idx, self.cplx, engine.m)
         #: the residual shapes move (K_qz ≠ 0, D-47) unless the train stands still
         self.moving = sys_.speed != 0.0
+        self.operator_matrix = OperatorMatrix(sys_, self.c1, self.c2)
 
     def real(self, z: Any) -> Any:
         return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
@@ -181,8 +182,8 @@ class _ResidualRun:
         (:func:`operator_layout`)."""
         sys_, tr = self.sys, self.train
         nv, r, n, c1, c2 = self.nv, self.r, self.n, self.c1, self.c2
-        M, C, K, (Ws, Wsd, Wsdd) = sys_.matrices_at(t)
-        Ainv = sla.inv(K + c1 * C + c2 * M, overwrite_a=True, check_finite=False)
+        A, (Ws, Wsd, Wsdd) = self.operator_matrix(t)
+        Ainv = sla.inv(A, overwrite_a=True, check_finite=False)
         Gs = tr.M_w @ Wsdd + tr.C_ww @ Wsd + tr.K_ww @ Ws
         Bs = Gs + c1 * (2.0 * (tr.M_w @ Wsd) + tr.C_ww @ Ws) + c2 * (tr.M_w @ Ws)
         Bhat = np.hstack([self.Bv, Bs])  # (r, n)
@@ -198,7 +199,7 @@ class _ResidualRun:
         qo = nv + self.nz
         T[n + r :, :n] = O @ Ainv[qo:]
         T[n + r :, n:] = -(O @ AW[qo:])
-        blk = last_structure_blocks(sys_, t)  # the structure blocks matrices_at just built
+        blk = last_structure_blocks(sys_, t)  # the structure blocks A's assembly built
         nz = self.nz
         P, Pd, Pdd = output_rows(sys_, t)
         return {
