@@ -180,14 +180,23 @@ def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation)
         np.testing.assert_allclose(fast / scale, ref / scale, rtol=0, atol=1e-9)
 
 
-def test_residual_operator_matrix_equals_the_assembled_matrices(system):
+@pytest.mark.parametrize("order", [1, 2])
+def test_residual_operator_matrix_equals_the_assembled_matrices(system, order):
     """The residual step's directly assembled A = K + c1 C + c2 M (one contact product,
     vehicle blocks combined once) equals the sum of matrices_at's M, C, K, with the same
-    contact rows, at times when the wheelsets stand on different rail elements."""
+    contact rows, at times when the wheelsets stand on different rail elements, with one
+    and with two residual vectors per wheelset DOF."""
     from vbipem.coupling.residual import OperatorMatrix
 
-    case = system.case.with_overrides({"analysis.rail_model": "residual", "analysis.n_modes": 30})
+    case = system.case.with_overrides(
+        {
+            "analysis.rail_model": "residual",
+            "analysis.n_modes": 30,
+            "analysis.residual_order": order,
+        }
+    )
     sys_ = build_system(case)
+    assert sys_.n_z == 3 * order * sys_.n_wheelsets
     dt = case.analysis.dt_s
     c1, c2 = 2.0 / dt, 4.0 / dt**2
     op = OperatorMatrix(sys_, c1, c2)
