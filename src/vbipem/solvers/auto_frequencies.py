@@ -78,9 +78,13 @@ MIN_BANDS = 4
 MAX_BANDS = 24
 #: a band count may give this many more pilot nodes than the fewest (for more bands)
 BAND_SLACK = 0.03
-#: the error a refined band is expected to keep (midpoint rule, O(h²): 1/9 per trisection);
-#: bands are marked until the predicted estimate is MARK_TARGET × the tolerance
-REFINED_SHARE = 1.0 / 9.0
+#: the share of its change a refined band is predicted to keep, for marking only (the estimate
+#: after the pass is measured, never predicted). Past the lag window or a resonance's width a
+#: trisection removes far more than the midpoint rule's O(h²) 8/9 (paper case: the refined
+#: track bands kept 10⁻³–10⁻² of their change, the seismic, unresolved at the pilot, 0.12;
+#: decisions.md D-46). A prediction that proves short costs a pass, not accuracy. Bands are
+#: marked until the predicted estimate is MARK_TARGET × the tolerance
+REFINED_SHARE = 1.0 / 27.0
 MARK_TARGET = 0.5
 #: outputs whose largest SD is below this fraction of the largest of their unit are left out
 #: of the norm (:func:`counted`)
