@@ -203,8 +203,14 @@ def test_residual_operator_matrix_equals_the_assembled_matrices(system, order):
     for t in (0.0, 0.137, 0.61):
         M, C, K, rows = sys_.matrices_at(t)
         want = K + c1 * C + c2 * M
-        got, got_rows = op(t)
+        got, got_rows, got_b = op(t)
         assert np.abs(want[: sys_.n_v, sys_.n_v :]).max() > 0  # the coupling is there
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
         for a, b in zip(got_rows, rows, strict=True):
             np.testing.assert_array_equal(a, b)
+        # B_s: the wheel rows' (K_w + c1 C_w + c2 M_w) W_s + (C_w + 2 c1 M_w) Ẇ_s + M_w Ẅ_s,
+        # term by term from the train's matrices
+        W, Wd, Wdd = rows
+        tr = sys_.train
+        b_want = tr.K_ww @ W + tr.C_ww @ (Wd + c1 * W) + tr.M_w @ (Wdd + 2.0 * c1 * Wd + c2 * W)
+        np.testing.assert_allclose(got_b, b_want, rtol=0, atol=1e-12 * np.abs(b_want).max())

@@ -338,8 +338,10 @@ class OperatorMatrix:
     ``system.matrices_at(t)`` (Eq. 32 with the structure blocks of :func:`structure_blocks`),
     with the contact terms in one product W_sᵀ [(K_w + c1 C_w + c2 M_w) W_s + (C_w + 2 c1 M_w)
     Ẇ_s + M_w Ẅ_s] instead of one per matrix, and the time-invariant vehicle blocks combined
-    once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s)) and leaves the structure blocks of t in
-    the system's cache (:func:`last_structure_blocks`)."""
+    once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s), B_s) and leaves the structure blocks of
+    t in the system's cache (:func:`last_structure_blocks`); B_s = (K_w + c1 C_w + c2 M_w)
+    W_s + (C_w + 2 c1 M_w) Ẇ_s + M_w Ẅ_s is the inner factor of the contact product, the
+    wheel rows of the step's load (``solvers.step_residual``)."""
 
     def __init__(self, system: CoupledSystem, c1: float, c2: float) -> None:
         if system.keeps_wheelsets or not system.n_z:
@@ -354,7 +356,7 @@ class OperatorMatrix:
         self.w1 = tr.C_ww + 2.0 * c1 * tr.M_w
         self.w2 = tr.M_w
 
-    def __call__(self, t: float) -> tuple[Array, tuple[Array, Array, Array]]:
+    def __call__(self, t: float) -> tuple[Array, tuple[Array, Array, Array], Array]:
         sys_, c1, c2 = self.system, self.c1, self.c2
         nv, n = sys_.n_v, sys_.n
         blk = structure_blocks(sys_, t, *sys_.contact_rows(t, sys_.modes.phi))
@@ -364,8 +366,9 @@ class OperatorMatrix:
         A[:nv, nv:] = self.K_vw @ Ws + self.C_vw @ (Wsd + c1 * Ws)
         A[nv:, :nv] = Ws.T @ self.A_wv
         A[nv:, nv:] = blk.K + c1 * blk.C + c2 * blk.M
-        A[nv:, nv:] += Ws.T @ (self.w0 @ Ws + self.w1 @ Wsd + self.w2 @ Wsdd)
-        return A, (Ws, Wsd, Wsdd)
+        Bs = self.w0 @ Ws + self.w1 @ Wsd + self.w2 @ Wsdd
+        A[nv:, nv:] += Ws.T @ Bs
+        return A, (Ws, Wsd, Wsdd), Bs
 
 
 def output_rows(system: CoupledSystem, t: float) -> tuple[Array, Array, Array]:

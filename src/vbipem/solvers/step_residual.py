@@ -181,11 +181,10 @@ class _ResidualRun:
         """T at time t (from A and its inverse) and the contact blocks the load needs
         (:func:`operator_layout`)."""
         sys_, tr = self.sys, self.train
-        nv, r, n, c1, c2 = self.nv, self.r, self.n, self.c1, self.c2
-        A, (Ws, Wsd, Wsdd) = self.operator_matrix(t)
+        nv, r, n = self.nv, self.r, self.n
+        A, (Ws, Wsd, Wsdd), Bs = self.operator_matrix(t)
         Ainv = sla.inv(A, overwrite_a=True, check_finite=False)
         Gs = tr.M_w @ Wsdd + tr.C_ww @ Wsd + tr.K_ww @ Ws
-        Bs = Gs + c1 * (2.0 * (tr.M_w @ Wsd) + tr.C_ww @ Ws) + c2 * (tr.M_w @ Ws)
         Bhat = np.hstack([self.Bv, Bs])  # (r, n)
         O = self.engine.Oyz
         no = O.shape[0]
