@@ -209,3 +209,18 @@ def test_pem_ground_motion_variance_matches_consistent_samples() -> None:
             assert np.all(mc[t[None, :] < lags[:, None] - 1e-9] == 0.0)  # before the arrival
             tol = VARIANCE_BAND * pem[k] + 1e-6 * np.max(pem[k])
             assert np.all(np.abs(mc - pem[k]) <= tol)
+
+
+def test_row_layout_equals_the_elementwise_forms() -> None:
+    """One local time per row and one ω per column (the pseudo ground motion's layout, formed
+    piece by piece of g with one exponential per entry) gives the elementwise closed forms
+    that the tests above prove: before the arrival, at the knots 0, t_b, t_c exactly, in
+    each piece, and at small ω s where E_k is summed as its series."""
+    s = np.array([-0.3, 0.0, 1e-3, 0.13, TB, 0.84, 2.0, TC - 1e-9, TC, 6.3, 17.0])
+    w = np.array([1e-3, 0.05, 0.6, 4.4, 30.0, 314.0])
+    rows = triple(s[:, None], w[None, :])
+    full = triple(*np.broadcast_arrays(s[:, None], w[None, :]))
+    for got, want in zip(rows, full, strict=True):
+        scale = np.abs(want).max(axis=0)
+        np.testing.assert_allclose(got / scale, want / scale, rtol=0, atol=1e-13)
+    assert np.all(rows[0][:2] == 0.0)  # at rest until the wave arrives

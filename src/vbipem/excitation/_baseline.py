@@ -13,7 +13,7 @@ closed forms), and as tails ∫_s^∞ in the decay. Used by
 from __future__ import annotations
 
 import math
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,14 +23,20 @@ from vbipem.excitation import _checks
 __all__ = ["baseline_coefficients", "check_consistent", "consistent_motion"]
 
 
+#: the modulation's t_b, t_c (s) and c (1/s) of Eq. 3
+Knots = tuple[float, float, float]
+
 #: |z| below which E_k(z) is summed as its Taylor series (the recurrence loses digits there)
 _SERIES_RADIUS: Final[float] = 1.0
 #: terms of that series: |z|^n / n! < 1e-21 for |z| < 1
 _SERIES_TERMS: Final[int] = 22
 
 
-def _unit_moments(z: NDArray[np.complex128], kmax: int) -> list[NDArray[np.complex128]]:
-    r"""E_k(z) = ∫_0^1 t^k e^{zt} dt for k = 0 … kmax, elementwise, any complex z.
+def _unit_moments(
+    z: NDArray[np.complex128], kmax: int, ez: NDArray[np.complex128] | None = None
+) -> list[NDArray[np.complex128]]:
+    r"""E_k(z) = ∫_0^1 t^k e^{zt} dt for k = 0 … kmax, elementwise, any complex z (``ez``:
+    e^z where the caller has it).
 
     |z| >= 1: the recurrence E_0 = (e^z − 1)/z, E_k = (e^z − k E_{k−1})/z (errors grow by at
     most k/|z| <= kmax per step). |z| < 1: the series Σ_n z^n / (n! (n + k + 1)), free of the
@@ -40,7 +46,10 @@ def _unit_moments(z: NDArray[np.complex128], kmax: int) -> list[NDArray[np.compl
     z = np.asarray(z, dtype=np.complex128).reshape(-1)
     small = np.abs(z) < _SERIES_RADIUS
     zr = np.where(small, _SERIES_RADIUS, z)
-    ez = np.exp(zr)
+    if ez is None:
+        ez = np.exp(zr)
+    else:  # the series replaces the small-|z| entries, whatever e^z they hold
+        ez = np.asarray(ez, dtype=np.complex128).reshape(-1)
     out = [(ez - 1.0) / zr]
     for k in range(1, kmax + 1):
         out.append((ez - k * out[-1]) / zr)
@@ -178,22 +187,84 @@ def consistent_motion(
     q = iω − c.
     """
     tb, tc, c = check_consistent(tb, tc, c)
+    if s.ndim == 2 and s.shape[1] == 1 and omega.ndim == 2 and omega.shape[0] == 1:
+        return _consistent_rows(s[:, 0], omega[0], np.broadcast_to(g, s.shape)[:, 0], (tb, tc, c))
     beta, gamma = baseline_coefficients(omega, tb, tc, c)
     p = np.asarray(1j * omega, dtype=np.complex128)
     ss = np.maximum(s, 0.0)
     wave = np.exp(p * s)
     acc = g * wave - (beta + gamma * ss) * g
     a0, a1 = _forward_moments(p, s, tb, tc)
-    g0, g1, g2 = _g_forward(s, tb, tc)
-    vel = a0 - beta * g0 - gamma * g1
-    disp = s * a0 - a1 - beta * (s * g0 - g1) - gamma * (s * g1 - g2)
-    q = p - c
+    vel, disp = _before_decay(s, a0, a1, beta, gamma, tb, tc)
+    vel_t, disp_t = _tails(s, g, wave, beta, gamma, p - c, c)
     decay = s >= tc
-    vel = np.where(decay, g * (wave / q + beta / c + gamma * (s / c + 1.0 / c**2)), vel)
-    disp = np.where(decay, g * (wave / q**2 - beta / c**2 - gamma * (s / c**2 + 2.0 / c**3)), disp)
+    vel, disp = np.where(decay, vel_t, vel), np.where(decay, disp_t, disp)
     shape = np.broadcast_shapes(s.shape, omega.shape)
     return (
         np.broadcast_to(disp, shape).astype(np.complex128),
         np.broadcast_to(vel, shape).astype(np.complex128),
         np.broadcast_to(acc, shape).astype(np.complex128),
     )
+
+
+def _consistent_rows(
+    s: NDArray[np.float64], omega: NDArray[np.float64], g: NDArray[np.float64], knots: Knots
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
+    """:func:`consistent_motion` for one local time per row (s, g: (n,)) and one ω per column
+    (m,): the layout of the pseudo ground motion, every support at its own local time
+    (``knots``: t_b, t_c, c).
+
+    The same formulas, each row by the piece of g it is in, with one exponential e^{iωs} per
+    entry: rows before the arrival are zero; in the rise e^{pL} with L = s is that
+    exponential; on the plateau the rise's moments are those at t_b (a function of ω alone)
+    and e^{p(s − t_b)} = e^{ps} e^{−p t_b}; in the decay only the tails are formed.
+    """
+    tb, tc, c = knots
+    n, m = s.size, omega.size
+    disp = np.zeros((n, m), dtype=np.complex128)
+    vel = np.zeros((n, m), dtype=np.complex128)
+    acc = np.zeros((n, m), dtype=np.complex128)
+    live = np.flatnonzero(s > 0.0)
+    if live.size == 0:
+        return disp, vel, acc
+    beta, gamma = baseline_coefficients(omega, tb, tc, c)
+    p = np.asarray(1j * omega, dtype=np.complex128)
+    sl, gl = s[live][:, None], g[live][:, None]
+    wave = np.asarray(np.exp(sl * p), dtype=np.complex128)
+    acc[live] = gl * wave - (beta + gamma * sl) * gl
+    rise, flat, decay = sl[:, 0] < tb, (sl[:, 0] >= tb) & (sl[:, 0] < tc), sl[:, 0] >= tc
+    if rise.any():
+        sr = sl[rise]
+        e = _unit_moments(sr * p, 3, wave[rise])
+        a0, a1 = sr**3 * e[2] / tb**2, sr**4 * e[3] / tb**2
+        vel[live[rise]], disp[live[rise]] = _before_decay(sr, a0, a1, beta, gamma, tb, tc)
+    if flat.any():
+        sf = sl[flat]
+        span = sf - tb
+        e_tb = _unit_moments(p * tb, 3)
+        shift = np.exp(p * tb)
+        e = _unit_moments(span * p, 1, wave[flat] / shift)
+        a0 = tb * e_tb[2] + shift * span * e[0]
+        a1 = tb**2 * e_tb[3] + shift * (tb * span * e[0] + span**2 * e[1])
+        vel[live[flat]], disp[live[flat]] = _before_decay(sf, a0, a1, beta, gamma, tb, tc)
+    if decay.any():
+        rows = live[decay]
+        vel[rows], disp[rows] = _tails(sl[decay], gl[decay], wave[decay], beta, gamma, p - c, c)
+    return disp, vel, acc
+
+
+def _before_decay(
+    s: Any, a0: Any, a1: Any, beta: Any, gamma: Any, tb: float, tc: float
+) -> tuple[Any, Any]:
+    """v and d before t_c from the forward moments A_0, A_1 (:func:`consistent_motion`)."""
+    g0, g1, g2 = _g_forward(s, tb, tc)
+    vel = a0 - beta * g0 - gamma * g1
+    disp = s * a0 - a1 - beta * (s * g0 - g1) - gamma * (s * g1 - g2)
+    return vel, disp
+
+
+def _tails(s: Any, g: Any, wave: Any, beta: Any, gamma: Any, q: Any, c: float) -> tuple[Any, Any]:
+    """v and d from t_c on, as tails (:func:`consistent_motion`; q = iω − c)."""
+    vel = g * (wave / q + beta / c + gamma * (s / c + 1.0 / c**2))
+    disp = g * (wave / q**2 - beta / c**2 - gamma * (s / c**2 + 2.0 / c**3))
+    return vel, disp
