@@ -9,7 +9,9 @@ Prints a table and writes JSON. Ratios are the point: absolute times on shared m
 the automatic selection, ``:W`` with W workers, ``:auto`` with ``analysis.workers = "auto"``;
 without it one worker) on one built model, one after the other in
 this process, and reports per source the frequencies and columns, the wall times and their
-ratios to the first setting, and the largest SD difference of every output to it.
+ratios to the first setting, and the largest SD difference of every output to it and to the
+last setting (put the finest there: ``200 400 auto`` gives both fixed grids' differences to
+the selection).
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ def grids(case: Any, settings: list[str], json_path: str) -> int:
     model = vbipem.build_model(case)
     res: dict[str, Any] = {"case": case.name, "build_s": time.perf_counter() - t0}
     first: Any = None
+    results: list[Any] = []
     for setting in settings:
         n, _, w = setting.partition(":")
         run = case.with_overrides(
@@ -117,8 +120,11 @@ def grids(case: Any, settings: list[str], json_path: str) -> int:
             row["pem_s_ratio_to_" + settings[0]] = wall / first[1]
             row["sd_difference_to_" + settings[0]] = sd_difference(ds, first[0])
         res[setting] = row
+        results.append(ds)
         log_row = {k: v for k, v in row.items() if not k.startswith("sd_difference")}
         logging.getLogger("bench").info("%s: %s", setting, log_row)
+    for setting, ds in zip(settings[:-1], results[:-1], strict=True):
+        res[setting]["sd_difference_to_" + settings[-1]] = sd_difference(ds, results[-1])
     res["load_average"] = list(os.getloadavg())
     report(res, json_path, width=34)
     return 0
