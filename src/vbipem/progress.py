@@ -37,6 +37,10 @@ def bars(labels: list[tuple[str, str]], enabled: bool = True) -> Iterator[list[C
     On a terminal or in Jupyter: live bars on stderr. Elsewhere (a batch job, a pipe): a
     line on stderr at every tenth of the first (outermost) task, so a log shows that the work
     goes on without filling up. Disabled: ``[None, ...]``.
+
+    A total that grows while the count goes on is a further pass over the work (PEM with
+    ``n_frequencies = "auto"`` adds one crossing per pass, :class:`Passes`): the label then
+    names the pass, and the lines start again from the point reached.
     """
     if not enabled:
         yield [None for _ in labels]
@@ -59,9 +63,16 @@ def bars(labels: list[tuple[str, str]], enabled: bool = True) -> Iterator[list[C
             ]
 
             def make(i: int) -> Callback:
+                passes = Passes()
+
                 def update(done: int, total: int) -> None:
+                    passes.update(done, total)
                     bar.update(
-                        tasks[i], completed=done, total=total, visible=i == 0 or done < total
+                        tasks[i],
+                        description=passes.label(labels[i][0]),
+                        completed=done,
+                        total=total,
+                        visible=i == 0 or done < total,
                     )
 
                 return update
@@ -71,20 +82,45 @@ def bars(labels: list[tuple[str, str]], enabled: bool = True) -> Iterator[list[C
     t0 = time.monotonic()
     last = [-1]
     label, unit = labels[0]
+    passes = Passes()
 
     def line(done: int, total: int) -> None:
         if total <= 0:
             return
         tenth = (10 * done) // total
+        if passes.update(done, total):
+            last[0] = tenth - 1
         if tenth > last[0]:
             last[0] = tenth
             sys.stderr.write(
-                f"vbipem: {label}: {done}/{total} {unit} ({100 * done // total} %, "
-                f"{time.monotonic() - t0:.0f} s)\n"
+                f"vbipem: {passes.label(label)}: {done}/{total} {unit} "
+                f"({100 * done // total} %, {time.monotonic() - t0:.0f} s)\n"
             )
             sys.stderr.flush()
 
     yield [line] + [None for _ in labels[1:]]
+
+
+class Passes:
+    """The pass a ``progress(done, total)`` stream is in: a total that grows while the count
+    goes on (done at least the previous total) starts the next pass; a count that falls
+    starts a new stream at pass 1."""
+
+    def __init__(self) -> None:
+        self.n, self.total, self.done = 1, 0, 0
+
+    def update(self, done: int, total: int) -> bool:
+        """Take one report; True where it starts a further pass."""
+        further = self.total > 0 and total > self.total and done >= self.total
+        if done < self.done:
+            self.n = 1
+        elif further:
+            self.n += 1
+        self.total, self.done = total, done
+        return further
+
+    def label(self, label: str) -> str:
+        return label if self.n == 1 else f"{label}, pass {self.n}"
 
 
 @contextmanager
