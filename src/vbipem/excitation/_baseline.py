@@ -72,18 +72,29 @@ def _forward_moments(
     r"""∫_0^{s'} g(u) e^{pu} du and ∫_0^{s'} u g(u) e^{pu} du with s' = min(s, t_c).
 
     Rise (u <= t_b, g = u²/t_b²) and plateau (t_b <= u <= t_c, g = 1) pieces, each as
-    L^{k+1} E_k(pL) over its own length L (:func:`_unit_moments`); 0 for s <= 0.
+    L^{k+1} E_k(pL) over its own length L (:func:`_rise_moments`, :func:`_plateau_moments`);
+    0 for s <= 0.
     """
-    s1 = np.clip(s, 0.0, tb)
-    e_rise = _unit_moments(p * s1, 3)
-    m0 = s1**3 * e_rise[2] / tb**2
-    m1 = s1**4 * e_rise[3] / tb**2
-    span = np.clip(s, tb, tc) - tb
-    e_flat = _unit_moments(p * span, 1)
-    shift = np.exp(p * tb)
-    m0 = m0 + shift * span * e_flat[0]
-    m1 = m1 + shift * (tb * span * e_flat[0] + span**2 * e_flat[1])
-    return m0, m1
+    m0, m1 = _rise_moments(p, np.clip(s, 0.0, tb), tb)
+    f0, f1 = _plateau_moments(p, np.clip(s, tb, tc) - tb, tb, np.exp(p * tb))
+    return m0 + f0, m1 + f1
+
+
+def _rise_moments(
+    p: Any, s1: Any, tb: float, ez: Any = None
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """The rise's share of :func:`_forward_moments` up to s1 <= t_b (``ez``: e^{p s1})."""
+    e = _unit_moments(p * s1, 3, ez)
+    return s1**3 * e[2] / tb**2, s1**4 * e[3] / tb**2
+
+
+def _plateau_moments(
+    p: Any, span: Any, tb: float, shift: Any, ez: Any = None
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """The plateau's share of :func:`_forward_moments` over ``span`` = s − t_b >= 0
+    (``shift``: e^{p t_b}; ``ez``: e^{p span})."""
+    e = _unit_moments(p * span, 1, ez)
+    return shift * span * e[0], shift * (tb * span * e[0] + span**2 * e[1])
 
 
 def _total_moments(
@@ -235,18 +246,14 @@ def _consistent_rows(
     rise, flat, decay = sl[:, 0] < tb, (sl[:, 0] >= tb) & (sl[:, 0] < tc), sl[:, 0] >= tc
     if rise.any():
         sr = sl[rise]
-        e = _unit_moments(sr * p, 3, wave[rise])
-        a0, a1 = sr**3 * e[2] / tb**2, sr**4 * e[3] / tb**2
+        a0, a1 = _rise_moments(p, sr, tb, wave[rise])
         vel[live[rise]], disp[live[rise]] = _before_decay(sr, a0, a1, beta, gamma, tb, tc)
     if flat.any():
         sf = sl[flat]
-        span = sf - tb
-        e_tb = _unit_moments(p * tb, 3)
         shift = np.exp(p * tb)
-        e = _unit_moments(span * p, 1, wave[flat] / shift)
-        a0 = tb * e_tb[2] + shift * span * e[0]
-        a1 = tb**2 * e_tb[3] + shift * (tb * span * e[0] + span**2 * e[1])
-        vel[live[flat]], disp[live[flat]] = _before_decay(sf, a0, a1, beta, gamma, tb, tc)
+        r0, r1 = _rise_moments(p, tb, tb, shift)  # the whole rise: a function of ω alone
+        f0, f1 = _plateau_moments(p, sf - tb, tb, shift, wave[flat] / shift)
+        vel[live[flat]], disp[live[flat]] = _before_decay(sf, r0 + f0, r1 + f1, beta, gamma, tb, tc)
     if decay.any():
         rows = live[decay]
         vel[rows], disp[rows] = _tails(sl[decay], gl[decay], wave[decay], beta, gamma, p - c, c)
