@@ -318,6 +318,25 @@ def test_sparse_and_dense_eigensolvers_agree() -> None:
     assert a.frequency_hz[-1] > 140.0  # reaches into the rail cluster
 
 
+def test_uniform_chain_sliced_modes_without_fallback(caplog: pytest.LogCaptureFixture) -> None:
+    """A uniform fixed–fixed chain of n masses m and springs k has ω_j² = (2k/m)(1 −
+    cos(jπ/(n + 1))), the eigenvalues of the second-difference matrix (Strang, *Computational
+    Science and Engineering*, 2007, §1.5). Every interior row has K_ii/M_ii = 2k/m, the value
+    the slicing's first bounds are formed from, where K − σM has exact zero pivots: the
+    inertia counts must step past them, not give up on the slicing."""
+    from vbipem.structure.eigen import lowest_eigenpairs
+
+    n, k, m = 1500, 3.0e7, 250.0
+    K = sp.diags([-k * np.ones(n - 1), 2.0 * k * np.ones(n), -k * np.ones(n - 1)], [-1, 0, 1])
+    M = sp.identity(n) * m
+    with caplog.at_level("WARNING", logger="vbipem.structure.eigen"):
+        lam, phi = lowest_eigenpairs(K.tocsc(), M.tocsc(), 6, method="sparse")
+    assert not [r for r in caplog.records if "slicing failed" in r.getMessage()]
+    j = np.arange(1, 7)
+    np.testing.assert_allclose(lam, 2.0 * k / m * (1.0 - np.cos(j * np.pi / (n + 1))), rtol=1e-9)
+    np.testing.assert_allclose(phi.T @ (M @ phi), np.eye(6), atol=1e-9)
+
+
 def test_modes_table_parts() -> None:
     """Track modes are rail modes; structure modes start with the bridge."""
     case = _case(2)

@@ -41,6 +41,9 @@ DENSE_MAX_DOFS = 1200
 DENSE_FRACTION = 0.3
 """Dense solver when more than this fraction of all modes is asked for."""
 
+NUDGE = 1e-9
+"""Relative shift of an inertia count's σ that met an exact zero pivot (:class:`_Inertia`)."""
+
 SLICE_MODES = 160
 """Eigenpairs asked of ARPACK per slice in :func:`_sliced_eigsh`."""
 
@@ -189,6 +192,21 @@ class _Inertia:
     def __call__(self, sigma: float) -> int:
         if sigma in self._memo:
             return self._memo[sigma]
+        count = self._negative_pivots(sigma)
+        if count is None:
+            # an exact zero pivot: σ equals a ratio K_ii/M_ii where that DOF's row is reached
+            # first (a uniform mesh has many equal ratios, and the bounds are formed from
+            # them). The count is taken a hair above, which changes it only if an eigenvalue
+            # lies in between; the slices' eigenvalue counts would catch that.
+            count = self._negative_pivots(sigma * (1.0 + NUDGE))
+        if count is None:
+            raise np.linalg.LinAlgError("inertia count: SuperLU pivoted off the diagonal")
+        self._memo[sigma] = count
+        return count
+
+    def _negative_pivots(self, sigma: float) -> int | None:
+        """The negative pivots of K − σM in natural order, or None where SuperLU had to
+        leave the diagonal (a zero pivot)."""
         lu = spla.splu(
             (self.K - sigma * self.M).tocsc(),
             permc_spec="NATURAL",
@@ -197,9 +215,8 @@ class _Inertia:
         )
         ident = np.arange(self.n)
         if not (np.array_equal(lu.perm_r, ident) and np.array_equal(lu.perm_c, ident)):
-            raise np.linalg.LinAlgError("inertia count: SuperLU pivoted off the diagonal")
-        self._memo[sigma] = int(np.count_nonzero(lu.U.diagonal() < 0))
-        return self._memo[sigma]
+            return None
+        return int(np.count_nonzero(lu.U.diagonal() < 0))
 
 
 def _bisect_count(
