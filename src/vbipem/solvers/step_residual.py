@@ -103,12 +103,10 @@ def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
     ns = nz + nq
     return {
         "T": (n + r + no, n + r),
-        "Ws": (r, ns),
-        "Gs": (r, ns),
-        "Hs": (nh, ns),
+        "GH": (r + nh, ns),  # [G_s; H_s]
+        "MWs": (r, ns),  # M_w W_s
         "Mr": (nz, nz),
-        "Kr": (nz, nz),
-        "Kqz": (nq, nz),
+        "Kz": (ns, nz),  # [K_r; K_qz], the structure's stiffness columns of z
         # the output rows of the residual coordinates and their rates (D-49)
         **{k: (no, nz) for k in ("P", "Pd2", "Pdd")},
     }
@@ -206,19 +204,18 @@ class _ResidualRun:
             "Pd2": 2.0 * Pd,
             "Pdd": Pdd,
             "T": T,
-            "Ws": Ws,
-            "Gs": Gs,
-            "Hs": self.Kvw_h @ Ws + self.Cvw_h @ Wsd,
+            "GH": np.vstack([Gs, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]),
+            "MWs": tr.M_w @ Ws,
             "Mr": blk.M[:nz, :nz],
-            "Kr": blk.K[:nz, :nz],
-            "Kqz": blk.K[nz:, :nz],  # the residual shapes' motion in the modal rows
+            # K_r over K_qz, the residual shapes' motion in the modal rows
+            "Kz": blk.K[:, :nz],
         }
 
     def use_operator(self, op: dict[str, Any]) -> None:
         """Take a step's operator arrays (:meth:`compute_operator`, or a shared slot's)."""
-        self.T, self.Ws, self.Gs, self.Hs = op["T"], op["Ws"], op["Gs"], op["Hs"]
-        self.Mr, self.Kr = op["Mr"], op["Kr"]
-        self.Kqz = op["Kqz"] if self.moving else None
+        self.T, self.GH, self.MWs, self.Mr = op["T"], op["GH"], op["MWs"], op["Mr"]
+        # without motion the residual shapes leave the modal rows alone (K_qz unused)
+        self.Kz = op["Kz"] if self.moving else op["Kz"][: self.nz]
         self.P, self.Pd2, self.Pdd = op["P"], op["Pd2"], op["Pdd"]
 
     @property
@@ -236,17 +233,25 @@ class _ResidualRun:
         sv, ss, pv, ps = s[:nv], s[nv:], p[:nv], p[nv:]
         sz, sq, pz, pq = ss[:nz], ss[nz:], ps[:nz], ps[nz:]
         R = np.empty((n + r, self.w))
+        # the dense products as few and as tall as they can be: [G_s; H_s] s_s, M_w W_s p_s
+        # and [K_r; K_qz] s_z
+        gh = self.GH @ ss
+        kz = self.Kz @ sz
         bv = self.Mv @ pv - self.Kvv @ sv + top
-        bv[self.hv] -= self.Hs @ ss
+        bv[self.hv] -= gh[r:]
         R[:nv] = bv
-        R[nv : nv + nz] = self.Mr @ pz - self.Kr @ sz
+        R[nv : nv + nz] = self.Mr @ pz - kz[:nz]
         bq = pq - self.om2 * sq
-        if self.Kqz is not None:
-            bq -= self.Kqz @ sz
+        if self.moving:
+            bq -= kz[nz:]
         if ex["fg"] is not None:
             bq[:, self.gcols] += self.real(ex["fg"])
         R[nv + nz : n] = bq
-        R[n:] = self.Gs @ ss - self.train.M_w @ (self.Ws @ ps) + self.Kwv @ sv + e
+        Z = gh[:r]
+        Z -= self.MWs @ ps
+        Z += self.Kwv @ sv
+        Z += e
+        R[n:] = Z
         self.R = R
 
     def solve(self, outputs: bool) -> Any:
