@@ -284,11 +284,16 @@ def _second_order(
 def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
     """The structure blocks :func:`structure_blocks` built last, which must be those of time
     ``t`` (``system.matrices_at(t)`` builds them under the residual rail)."""
-    hit = system._blocks_cache
-    if hit is None or hit[0] != t:
+    if not has_structure_blocks(system, t):
         raise ValueError(f"no structure blocks of t = {t:g} s: call system.matrices_at(t) first")
-    blocks: StructureBlocks = hit[3]
+    blocks: StructureBlocks = system._blocks_cache[3]
     return blocks
+
+
+def has_structure_blocks(system: CoupledSystem, t: float) -> bool:
+    """Whether the structure blocks built last are those of time ``t``."""
+    hit = system._blocks_cache
+    return hit is not None and hit[0] == t
 
 
 def structure_blocks(

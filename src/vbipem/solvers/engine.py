@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
-from vbipem.coupling.residual import output_rows
+from vbipem.coupling.residual import has_structure_blocks, output_rows
 from vbipem.coupling.system import CoupledSystem
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
@@ -332,8 +332,7 @@ class Engine:
     def residual_output_rows(self, t: float) -> tuple[Any, Any, Any]:
         """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t (building the
         structure blocks of t if the last ones built are of another time)."""
-        hit = self.sys._blocks_cache
-        if hit is None or hit[0] != t:
+        if not has_structure_blocks(self.sys, t):
             self.sys.matrices_at(t)
         return output_rows(self.sys, t)
 
