@@ -237,7 +237,10 @@ def fp_case(small_case):
     first-passage formulas are compared with MCM on one input, whichever it is: the paper's
     ground motion (Eqs. 43–44), for which the limits below were scaled (the consistent
     default is compared with MCM in tests/test_ground_motion_consistent.py), on the modal
-    rail of the paper, on which the limits were scaled."""
+    rail of the paper, on which the limits were scaled. On the residual rail the self-weight
+    mean wheel load carries the fastener passing (97 Hz), a swing the size of the scaled
+    offload barrier that dt = 5 ms aliases (docs/results.md, "The rail of the seismic
+    comparison")."""
     return small_case.with_overrides(
         {
             "analysis.rail_model": "modal",
