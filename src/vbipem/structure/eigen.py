@@ -194,8 +194,8 @@ class _Inertia:
             return self._memo[sigma]
         count = self._negative_pivots(sigma)
         if count is None:
-            # an exact zero pivot: σ equals a ratio K_ii/M_ii where that DOF's row is reached
-            # first (a uniform mesh has many equal ratios, and the bounds are formed from
+            # an exact zero pivot, as where σ is the ratio K_ii/M_ii of the first row (a
+            # uniform mesh has many equal ratios, and the first bounds are formed from
             # them). The count is taken a hair above, which changes it only if an eigenvalue
             # lies in between; the slices' eigenvalue counts would catch that.
             count = self._negative_pivots(sigma * (1.0 + NUDGE))
