@@ -17,27 +17,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from first_passage_verify import MEANS, wilson
 
 import vbipem
-
-Z99 = 2.5758293035489
-MEANS = ("wheel_left_load", "wheel_right_load", "wheel_lateral_force")
-
-
-def wilson(k: int, n: int, z: float = Z99) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion k/n (Wilson 1927)."""
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return c - h, c + h
 
 
 def the_case(rail: str, dt: float, samples: int) -> Any:
