@@ -202,6 +202,28 @@ def test_warnings_for_values_that_defeat_the_model(py, tmp_path):
     assert ds.attrs["sources"] == "seismic"  # the track source had nothing to excite
 
 
+def test_a_bridge_basis_stopping_at_the_rail_modes_is_no_warning(py, tmp_path):
+    """A reduced case on the residual rail keeps fewer bridge modes than it asks for (one
+    span: 11 of 20, as every reduced case of the preset's 250): the basis stops at the
+    lowest rail mode by design (D-49, D-62), so this is said at INFO (with -v), not warned
+    about, and the count kept is the result's n_modes attribute."""
+    out = tmp_path / "r.nc"
+    i = TINY.index('analysis.rail_model="modal"')
+    residual = [*TINY[: i - 1], *TINY[i + 1 :]]  # the default rail model
+    r = vbipem(
+        py, "-v", "run", *residual, "--set", "analysis.t_end_s=0.5", "-q",
+        "--out", str(out),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if "vbipem.structure.residual" in ln]
+    stop = [ln for ln in lines if "bridge modes lie below" in ln]
+    assert stop and all(ln.startswith("INFO ") for ln in stop), r.stderr
+    assert not [ln for ln in lines if ln.startswith("WARNING")], r.stderr
+    ds = read_dataset(out)
+    assert f": {ds.attrs['n_modes']} bridge modes lie below" in stop[0]
+    assert "residual" not in ds.attrs.get("warnings", "")
+
+
 # ---- interruption ----------------------------------------------------------------------------
 
 

@@ -17,34 +17,52 @@ tests.crosscheck.regenerate``): they need no OpenSees. The cases are
 OpenSees on the stored ground motion and check that it still gives the stored response.
 
 Why the tolerances (the model choices are docs/decisions.md O-1 to O-9; the observed values
-are those of the stored data):
+are those of the stored data). Every tolerance against the stored output is derived from
+what limits the compared quantity; the observed values are quoted to show the margin:
 
+* What the stored file keeps: float64 (``.npz``), 16 significant digits, so storing adds
+  1e-16 relative: nothing.
 * With *all* modes the two codes solve the same discrete problem: the girder has a node
   under every fastener (``bridge.elements_per_span = 80``: 0.3 m elements), so both assemble
   the same element matrices, and the support triple (u, u̇, ü) obeys the Newmark relations
-  exactly, so the decomposition is an exact change of variables. The results differ by
-  round-off only, as max|a − b| / max|b|: 2.5e-10 in displacement and 1.2e-8 in
-  acceleration with rails, 4.7e-13 and 2.3e-11 for the bridge alone; acceleration is
-  amplified by the stiff modes (ω dt up to 10²). The tests allow 1e-7 and 1e-6: 40× and
-  80× the observed, and far below the smallest modelling difference they must see —
-  dropping the damping coupling −(C R + C_fg) u̇_g of Eq. 39 (the paper's Eq. 40) changes the
-  acceleration by 6.9e-3 and the displacement by 5.7e-4.
+  exactly, so the decomposition is an exact change of variables. They differ by round-off
+  only, whose size is measured by changing each code's linear algebra and nothing else:
+  OpenSees' solver UmfPack → BandGeneral or SparseGeneral moves its response (relative to
+  the peak) by 1.2e-10 in displacement and 1.0e-8 in acceleration with rails (1.5e-14 and
+  2.7e-12 for the bridge alone); vbipem's eigen solver LAPACK ``?sygvx`` → ``?sygvd`` or
+  ``?sygv`` moves its response by 3.8e-11 and 3.8e-9 (2.2e-14 and 2.4e-12). Acceleration is
+  the worse conditioned quantity: the stiff fastener and rail modes (ω dt up to 2·10⁴ with
+  rails) amplify round-off through ü = 4(u_{n+1} − u_n)/dt² − …. The tolerance is 10× the
+  larger of the sum of the two floors and the observed difference (:data:`ALL_MODES_TOL`):
+  rails, floors 1.6e-10 and 1.4e-8 against observed 1.0e-10 and 1.0e-8, allowed 2e-9 and
+  2e-7; bridge alone, observed 2.1e-13 and 9.7e-12 above the floors (3.7e-14, 5.1e-12: the
+  quasi-static part R u_g is formed differently by the two codes, which no solver change
+  measures), allowed 2e-12 and 1e-10. The eigenvalues the modal route uses must be
+  accurate relative to themselves: a relative error ε of a mode's ω² shifts its phase by
+  π f t ε, which over the 4 s record of a 20 Hz mode is 250 ε relative; a Rayleigh–Ritz step
+  over all 911 modes (λ_max/λ_1 = 8·10⁹) put the lowest eigenvalues ε_mach λ_max/λ_1 ≈ 7e-7
+  off and the acceleration 1.3e-6 off (docs/decisions.md D-61). Far below either tolerance
+  is the smallest modelling difference the tests must see: dropping the damping coupling
+  −(C R + C_fg) u̇_g of Eq. 39 (the paper's Eq. 40) changes the acceleration by 6.9e-3.
 * The Rayleigh coefficients come from each code's own eigen analysis of the bridge's first
-  two modes (docs/decisions.md D-19): 6e-11 apart for the two-span bridge (allowed 1e-7),
-  8.5e-9 and 1.5e-7 for the rail cases, whose OpenSees value is the ARPACK solution of the
-  clustered torsional modes of the finely meshed girder (allowed 1e-6).
+  two modes (docs/decisions.md D-19); a₀ = 2ζω₁ω₂/(ω₁+ω₂) and a₁ = 2ζ/(ω₁+ω₂) carry the
+  frequencies' round-off, measured the same way: OpenSees' ARPACK (``-genBandArpack``) →
+  LAPACK (``-fullGenLapack``) moves them by 1.3e-10 on the 80-element girder of the rail
+  cases and 2.3e-15 on the two-span bridge, vbipem's dense → ARPACK solver by 2.7e-11 and
+  0: allowed 10× the sum, 2e-9 and 5e-14 (:data:`RAYLEIGH_RTOL`); observed 3.0e-12 and
+  1.1e-15.
 * With *truncated* modes the difference is the omitted modes' response. Above the
   excitation they respond quasi-statically, oᵀ(K⁻¹ − ΦΩ⁻²Φᵀ)F(t)
   (:func:`tests.crosscheck.harness.truncation_estimate`): the test requires the difference
-  to match that estimate (displacement within 25 %, observed 4.8 %; acceleration — its
-  second difference — within 30 %, observed 16 %) and to be small (displacement below 1e-5
-  of the peak, observed 6.1e-7; acceleration below 1e-3, observed 1.5e-4).
+  to match that estimate (displacement within 25 %, observed 3.4 %; acceleration — its
+  second difference — within 30 %, observed 14 %: the estimate neglects the omitted modes'
+  inertia, O(ω²/ω_omitted²), and damping) and to be small (displacement below 1e-5 of the
+  peak, observed 4.3e-7; acceleration below 1e-3, observed 1.4e-4).
 * The stored OpenSees response is what OpenSees gives now to 1e-9 in displacement and 1e-7
-  in acceleration (relative to the peak): the round-off floor of the problem, measured by
-  changing OpenSees' linear solver (UmfPack → SparseGeneral or BandGeneral moves the
-  response by at most 9.4e-11 and 4.1e-9), with a margin of 10 to 25. More than that means
-  the OpenSees model or OpenSees itself gives another answer, and the data must be
-  regenerated deliberately.
+  in acceleration (relative to the peak): 10× the round-off floor of the problem measured
+  above by changing OpenSees' linear solver (1.2e-10 and 1.0e-8). More than that means the
+  OpenSees model or OpenSees itself gives another answer, and the data must be regenerated
+  deliberately.
 """
 
 from __future__ import annotations
@@ -55,10 +73,21 @@ from typing import Any
 import numpy as np
 import pytest
 from tests.crosscheck import harness
-from tests.crosscheck.reference import MULTISUPPORT_CASES, Stored, load_multisupport
+from tests.crosscheck.reference import (
+    MULTISUPPORT_CASES,
+    Stored,
+    load_multisupport,
+    require_opensees,
+)
 
 from vbipem.solvers.engine import time_grid
 from vbipem.structure import build_structure
+
+#: max|vbipem − OpenSees| / max|OpenSees| allowed with all modes, (displacement,
+#: acceleration): 10× the round-off floor of each case (module docstring)
+ALL_MODES_TOL = {"one_span_rails": (2e-9, 2e-7), "two_span_bridge": (2e-12, 1e-10)}
+#: relative tolerance of the Rayleigh coefficients: 10× the eigen solvers' floor
+RAYLEIGH_RTOL = {"rails": 2e-9, "bridge": 5e-14}
 
 
 def _vbipem(name: str) -> tuple[Any, Stored, harness.GroundMotion, np.ndarray, dict[str, Any]]:
@@ -132,9 +161,12 @@ def test_one_span_with_rails_matches_stored_opensees_with_all_modes() -> None:
     span = _span(stored)
     d = harness.agreement(vb["disp"][:, span], stored.opensees_disp)
     a = harness.agreement(vb["acc"][:, span], stored.opensees_acc)
-    assert d["max_rel"] < 1e-7, d
-    assert a["max_rel"] < 1e-6, a
-    np.testing.assert_allclose(system.structure.rayleigh, stored.rayleigh, rtol=1e-6)
+    tol_d, tol_a = ALL_MODES_TOL["one_span_rails"]
+    assert d["max_rel"] < tol_d, d
+    assert a["max_rel"] < tol_a, a
+    np.testing.assert_allclose(
+        system.structure.rayleigh, stored.rayleigh, rtol=RAYLEIGH_RTOL["rails"]
+    )
     # the paper's Eq. 40 (damping coupling of the quasi-static motion dropped) is visible
     case = system.case
     off = case.with_overrides({"analysis.seismic_damping_term": False})
@@ -149,11 +181,14 @@ def test_two_span_bridge_with_pier_matches_stored_opensees_with_all_modes() -> N
     span = _span(stored)
     assert gm.disp.shape[0] == 3
     # Rayleigh coefficients from modes 1-2 of each code's own bridge (D-19) coincide
-    np.testing.assert_allclose(stored.rayleigh, system.structure.rayleigh, rtol=1e-7)
+    np.testing.assert_allclose(
+        stored.rayleigh, system.structure.rayleigh, rtol=RAYLEIGH_RTOL["bridge"]
+    )
     d = harness.agreement(vb["disp"][:, span], stored.opensees_disp)
     a = harness.agreement(vb["acc"][:, span], stored.opensees_acc)
-    assert d["max_rel"] < 1e-7, d
-    assert a["max_rel"] < 1e-6, a
+    tol_d, tol_a = ALL_MODES_TOL["two_span_bridge"]
+    assert d["max_rel"] < tol_d, d
+    assert a["max_rel"] < tol_a, a
 
 
 def test_two_spans_with_rails_truncated_modes_differ_by_the_omitted_modes() -> None:
@@ -162,7 +197,9 @@ def test_two_spans_with_rails_truncated_modes_differ_by_the_omitted_modes() -> N
     (displacement within 25 %, acceleration within 30 % of that estimate) and small."""
     system, stored, gm, _, vb = _vbipem("two_span_rails_truncated")
     span = _span(stored)
-    np.testing.assert_allclose(system.structure.rayleigh, stored.rayleigh, rtol=1e-6)
+    np.testing.assert_allclose(
+        system.structure.rayleigh, stored.rayleigh, rtol=RAYLEIGH_RTOL["rails"]
+    )
     est = harness.truncation_estimate(system, gm, span)
     e = vb["disp"][:, span] - stored.opensees_disp
     peak = np.abs(stored.opensees_disp).max()
@@ -191,7 +228,7 @@ SLOW_LIVE = {"two_span_rails_truncated"}
 )
 def test_stored_opensees_response_is_what_opensees_gives(name: str) -> None:
     """OpenSees run now on the stored ground motion gives the stored response."""
-    pytest.importorskip("openseespy.opensees")
+    require_opensees()
     from tests.crosscheck.regenerate import check_multisupport
 
     r = check_multisupport(name)

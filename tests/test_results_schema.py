@@ -1,5 +1,6 @@
 """Attributes of a result file: CF ``Conventions``, UDUNITS-2 unit strings, and long names
-that say "standard deviation"."""
+that say "standard deviation"; the CF rules a result file and a sweep index keep, by hand
+and by the CF checker (``cfchecker``, with the UDUNITS-2 C library)."""
 
 from __future__ import annotations
 
@@ -7,13 +8,17 @@ import re
 import shutil
 import subprocess
 from collections import Counter
+from pathlib import Path
 
+import h5netcdf
+import numpy as np
 import pytest
 import xarray as xr
 
 from vbipem.io import read_dataset, write_dataset
 from vbipem.response.outputs import OUTPUTS, SD_VARIABLES
 from vbipem.solvers.results import moment_units, unit_power, unit_product, variance_units
+from vbipem.studies.sweep import sweep_points, write_index
 
 #: by hand: unit → (variance, λ1, λ2) units
 EXPECTED = {
@@ -178,3 +183,191 @@ def test_long_names_are_distinct(result):
     ds, _ = result
     names = Counter(ds[v].attrs["long_name"] for v in SD_VARIABLES)
     assert max(names.values()) == 1
+
+
+# ---- CF rules (CF-1.8) for a result file and a sweep index ---------------------------------
+
+#: CF §2.3: names start with a letter and hold letters, digits and underscores
+CF_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+
+
+@pytest.fixture(scope="module")
+def sweep_index(result, tmp_path_factory):
+    """A sweep index over a numeric and a text key, from point files (each the result above:
+    the index's layout does not depend on the values)."""
+    ds, _ = result
+    out = tmp_path_factory.mktemp("sweep")
+    from vbipem.config import load_case
+
+    points = sweep_points(
+        load_case("paper"), ["train.speed_kmh=200,250", 'seismic.intensity="VI","VII"']
+    )
+    for p in points:
+        write_dataset(ds.assign_attrs(sweep_overrides=str(p.overrides)), out / f"{p.stem}.nc")
+    write_index(points, out)
+    return out / "sweep.nc"
+
+
+@pytest.fixture(scope="module")
+def result_file(result, tmp_path_factory):
+    ds, _ = result
+    return write_dataset(ds, tmp_path_factory.mktemp("cf") / "r.nc")
+
+
+def _raw(path: Path) -> dict[str, tuple[tuple[str, ...], np.dtype, dict[str, object]]]:
+    """Every variable of a netCDF-4 file as stored: dimension names, type (object: a
+    variable-length string), attributes."""
+    with h5netcdf.File(path, "r") as f:
+        return {
+            name: (tuple(v.dimensions), np.dtype(v.dtype), dict(v.attrs))
+            for name, v in f.variables.items()
+        }
+
+
+def _text(v: object) -> str:
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def check_cf_rules(path: Path, names_are_cf: bool = True) -> None:
+    """The CF rules, by hand: a ``Conventions`` attribute; no variable-length strings (CF
+    §2.2), text as char arrays with a string-length dimension, read back by xarray as the
+    same strings; every coordinate with ``long_name`` and, when numeric, ``units`` (§3.1,
+    "1" for counts); every data variable with ``long_name`` and, when numeric, ``units``;
+    a text coordinate named in the ``coordinates`` attribute of every data variable along
+    its dimension (a char array has two dimensions: §5, an auxiliary coordinate);
+    variable names of letters, digits and underscores (§2.3) where ``names_are_cf``."""
+    ds = read_dataset(path)
+    assert ds.attrs["Conventions"] == "CF-1.8"
+    raw = _raw(path)
+    text_coords = [str(c) for c in ds.coords if ds[c].dtype == object]
+    for name in [*ds.coords, *ds.data_vars]:
+        var = ds[name]
+        dims, dtype, attrs = raw[str(name)]
+        assert dtype.kind != "O", f"{name}: variable-length strings"
+        assert var.attrs.get("long_name"), f"{name}: no long_name"
+        if var.dtype == object:  # text: a char array, one byte per element
+            assert dtype == np.dtype("S1") and len(dims) == var.ndim + 1, (name, dtype, dims)
+            assert all(isinstance(x, str) for x in var.values.ravel()), name
+            assert "units" not in var.attrs, name
+        else:
+            assert var.dtype.kind in "fiu", (name, var.dtype)
+            assert "units" in var.attrs, f"{name}: no units"
+        if name in ds.data_vars:
+            named = _text(attrs.get("coordinates", "")).split()
+            for c in text_coords:
+                if c in var.dims:
+                    assert c in named, f"{name}: coordinates attribute {named} lacks {c}"
+        if names_are_cf:
+            assert CF_NAME.fullmatch(str(name)), name
+    for d in ds.dims:  # every dimension has its coordinate
+        assert d in ds.coords, d
+
+
+def test_result_file_keeps_the_cf_rules(result, result_file):
+    check_cf_rules(result_file)
+    ds, _ = result
+    stored = read_dataset(result_file)
+    assert (
+        list(stored["source"].values)
+        == list(ds["source"].values)
+        == [
+            "track_alignment",
+            "track_vertical",
+            "track_cross_level",
+            "seismic",
+        ]
+    )
+    assert stored["span"].attrs == {"units": "1", "long_name": "span number"}
+    # label selection works on the stored labels, and a file read back writes again
+    np.testing.assert_array_equal(
+        stored["wheel_lateral_force_variance"].sel(source="seismic").values,
+        ds["wheel_lateral_force_variance"].sel(source="seismic").values,
+    )
+    again = write_dataset(stored, result_file.with_name("again.nc"))
+    check_cf_rules(again)
+    # the caller's Dataset is not changed by writing it
+    assert "coordinates" not in ds["wheel_lateral_force_variance"].attrs
+
+
+def test_sweep_index_keeps_the_cf_rules(sweep_index):
+    # the index names its variables by the case keys varied (``train.speed_kmh``): CF §2.3
+    # recommends letters, digits and underscores, a warning, not an error, of the checker
+    check_cf_rules(sweep_index, names_are_cf=False)
+    idx = read_dataset(sweep_index)
+    assert idx["train.speed_kmh"].attrs["units"] == "km/h"
+    assert sorted(set(idx["seismic.intensity"].values)) == ["VI", "VII"]
+    assert idx["point"].attrs["units"] == "1"
+
+
+def test_cf_rules_catch_what_the_checker_reports(tmp_path):
+    """The rules above fail on the layout the checker rejects: a variable-length string
+    coordinate, index coordinates without units, no long_name."""
+    bad = xr.Dataset(
+        {"x": (("source", "span"), np.ones((2, 2)), {"units": "m", "long_name": "x"})},
+        coords={"source": ["a", "b"], "span": ("span", [1, 2], {"long_name": "span"})},
+        attrs={"Conventions": "CF-1.8"},
+    )
+    path = tmp_path / "bad.nc"
+    bad.to_netcdf(path, engine="h5netcdf")  # xarray's default: variable-length strings
+    with pytest.raises(AssertionError, match=r"variable-length|no long_name|no units"):
+        check_cf_rules(path)
+    bad["source"].attrs["long_name"] = "source"
+    with pytest.raises(AssertionError, match="no units"):
+        check_cf_rules(write_dataset(bad, tmp_path / "bad2.nc"))
+
+
+def _cf_checker():
+    try:
+        from cfchecker import cfchecks
+    except ImportError as exc:
+        pytest.skip(f"cfchecker is not installed: {exc}")
+    except OSError as exc:  # FileNotFoundError: cfunits finds no UDUNITS-2 C library
+        pytest.skip(f"cfchecker needs the UDUNITS-2 library (Debian: libudunits2-0): {exc}")
+    return cfchecks
+
+
+def _cf_messages(path: Path, tmp_path: Path) -> dict[str, list[str]]:
+    """The checker's ERROR/WARN/FATAL messages, by category, for ``path``. The standard-name,
+    area-type and region tables are given as empty local tables (the checker would fetch
+    them from cfconventions.org): the files use no standard names, area types or regions,
+    which the checks assert."""
+    cfchecks = _cf_checker()
+    table = tmp_path / "empty_table.xml"
+    table.write_text(
+        '<?xml version="1.0"?>\n<table><version_number>0</version_number>'
+        "<last_modified>none</last_modified><date>none</date></table>\n"
+    )
+    for _, _, attrs in _raw(path).values():
+        assert not {"standard_name", "cell_methods", "region"} & set(attrs)
+    checker = cfchecks.CFChecker(
+        cfStandardNamesXML=str(table),
+        cfAreaTypesXML=str(table),
+        cfRegionNamesXML=str(table),
+        version=cfchecks.CFVersion("CF-1.8"),
+        silent=True,
+    )
+    checker.checker(str(path))
+    found: dict[str, list[str]] = {"FATAL": [], "ERROR": [], "WARN": []}
+    for results in checker.all_results.values():
+        parts = [("global", results["global"])]
+        parts += list(results["variables"].items())
+        for where, msgs in parts:
+            for cat in found:
+                found[cat] += [f"{where}: {m}" for m in msgs.get(cat, [])]
+    return found
+
+
+def test_result_file_passes_the_cf_checker(result_file, tmp_path):
+    found = _cf_messages(result_file, tmp_path)
+    assert found == {"FATAL": [], "ERROR": [], "WARN": []}
+
+
+def test_sweep_index_passes_the_cf_checker(sweep_index, tmp_path):
+    found = _cf_messages(sweep_index, tmp_path)
+    assert found["FATAL"] == found["ERROR"] == []
+    # only the names of the varied keys (see test_sweep_index_keeps_the_cf_rules)
+    assert sorted(found["WARN"]) == [
+        f"{key}: (2.3): Variable names should begin with a letter and be composed of "
+        "letters, digits and underscores"
+        for key in ("seismic.intensity", "train.speed_kmh")
+    ]

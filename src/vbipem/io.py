@@ -43,7 +43,10 @@ def write_dataset(ds: xr.Dataset, path: str | Path) -> Path:
     )
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
+        encoding = string_encoding(ds)
+        label_coordinates(ds, [str(n) for n in encoding]).to_netcdf(
+            tmp, engine="h5netcdf", encoding=encoding
+        )
         os.chmod(tmp, new_file_mode())  # mkstemp made it 0o600
         os.replace(tmp, target)
     except BaseException:
@@ -51,6 +54,41 @@ def write_dataset(ds: xr.Dataset, path: str | Path) -> Path:
         raise
     log.info("wrote %s", target)
     return target
+
+
+def string_encoding(ds: xr.Dataset) -> dict[str, dict[str, str]]:
+    """The encoding that stores every text variable of ``ds`` (coordinates included) as a
+    char array with a string-length dimension (netCDF ``char``, UTF-8), the string type of
+    the CF conventions (§2.2; netCDF-4 variable-length strings are not CF). ``xarray`` reads
+    them back as the same strings."""
+    out: dict[str, dict[str, str]] = {}
+    for name, var in ds.variables.items():
+        text = var.dtype.kind in "US" or (
+            var.dtype.kind == "O" and all(isinstance(x, str) for x in var.values.ravel())
+        )
+        if text:
+            out[str(name)] = {"dtype": "S1"}
+    return out
+
+
+def label_coordinates(ds: xr.Dataset, text: list[str]) -> xr.Dataset:
+    """A shallow copy of ``ds`` whose data variables name the text coordinates along their
+    dimensions (``source``) in a ``coordinates`` attribute: stored as a char array, such a
+    coordinate has two dimensions, and CF reads it as an auxiliary (label) coordinate
+    variable only where a data variable names it (§5, §6.1). Other non-index coordinates
+    that xarray would list there are kept."""
+    labels = [d for d in map(str, ds.dims) if d in text]
+    extra = [str(c) for c in ds.coords if c not in ds.dims]
+    out = ds.copy(deep=False)
+    for name in out.data_vars:
+        var = out[name]
+        if "coordinates" in var.attrs or "coordinates" in var.encoding:
+            continue
+        aux = [d for d in labels if d in var.dims]
+        if aux:
+            aux += [c for c in extra if set(ds[c].dims) <= set(var.dims)]
+            var.attrs["coordinates"] = " ".join(aux)
+    return out
 
 
 def read_dataset(path: str | Path) -> xr.Dataset:

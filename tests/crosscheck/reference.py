@@ -39,6 +39,23 @@ FREQUENCY_FILE = DATA_DIR / "opensees_bridge_frequencies.json"
 REGENERATE = "python -m tests.crosscheck.regenerate"
 
 
+def require_opensees() -> None:
+    """Skip the calling test, with the reason, when OpenSeesPy is not installed or cannot
+    load (its Linux build links the system BLAS and LAPACK: ``apt-get install libblas3
+    liblapack3``; without them its import raises RuntimeError, not ImportError)."""
+    import pytest
+
+    try:
+        import openseespy.opensees  # noqa: F401
+    except ImportError as exc:
+        pytest.skip(f"OpenSeesPy is not installed: {exc}")
+    except (RuntimeError, OSError) as exc:
+        pytest.skip(
+            f"OpenSeesPy cannot load ({exc}): it needs BLAS and LAPACK "
+            "(Debian/Ubuntu: apt-get install libblas3 liblapack3)"
+        )
+
+
 class StoredDataError(RuntimeError):
     """A stored reference file is missing or was written for another case definition."""
 

@@ -166,14 +166,28 @@ def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[
                 "long_name": "time (t = 0: the wave reaches the bridge)",
             },
         ),
-        "span": ("span", np.arange(1, case.bridge.n_spans + 1), {"long_name": "span number"}),
-        "car": ("car", np.arange(1, len(case.train.cars) + 1), {"long_name": "car number"}),
+        # index coordinates are counts, dimensionless: CF wants units = "1" on them
+        "span": (
+            "span",
+            np.arange(1, case.bridge.n_spans + 1),
+            {"units": "1", "long_name": "span number"},
+        ),
+        "car": (
+            "car",
+            np.arange(1, len(case.train.cars) + 1),
+            {"units": "1", "long_name": "car number"},
+        ),
         "wheelset": (
             "wheelset",
             np.arange(1, nw + 1),
-            {"long_name": "wheelset number from the front"},
+            {"units": "1", "long_name": "wheelset number from the front"},
         ),
-        "source": ("source", np.array(sources, dtype=object) if sources else np.array([], "U1")),
+        # labels, no units; the file stores them as a char array (vbipem.io.string_encoding)
+        "source": (
+            "source",
+            np.array(sources, dtype=object) if sources else np.array([], "U1"),
+            {"long_name": "random source"},
+        ),
     }
 
 

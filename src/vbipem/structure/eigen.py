@@ -41,6 +41,10 @@ DENSE_MAX_DOFS = 1200
 DENSE_FRACTION = 0.3
 """Dense solver when more than this fraction of all modes is asked for."""
 
+RITZ_MAX_ERROR = 1e-10
+"""The largest relative eigenvalue error ε λ_max / λ_1 that the Rayleigh–Ritz step of the
+dense solver may add (:func:`_dense_eigh`): a tenth of the errors near 10⁻⁹ it corrects."""
+
 NUDGE = 1e-9
 """Relative shift of an inertia count's σ that met an exact zero pivot (:class:`_Inertia`)."""
 
@@ -133,8 +137,18 @@ def _dense_eigh(
     residuals ‖Kφ − λMφ‖/‖Kφ‖ near 3·10⁻⁹ in some LAPACK builds (scipy 1.17's OpenBLAS), and
     eigenvalues 1.4·10⁻⁹ off their own Rayleigh quotients, where shift-invert ARPACK is at
     10⁻¹³. The Ritz values of the returned subspace are accurate to the square of its
-    error; the step costs two sparse products and an n × n ``eigh``."""
-    _, phi = sla.eigh(np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1])
+    error; the step costs two sparse products and an n × n ``eigh``.
+
+    Why not always: the projected matrices are formed to round-off of their largest entry,
+    so the step moves every eigenvalue λ of the subspace by about ε λ_max, a relative error
+    ε λ_max / λ. Where that exceeds :data:`RITZ_MAX_ERROR` (the subspace spans stiff modes:
+    all 911 modes of one span with rails reach λ_max / λ_1 = 8·10⁹, and the step put the
+    lowest frequencies 4·10⁻⁷ off) LAPACK's own eigenpairs are kept."""
+    lam0, phi = sla.eigh(
+        np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1]
+    )
+    if np.finfo(float).eps * abs(lam0[-1]) > RITZ_MAX_ERROR * abs(lam0[0]):
+        return lam0, phi
     k_s = phi.T @ np.asarray(K @ phi)
     m_s = phi.T @ np.asarray(M @ phi)
     lam, q = sla.eigh(0.5 * (k_s + k_s.T), 0.5 * (m_s + m_s.T))

@@ -84,10 +84,11 @@ def bridge_modes(
         modes = modal_basis(structure, n_free, max_frequency_hz=max_frequency_hz)
         keep = _below_rail_modes(structure, modes)
         if not keep.all():
-            log.warning(
+            # the basis is meant to stop there (D-49, D-62): information, not a warning
+            log.info(
                 "analysis.max_mode_frequency_hz = %g: the bridge modes stop at the "
-                "structure's lowest rail mode (%.4g Hz); the residual coordinates carry the "
-                "modes above it",
+                "structure's lowest rail mode (%.4g Hz), as the residual rail model "
+                "intends; the residual coordinates carry the modes above it",
                 max_frequency_hz,
                 modes.frequency_hz[int(keep.sum())],
             )
@@ -120,9 +121,13 @@ def _subset(modes: Modes, keep: NDArray[np.bool_], n_modes: int) -> Modes:
     """The first ``n_modes`` of the modes ``keep`` selects, with a warning if fewer."""
     idx = np.flatnonzero(keep)
     if idx.size < n_modes and idx.size < modes.n_modes:  # stopped at a rail mode
-        log.warning(
+        # n_modes is an upper bound and the basis is meant to stop at the lowest rail mode
+        # (D-49): every reduced case of the paper's 250 stops there, with nothing to change
+        # (D-62); the count kept is the result's n_modes attribute
+        log.info(
             "analysis.n_modes = %d: %d bridge modes lie below the structure's lowest rail "
-            "mode (%.4g Hz); the residual coordinates carry the modes above it",
+            "mode (%.4g Hz), where the residual rail model's bridge basis stops; the "
+            "residual coordinates carry the modes above it",
             n_modes,
             idx.size,
             modes.frequency_hz[idx.size],

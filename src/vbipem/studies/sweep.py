@@ -424,6 +424,17 @@ def _run_dask(
             cluster.close()
 
 
+def _key_unit(key: str) -> str | None:
+    """The UDUNITS-2 unit of a numeric case key (``vbipem case keys``), None for a label."""
+    from vbipem.config.keys import unit_of
+
+    try:
+        unit = unit_of(key)
+    except KeyError:
+        return None
+    return None if unit == "-" else unit
+
+
 def write_index(points: list[Point], out: Path) -> Path:
     """``sweep.csv`` and ``sweep.nc``: per point, its values and the max over time of every
     SD per span/car/wheelset, and for cars and wheelsets also the max over the time each is
@@ -473,14 +484,23 @@ def write_index(points: list[Point], out: Path) -> Path:
 
         data = {v: xr.concat(das, dim="point") for v, das in maxima.items()}
         idx = xr.Dataset(data).assign_coords(point=[p.index for p in done])
+        idx["point"].attrs.update(units="1", long_name="sweep point number")
         for key in done[0].overrides:
             vals = [p.overrides[key] for p in done]
             numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals)
+            attrs = {"long_name": f"case key {key}"}
             if numeric:
-                idx[key] = ("point", np.asarray(vals, dtype=float))
+                unit = _key_unit(key)
+                idx[key] = ("point", np.asarray(vals, dtype=float), attrs)
+                if unit is not None:
+                    idx[key].attrs["units"] = unit
             else:  # strings as they are; lists, tables and booleans as TOML literals
                 text = [x if isinstance(x, str) else _literal(x) for x in vals]
-                idx[key] = ("point", np.asarray(text, dtype=str))
+                idx[key] = ("point", np.asarray(text, dtype=str), attrs)
+        idx.attrs.update(
+            title="vbipem sweep index: maxima of the standard deviations per point",
+            Conventions="CF-1.8",
+        )
         for v in maxima:
             if v.endswith("_max_on_bridge"):  # already a maximum, with its own attributes
                 continue
