@@ -228,6 +228,36 @@ def test_the_lag_part_of_the_map_is_what_keeps_the_estimate_honest(monkeypatch):
     assert sd_error(log_only.lam[0], exact)[1] > log_only.errors[1] > 0.01
 
 
+def test_a_small_source_is_held_to_the_tolerance_of_its_own_sd():
+    """Two sources on one output, the second (the lagged integrand) 10⁻⁴ of the first in
+    variance, as the seismic part of a wheel force is small beside the track's: each source's
+    error is measured against its own largest SD, so the small one, which a study may scale
+    up (the intensity study multiplies it by up to 64), is within the tolerance of itself.
+    Measured against the total's largest SD its pilot's few-% error would pass unrefined."""
+    small = 1e-4
+
+    def one_output(blocks: list[Any], groups: list[Any], first: bool) -> tuple[Any, Any]:
+        n_g = groups[0].shape[1]
+        acc = np.zeros((n_g, 3, 1))
+        for b, g in zip(blocks, groups, strict=True):
+            f = integrand(b.omega, b.which)[:, b.which : b.which + 1] * b.weight
+            f *= 1.0 if b.which == 0 else small
+            acc += np.einsum("tom,mg->gto", f, g)
+        return acc.astype(np.float32), None
+
+    srcs = sources()
+    res = af.select(srcs, one_output, 0.01, 3, 1)
+    exact = exact_variances()
+    lagged = exact[1][:, 1] * small  # (t,): the small source's exact variance
+    got = res.lam[0][1][:, 0]
+    own = float(np.max(np.abs(np.sqrt(got) - np.sqrt(lagged))) / np.sqrt(lagged).max())
+    assert res.errors[1] <= 0.01
+    assert own <= 0.01, own
+    assert own <= res.errors[1]
+    # its pilot alone is off by more than the tolerance of itself: refining it was needed
+    assert res.n_frequencies[1] > sum(3 * b.n0 for b in srcs[1].bands)
+
+
 # --- through PEM --------------------------------------------------------------------------
 
 

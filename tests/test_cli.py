@@ -172,7 +172,9 @@ def test_run_writes_a_readable_file_with_progress_lines(py, tmp_path):
 
 def test_quiet_and_verbose(py, tmp_path):
     q = vbipem(py, "run", *TINY, "-q", "--out", str(tmp_path / "q.nc"))
-    assert q.returncode == 0 and q.stderr == "", q.stderr
+    # nothing but the warnings (TINY's 6 frequencies are below the grid rule's, D-63)
+    assert q.returncode == 0, q.stderr
+    assert all(ln.startswith("WARNING ") for ln in q.stderr.splitlines()), q.stderr
     v = vbipem(py, "-v", "run", *TINY, "-q", "--out", str(tmp_path / "v.nc"))
     assert v.returncode == 0 and "INFO vbipem" in v.stderr
     v2 = vbipem(py, "run", *TINY, "-v", "--out", str(tmp_path / "v2.nc"))

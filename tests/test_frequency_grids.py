@@ -73,3 +73,113 @@ def test_hybrid_grid_resolves_the_paper_train_where_log_aliases():
     err_l = abs(_interference_grid(x / v, om_l, w_l) / exact - 1)
     assert err_h < 1e-3, err_h
     assert err_l > 0.05, err_l  # the failure mode the hybrid grid exists for
+
+
+# --- the fixed grid sized for the case (decisions.md D-63) --------------------------------
+
+SEISMIC_BAND = (0.2 * np.pi, 100.0 * np.pi)
+
+
+def _rule(lag: float, window: float = 30.0):
+    from vbipem.solvers.excitation_blocks import lag_crossover
+    from vbipem.solvers.frequency_rule import SourceRule
+
+    return SourceRule("seismic", *SEISMIC_BAND, lag, 0.02, window, "hybrid", lag_crossover(lag))
+
+
+def test_the_rule_count_grows_with_the_longest_lag_and_is_the_log_grid_without_one():
+    """The paper's 200 log points resolve its coherent wave (no lag: 198 asked); a wave
+    crossing the 240 m bridge at 100 m/s (2.4 s) or 720 m at 100 m/s (7.2 s) asks for more,
+    growing with the lag; the rule's grid without a lag is the log grid."""
+    counts = [_rule(lag).count() for lag in (0.0, 0.48, 2.4, 7.2)]
+    assert counts[0] <= 200 and counts[0] == counts[1]
+    assert counts[1] < counts[2] < counts[3], counts
+    om, w = _rule(0.0).grid(64)
+    om_l, w_l = frequency_grid(*SEISMIC_BAND, 64, "log")
+    np.testing.assert_allclose(om, om_l, rtol=1e-10)
+    np.testing.assert_allclose(w, w_l, rtol=1e-10)
+    # a shorter input holds shorter lags: the window caps what the rule asks
+    assert _rule(7.2, window=3.0).count() < counts[3]
+
+
+@pytest.fixture(scope="module")
+def slow_wave_case():
+    """Two spans (48 m), no train, a lateral wave at 20 m/s: a 2.4 s support lag, as the
+    paper's 240 m at 100 m/s; 20 modes, 5 ms, an 8 s window."""
+    return load_case("paper").with_overrides(
+        {
+            "train.cars": [],
+            "bridge.n_spans": 2,
+            "bridge.elements_per_span": 4,
+            "analysis.n_modes": 20,
+            "analysis.sources": ["seismic"],
+            "analysis.dt_s": 0.005,
+            "analysis.t_end_s": 8.0,
+            "analysis.workers": 1,
+            "seismic.v_app_m_s": 20.0,
+        }
+    )
+
+
+def _largest_sd_error(ds, ref) -> float:
+    """max over outputs and spans of |max_t σ − max_t σ_ref| / max_t σ_ref (the bridge's
+    vertical response to a lateral wave, round-off, left out)."""
+    worst = 0.0
+    for v in ("bridge_lateral_acceleration", "bridge_lateral_displacement"):
+        a, b = ds[v].max("time").values, ref[v].max("time").values
+        worst = max(worst, float(np.max(np.abs(a - b) / b)))
+    return worst
+
+
+def test_the_preset_count_is_raised_for_a_slow_wave_and_a_count_below_the_rule_warns(
+    slow_wave_case,
+):
+    """The preset's 200 per source is raised to the rule's count, which resolves the 2.4 s lag
+    (within 1 % of a grid four times finer on every output's largest SD); the former grid
+    (200 log points, what a rule ignoring the lag keeps) is not within 1 %, and an explicit
+    count below the rule's runs as asked with a warning naming the key, the count and the
+    rule's count, in the log and in the result's ``warnings``."""
+    import logging
+
+    import vbipem
+    from vbipem.solvers import pem
+    from vbipem.solvers.excitation_blocks import make_seismic_block
+    from vbipem.solvers.frequency_rule import FixedCounts
+
+    model = vbipem.build_model(slow_wave_case)
+    sized = model.run_pem(slow_wave_case, progress=False)
+    n = int(sized.attrs["n_frequencies_seismic"])
+    assert sized.attrs["n_frequencies"] == 200 and n == sized.attrs["frequency_rule_seismic"]
+    assert n > 200
+    assert "warnings" not in sized.attrs
+    fine = model.run_pem(
+        slow_wave_case.with_overrides({"analysis.n_frequencies": 4 * n}), progress=False
+    )
+    assert _largest_sd_error(sized, fine) <= 0.01
+    # the former fixed grid: 200 log points
+    saved = pem.fixed_counts, pem.make_seismic_block
+    pem.fixed_counts = lambda case, system, times: FixedCounts({"seismic": 200}, {}, [])
+    pem.make_seismic_block = lambda case, x, m: make_seismic_block(case, x, m, "log")
+    try:
+        old = model.run_pem(slow_wave_case, progress=False)
+    finally:
+        pem.fixed_counts, pem.make_seismic_block = saved
+    assert int(old.attrs["n_columns"]) == 200
+    assert _largest_sd_error(old, fine) > 0.01
+    # a count of the case's own below the rule's: kept, and warned about
+    low = n // 2
+    logger = logging.getLogger("vbipem.solvers.frequency_rule")
+    seen: list[str] = []
+    handler = logging.Handler()
+    handler.emit = lambda rec: seen.append(rec.getMessage())  # type: ignore[method-assign]
+    logger.addHandler(handler)
+    try:
+        mine = model.run_pem(
+            slow_wave_case.with_overrides({"analysis.n_frequencies": low}), progress=False
+        )
+    finally:
+        logger.removeHandler(handler)
+    assert int(mine.attrs["n_frequencies_seismic"]) == low
+    text = f"analysis.n_frequencies={low} is below the {n} frequencies"
+    assert any(text in m for m in seen), seen
+    assert text in mine.attrs["warnings"]

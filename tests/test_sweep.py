@@ -158,3 +158,36 @@ def test_inprocess_reports_steps_within_a_point(tiny, tmp_path):
     }
     finals = {t for d, t in calls if d == t}
     assert finals == n_steps  # both points ran to their last step, each with its own total
+
+
+def test_a_speed_sweep_straddling_the_residual_order_switch_runs_one_model(tiny, tmp_path):
+    """``analysis.residual_order = "auto"`` takes one residual vector below 222.6 km/h and two
+    above on the paper's track (D-50); a sweep over 210 and 240 km/h resolves it once, to the
+    order of its highest speed, so every point runs (and records) the same model: the speed
+    study shows no step at the switch (D-65)."""
+    from vbipem.coupling.residual import residual_order
+
+    case = tiny.with_overrides(
+        {
+            "analysis.rail_model": "residual",
+            "analysis.residual_order": "auto",
+            "analysis.sources": ["track"],
+            "analysis.n_modes": 8,
+        }
+    )
+    assert [residual_order(case.with_overrides({"train.speed_kmh": v})) for v in (210, 240)] == [
+        1,
+        2,
+    ]
+    files = run_sweep(case, ["train.speed_kmh=210,240"], tmp_path / "s")
+    for f in files:
+        ds = read_dataset(f)
+        assert ds.attrs["residual_order"] == 2, f.name
+        assert "residual_order = 2" in ds.attrs["case_toml"], f.name
+    # a sweep whose points all resolve alike keeps "auto" as it is
+    files = run_sweep(case, ["train.speed_kmh=200,210"], tmp_path / "low")
+    for f in files:
+        ds = read_dataset(f)
+        assert (
+            ds.attrs["residual_order"] == 1 and 'residual_order = "auto"' in ds.attrs["case_toml"]
+        )

@@ -225,10 +225,17 @@ class AnalysisParams(_Model):
         description="If set, keep every mode below this frequency (at most n_modes) instead of "
         "the lowest n_modes.",
     )
+    #: "auto": the selection to frequency_tolerance (D-46); an integer: a fixed grid of that
+    #: many per source, the paper preset's 200 raised per source to the count the grid rule
+    #: asks for (the longest input lag, the lightest modal damping, the window; D-63), any
+    #: other count kept as given and warned about where the rule asks for more
     n_frequencies: Annotated[Int, Field(ge=2, le=100000)] | Literal["auto"] = Field(
         default="auto",
         description="Frequency points per source of the PSD integral: auto (chosen per "
-        "source until the SDs meet frequency_tolerance) or a fixed count.",
+        "source until the SDs meet frequency_tolerance) or a fixed count; the paper "
+        "preset's 200 is raised per source to what the case's longest lag and lightest "
+        "damping ask for (the grid rule), any other count is kept and warned about where "
+        "the rule asks for more.",
     )
     #: relative, in the norm max_o max_t |σ_fine − σ_coarse| / max_t σ (D-46)
     frequency_tolerance: Annotated[Float, Field(gt=0.0, lt=1.0)] = Field(
@@ -237,11 +244,13 @@ class AnalysisParams(_Model):
         "source and in total, at every time, relative to its largest SD) must meet.",
     )
     #: frequency grid of the track source: "hybrid" (log below a crossover set by the train
-    #: length, uniform above; docs/validation.md), "log" or "uniform"; seismic is always log
+    #: length, uniform above; docs/validation.md), "log" or "uniform"; the seismic source is
+    #: always hybrid on its support lags (the log grid for a coherent wave, D-63)
     track_grid: Literal["hybrid", "log", "uniform"] = Field(
         default="hybrid",
         description="Frequency grid of the track source: hybrid (log below a crossover set by "
-        "the train length, uniform above), log or uniform; seismic is always log.",
+        "the train length, uniform above), log or uniform; the seismic source's is hybrid on "
+        "its support lags (log for a wave at V_app = inf).",
     )
     #: processes one PEM or MCM run splits its columns (samples) over: "auto" one per usable
     #: core up to 4 (one inside a sweep's process pool or Dask workers), or a count

@@ -20,9 +20,11 @@ grid (every band one level down), in the norm
 
     ε = max over outputs o and times t of |σ_fine(t, o) − σ_coarse(t, o)| / max_t σ(t, o),
 
-σ(t, o) the SD of output o from all sources together, over the outputs that are not
-negligible within their unit (:func:`counted`). It is evaluated for every source's SD and for
-the total; all must be ≤ ``analysis.frequency_tolerance``. For a rule that converges
+evaluated for every source's SD, σ then that source's own SD (so that a source much smaller
+than the other, which a study may scale up, is held to the tolerance of itself; D-64), and
+for the total, σ the SD from all sources together; each over the outputs that are not
+negligible within their unit for it (:func:`counted`). All must be ≤
+``analysis.frequency_tolerance``. For a rule that converges
 (O(h²) for the midpoint rule, faster for the Lorentzian peaks of damped resonances) the change
 from the coarser grid bounds the finer grid's error from above.
 
@@ -267,7 +269,9 @@ class Estimate:
     total_error: float
     sig_f: Any  # (n_src, n_t, n_out)
     sig_c: Any
-    smax: Any  # (n_out,)
+    smax: Any  # (n_out,): the largest total SD of every output (counted)
+    #: (n_src, n_out): the largest SD of every output from each source alone (counted)
+    src_max: Any = None
 
 
 def counted(smax: Array, units: list[str] | None) -> Array:
@@ -296,31 +300,43 @@ def estimate(
             lam[:, i] += b.sums[:3]
     tot_f = np.sqrt(np.maximum(lam[0].sum(axis=0), 0.0))
     smax = counted(tot_f.max(axis=0), units) if n_t else np.zeros(n_out)
-    scale = np.divide(1.0, smax, out=np.zeros_like(smax), where=smax > 0.0)
+    scale = _inverse(smax)
+    sig_f = np.sqrt(np.maximum(lam[0], 0.0))
+    # each source against its own largest SD (a small source scaled up, as the intensity
+    # study scales the seismic one, keeps its tolerance)
+    src_max = np.zeros((n_src, n_out))
+    for i in range(n_src):
+        src_max[i] = counted(sig_f[i].max(axis=0), units) if n_t else 0.0
+    src_scale = _inverse(src_max)
     coarse = lam[0].copy()
     for i, src in enumerate(sources):
         for b in src.bands:
             if b.fresh:  # the change just merged, measured against this pass's σ
                 b.previous_change = b.change
-                b.change = float(np.max(np.abs(b.sums[3]) * scale**2)) if n_t else 0.0
+                b.change = float(np.max(np.abs(b.sums[3]) * src_scale[i] ** 2)) if n_t else 0.0
                 b.fresh = False
             coarse[i] -= b.factor * b.sums[3]
-    sig_f = np.sqrt(np.maximum(lam[0], 0.0))
     sig_c = np.sqrt(np.maximum(coarse, 0.0))
     tot_c = np.sqrt(np.maximum(coarse.sum(axis=0), 0.0))
 
-    def norm(a: Any, b: Any) -> float:
-        return float(np.max(np.abs(a - b) * scale)) if a.size else 0.0
+    def norm(a: Any, b: Any, sc: Any) -> float:
+        return float(np.max(np.abs(a - b) * sc)) if a.size else 0.0
 
-    errors = [norm(sig_f[i], sig_c[i]) for i in range(n_src)]
-    return Estimate(lam, errors, norm(tot_f, tot_c), sig_f, sig_c, smax)
+    errors = [norm(sig_f[i], sig_c[i], src_scale[i]) for i in range(n_src)]
+    return Estimate(lam, errors, norm(tot_f, tot_c, scale), sig_f, sig_c, smax, src_max)
+
+
+def _inverse(a: Array) -> Array:
+    """1/a where a > 0, else 0."""
+    return np.divide(1.0, a, out=np.zeros_like(a), where=a > 0.0)
 
 
 def mark(sources: list[Source], est: Estimate, tol: float) -> list[tuple[int, int]]:
     """(source, band) pairs to refine in the next pass.
 
     Per source above the tolerance, the SD change the estimate is made of, band by band:
-    e_b(t, o) = c_b Δ_b / ((σ_f + σ_c) σ_max) (c_b the band's :attr:`Band.factor`); the
+    e_b(t, o) = c_b Δ_b / ((σ_f + σ_c) σ_max) (c_b the band's :attr:`Band.factor`, σ_max the
+    source's own largest SD of the output); the
     bands are taken in the order of their largest |e_b|, each refined one expected to keep
     ``REFINED_SHARE`` of it, until the predicted max |Σ_b e_b| is ``MARK_TARGET`` × tol. The
     signed sum is the estimate itself, so bands whose changes cancel are not refined for
@@ -334,7 +350,7 @@ def mark(sources: list[Source], est: Estimate, tol: float) -> list[tuple[int, in
         need, target = list(range(n_src)), MARK_TARGET * tol / n_src
     out: list[tuple[int, int]] = []
     for i in need:
-        denom = (est.sig_f[i] + est.sig_c[i]) * est.smax[None, :]
+        denom = (est.sig_f[i] + est.sig_c[i]) * est.src_max[i][None, :]
         shares = []
         for b in sources[i].bands:
             d = b.factor * b.sums[3].astype(np.float64)

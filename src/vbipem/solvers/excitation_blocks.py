@@ -89,6 +89,15 @@ TRACK_GRID_RHO = 0.02
 TRACK_GRID_KAPPA = 1.5
 
 
+def lag_crossover(lag_s: float) -> float:
+    """ω* (rad/s) of the hybrid grid of a source whose longest lag is ``lag_s`` seconds:
+    where a 2 % log step reaches 1/1.5 of the lag's period 2π/τ, ω* = 2π/(κ τ ρ); ∞ (the
+    log grid) without a lag."""
+    if not lag_s > 0.0:
+        return float("inf")
+    return 2.0 * np.pi / (TRACK_GRID_KAPPA * lag_s * TRACK_GRID_RHO)
+
+
 def track_crossover(x_w0: Array, speed: float) -> float:
     """ω* (rad/s) of the hybrid track grid: where a 2 % log step reaches 1/1.5 lag period.
 
@@ -98,7 +107,7 @@ def track_crossover(x_w0: Array, speed: float) -> float:
     if x_w0.size < 2:
         return float("inf")
     length = float(np.max(x_w0) - np.min(x_w0))
-    return 2.0 * np.pi * speed / (TRACK_GRID_KAPPA * length * TRACK_GRID_RHO)
+    return lag_crossover(length / speed)
 
 
 def seismic_spectrum(case: Case) -> CloughPenzien:
@@ -442,9 +451,11 @@ def wave_path(case: Case, x_supports: Array) -> tuple[Array, float]:
 
 
 def make_seismic_block(
-    case: Case, x_supports: Array, n: int, kind: str = "log"
+    case: Case, x_supports: Array, n: int, kind: str = "hybrid"
 ) -> SeismicPseudoBlock:
-    """The PEM block of the seismic source of ``case`` on n frequencies (rad/s grid ``kind``).
+    """The PEM block of the seismic source of ``case`` on n frequencies (rad/s grid ``kind``;
+    ``"hybrid"``: log below the crossover of its support lags, :func:`lag_crossover`,
+    uniform above, the log grid for a coherent wave at V_app = ∞, decisions.md D-63).
 
     Parameters
     ----------
@@ -455,7 +466,8 @@ def make_seismic_block(
     n : int
         Number of frequency intervals.
     kind : str
-        Frequency grid, ``"log"`` or ``"uniform"`` (:func:`frequency_grid`).
+        Frequency grid, ``"hybrid"`` (:func:`hybrid_grid` at :func:`lag_crossover` of
+        :func:`seismic_lag_span_s`), ``"log"`` or ``"uniform"`` (:func:`frequency_grid`).
 
     Returns
     -------
@@ -464,7 +476,12 @@ def make_seismic_block(
         ground rows.
     """
     s = case.seismic
-    omega, w = frequency_grid(s.band_rad_s[0], s.band_rad_s[1], n, kind)
+    lo, hi = s.band_rad_s
+    if kind == "hybrid":
+        cross = lag_crossover(seismic_lag_span_s(case, x_supports))
+        omega, w = hybrid_grid(lo, hi, n, cross)
+    else:
+        omega, w = frequency_grid(lo, hi, n, kind)
     return seismic_block_at(case, x_supports, omega, w)
 
 

@@ -26,25 +26,33 @@ from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto, sources_of
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
+from vbipem.solvers.frequency_rule import FixedCounts, fixed_counts
 from vbipem.solvers.results import build_dataset
 from vbipem.solvers.step import build_system, prepare
 
 log = logging.getLogger(__name__)
 
 
-def pem_blocks(case: Case, system: CoupledSystem) -> tuple[list[Any], list[Any]]:
+def pem_blocks(
+    case: Case, system: CoupledSystem, counts: FixedCounts | None = None
+) -> tuple[list[Any], list[Any]]:
     """The track (wheel) and seismic (ground) pseudo-excitation blocks of a case (for
-    ``n_frequencies = "auto"``: those of the first pass)."""
+    ``n_frequencies = "auto"``: those of the first pass); a fixed count per source as
+    :func:`vbipem.solvers.frequency_rule.fixed_counts` gives it (``counts``, if made)."""
     nf = case.analysis.n_frequencies
     if nf == "auto":
         return pilot_blocks(case, system)
+    if counts is None:
+        counts = fixed_counts(case, system, time_grid(system), log_warnings=False)
     wheel: list[Any] = []
     ground: list[Any] = []
     if "track" in case.analysis.sources and system.n_wheelsets:
         kin = system.kinematics.with_window(case)  # the system's object for its own case
-        wheel = list(make_track_blocks(case, kin, nf, case.analysis.track_grid))
+        n = counts.used.get("track", int(nf))
+        wheel = list(make_track_blocks(case, kin, n, case.analysis.track_grid))
     if "seismic" in case.analysis.sources and case.seismic.intensity != "0":
-        ground = [make_seismic_block(case, system.structure.x_supports, nf)]
+        n = counts.used.get("seismic", int(nf))
+        ground = [make_seismic_block(case, system.structure.x_supports, n)]
     return wheel, ground
 
 
@@ -78,15 +86,17 @@ def run_pem(
         sys_ = build_system(case)
     t_build = _time.perf_counter() - t0
     blocks: list[Any] = []
+    times = time_grid(sys_)
+    counts: FixedCounts | None = None
     if case.analysis.n_frequencies == "auto":
         sources = sources_of(case, sys_)
         names = [s.name for s in sources]
     else:
         sources = []
-        wheel, ground = pem_blocks(case, sys_)
+        counts = fixed_counts(case, sys_, times)
+        wheel, ground = pem_blocks(case, sys_, counts)
         blocks = [*wheel, *ground]
         names = [b.name for b in blocks]
-    times = time_grid(sys_)
     layout = output_layout(
         case.bridge.n_spans, len(sys_.train.body_vertical_v_index), sys_.n_wheelsets
     )
@@ -97,6 +107,8 @@ def run_pem(
     lam = np.zeros((3, len(names), times.size, n_out))
     mean: Any = None
     extra: dict[str, Any] = {"n_frequencies": case.analysis.n_frequencies}
+    if counts is not None:  # the fixed grid's counts and the rule's (decisions.md D-63)
+        extra.update(counts.attrs(names))
     if sources:
         res = run_auto(case, sys_, sw, times, n_out, progress, sources)
         lam, mean, n_columns = res.lam, res.mean, res.n_columns

@@ -274,9 +274,13 @@ def _global_attrs(
         "coordinate_system": COORDINATE_SYSTEM,
     }
     warnings = plausibility_warnings(case)
+    extra = dict(extra_attrs)
+    own = extra.pop("warnings", None)  # the solver's (a fixed frequency count below its rule)
+    if own:
+        warnings = [*warnings, str(own)]
     if warnings:  # values that run but defeat the model (also logged by the command line)
         attrs["warnings"] = "; ".join(warnings)
-    attrs.update(extra_attrs)
+    attrs.update(extra)
     return attrs
 
 

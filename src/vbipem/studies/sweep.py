@@ -139,6 +139,39 @@ def sweep_points(case: Case, vary: list[str]) -> list[Point]:
     return points
 
 
+def resolve_for_sweep(case: Case, points: list[Point]) -> Case:
+    """The case with its model-changing ``"auto"`` settings resolved once for every point
+    (decisions.md D-65): ``analysis.residual_order = "auto"`` takes 1 or 2 residual vectors
+    by the train's speed (D-50), so a speed sweep would change the model at 222.6 km/h and
+    show the switch as a step in the wheel forces. Where the points resolve it differently,
+    every point takes the highest order any point asks for (the sweep's extreme: its highest
+    speed), written into the case each point runs and records (``case_toml``, and the
+    result's ``residual_order`` attribute). Kept as it is where the sweep varies the key
+    itself, where every point resolves it alike, or where a point cannot take the order (the
+    modal rail)."""
+    from vbipem.coupling.residual import residual_order
+
+    key = "analysis.residual_order"
+    if case.analysis.residual_order != "auto" or any(key in p.overrides for p in points):
+        return case
+    orders = {residual_order(case.with_overrides(p.overrides)) for p in points}
+    if len(orders) < 2:
+        return case
+    fixed = case.with_overrides({key: max(orders)})
+    try:
+        for p in points:
+            fixed.with_overrides(p.overrides)
+    except CaseError:  # a point on the modal rail: the order does not apply to it
+        return case
+    log.info(
+        "sweep: %s = auto resolves to %s over the points; every point takes %d",
+        key,
+        " or ".join(str(o) for o in sorted(orders)),
+        max(orders),
+    )
+    return fixed
+
+
 def parse_scheduler(scheduler: str | None) -> tuple[str, int | str]:
     """``None``/``"inprocess"``, ``"pool:N"``, ``"local:N"`` or ``"tcp://HOST:PORT"`` →
     (kind, workers or address); anything else is a :class:`CaseError` naming ``scheduler``."""
@@ -297,6 +330,7 @@ def run_sweep(
     The folder is locked for the sweep: a second sweep into it is refused.
     """
     points = sweep_points(case, vary)
+    case = resolve_for_sweep(case, points)  # one model across the sweep (D-65)
     kind, arg = parse_scheduler(scheduler)
     if workers is not None and kind == "pool" and scheduler == "pool":
         arg = workers
