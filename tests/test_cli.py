@@ -44,6 +44,16 @@ TINY = [
 ]
 
 
+def tiny(*items: str) -> list[str]:
+    """TINY with each ``key=value`` of ``items`` in place of TINY's ``--set`` of that key, or
+    added: the command line takes one value per key."""
+    keys = {item.partition("=")[0]: item for item in items}
+    out = [keys.pop(a.partition("=")[0], a) for a in TINY]
+    for item in keys.values():
+        out += ["--set", item]
+    return out
+
+
 @pytest.fixture(params=PYTHONS)
 def py(request):
     return request.param
@@ -186,13 +196,7 @@ def test_warnings_for_values_that_defeat_the_model(py, tmp_path):
     r = vbipem(
         py,
         "run",
-        *TINY,
-        "--set",
-        "analysis.dt_s=0.02",
-        "--set",
-        "train.cars=[]",
-        "--set",
-        "bridge.n_spans=2",
+        *tiny("analysis.dt_s=0.02", "train.cars=[]", "bridge.n_spans=2"),
         "-q",
         "--out",
         str(out),
@@ -261,7 +265,7 @@ def _wait_for_line(proc: subprocess.Popen[str], needle: str, timeout: float = 12
 
 
 #: a case long enough to interrupt (about a minute of time steps)
-SLOW = [*TINY, "--set", "analysis.dt_s=0.0005", "--set", "analysis.n_frequencies=60"]
+SLOW = tiny("analysis.dt_s=0.0005", "analysis.n_frequencies=60")
 
 
 @pytest.mark.parametrize(
@@ -417,7 +421,7 @@ def two_models(tmp_path_factory):
     d = tmp_path_factory.mktemp("models")
     for n in (1, 2):
         r = vbipem(
-            sys.executable, "run", *TINY, "--set", f"bridge.n_spans={n}", "-q",
+            sys.executable, "run", *tiny(f"bridge.n_spans={n}"), "-q",
             "--out", str(d / f"n{n}.nc"),
         )  # fmt: skip
         assert r.returncode == 0, r.stderr

@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, NamedTuple, overload
 
-from vbipem.config import Case
+from vbipem.config import Case, case_display_name
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -29,11 +29,14 @@ Progress = bool | None | Callable[[int, int], None]
 
 
 def case_label(case: Case) -> str:
-    """What a progress line says about a case: method, speed, intensity, V_app, sources."""
+    """What a progress line says about a case: method, name (``paper+3 overrides`` for a
+    preset with overrides, :func:`vbipem.config.case_display_name`), speed, intensity,
+    V_app, sources."""
     vapp = case.seismic.v_app_m_s
     v = "inf" if vapp == float("inf") else f"{vapp:g} m/s"
     return (
-        f"{case.analysis.method.upper()} {case.name}: {case.train.speed_kmh:g} km/h, "
+        f"{case.analysis.method.upper()} {case_display_name(case)}: "
+        f"{case.train.speed_kmh:g} km/h, "
         f"intensity {case.seismic.intensity}, V_app {v}, {'+'.join(case.analysis.sources)}"
     )
 

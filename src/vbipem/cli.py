@@ -18,21 +18,51 @@ from typing import Annotated, Any
 
 import typer
 
-from vbipem.config import Case, load_case, parse_set_option
+from vbipem.cli_input import (
+    CASE_KEYS_EXAMPLES,
+    CASE_SHOW_EXAMPLES,
+    COMPARE_EXAMPLES,
+    MODES_EXAMPLES,
+    PLOT_EXAMPLES,
+    RUN_EXAMPLES,
+    SWEEP_EXAMPLES,
+    check_mcm_options,
+    examples,
+    parse_number,
+    resolve_case,
+    run_shorthands,
+)
+from vbipem.config import Case, case_file_stem, described_case, load_case
 from vbipem.errors import CaseError, NotAvailableError
+
+#: -h beside --help on every command (subcommands inherit the context settings)
+CONTEXT = {"help_option_names": ["-h", "--help"]}
+
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
+    context_settings=CONTEXT,
     help=(
         "Random vibration of train-track-bridge systems by the pseudo-excitation method.\n\n"
-        "Logging: -v / -vv, or VBIPEM_LOG=INFO|DEBUG. Exit codes: 0 ok, 2 bad input, "
-        "1 internal failure, 130 interrupted."
+        "Logging: -v / -vv, or VBIPEM_LOG=INFO|DEBUG.\n\n"
+        "Exit codes: 0 ok; 2 bad input or a usage error (one line naming the key or option, "
+        "nothing written); 1 internal failure; 130 interrupted (Ctrl-C) and 143 terminated "
+        "(SIGTERM), both leaving no partial output."
+    ),
+    epilog=examples(
+        "vbipem run                      # the paper case by PEM -> results/paper.nc",
+        "vbipem run --speed 300 --intensity VII --out results/v300.nc",
+        "vbipem sweep --vary train.speed_kmh=110:420:10 --out results/speed",
+        "vbipem case show                # the paper case as TOML",
+        "vbipem run -h                   # a command's options and examples",
     ),
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
-case_app = typer.Typer(help="Inspect cases and their keys.", no_args_is_help=True)
+case_app = typer.Typer(
+    help="Inspect cases and their keys.", no_args_is_help=True, context_settings=CONTEXT
+)
 app.add_typer(case_app, name="case")
 
 log = logging.getLogger("vbipem")
@@ -100,67 +130,6 @@ def configure_logging(verbose: int = 0) -> None:
         logging.getLogger(name).setLevel(max(level, logging.WARNING) if not verbose else level)
 
 
-# ---- case resolution -----------------------------------------------------------------------
-
-
-def resolve_case(
-    case: str,
-    sets: list[str] | None,
-    shorthands: dict[str, Any] | None = None,
-) -> Case:
-    """The case named by ``--case`` with shorthands and ``--set`` overrides applied."""
-    c = load_case(case)
-    overrides: dict[str, Any] = {k: v for k, v in (shorthands or {}).items() if v is not None}
-    for item in sets or []:
-        key, value = parse_set_option(item)
-        overrides[key] = value
-    return c.with_overrides(overrides) if overrides else c
-
-
-def _parse_vapp(text: str | None) -> float | None:
-    if text is None:
-        return None
-    if text.strip().lower() in ("inf", "infinity", "+inf"):
-        return float("inf")
-    try:
-        return float(text)
-    except ValueError:
-        raise CaseError(
-            f"--vapp {text!r}: expected a velocity in m/s or 'inf'", key="seismic.v_app_m_s"
-        ) from None
-
-
-def _number(text: str | None, option: str, key: str, integer: bool = False) -> Any:
-    """A number given on the command line, or a :class:`CaseError` naming option and key."""
-    if text is None:
-        return None
-    try:
-        return int(text) if integer else float(text)
-    except ValueError:
-        kind = "an integer" if integer else "a number"
-        raise CaseError(f"{option} {text!r}: expected {kind} ({key})", key=key) from None
-
-
-def _run_shorthands(
-    method: str | None,
-    samples: str | None,
-    seed: str | None,
-    speed: str | None,
-    intensity: str | None,
-    vapp: str | None,
-    sources: str | None,
-) -> dict[str, Any]:
-    return {
-        "analysis.method": method,
-        "analysis.samples": _number(samples, "--samples", "analysis.samples", integer=True),
-        "analysis.seed": _number(seed, "--seed", "analysis.seed", integer=True),
-        "train.speed_kmh": _number(speed, "--speed", "train.speed_kmh"),
-        "seismic.intensity": intensity,
-        "seismic.v_app_m_s": _parse_vapp(vapp),
-        "analysis.sources": [s.strip() for s in sources.split(",")] if sources else None,
-    }
-
-
 def _warn_plausibility(case: Case) -> list[str]:
     """Log the case's plausibility warnings (values that defeat the model) and return them."""
     from vbipem.config import log_plausibility_warnings
@@ -171,14 +140,30 @@ def _warn_plausibility(case: Case) -> list[str]:
 # ---- commands ------------------------------------------------------------------------------
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from vbipem._version import __version__
+
+        typer.echo(f"vbipem {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _global(verbose: VerboseOpt = 0) -> None:
+def _global(
+    verbose: VerboseOpt = 0,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="print the version and exit"
+        ),
+    ] = False,
+) -> None:
     """Random vibration of train-track-bridge systems by the pseudo-excitation method."""
     _GLOBAL["verbose"] = verbose
     configure_logging(verbose=verbose)
 
 
-@app.command()
+@app.command(epilog=examples(*RUN_EXAMPLES))
 def run(
     case: CaseOpt = "paper",
     method: MethodOpt = None,
@@ -190,7 +175,11 @@ def run(
     sources: SourcesOpt = None,
     set_: SetOpt = None,
     out: Annotated[
-        Path | None, typer.Option(help="result netCDF file (default results/<name>.nc)")
+        Path | None,
+        typer.Option(
+            help="result netCDF file (default results/<name>.nc, for a preset with "
+            "overrides results/<name>+N-overrides-<hash>.nc)"
+        ),
     ] = None,
     overwrite: OverwriteOpt = False,
     quiet: QuietOpt = False,
@@ -199,9 +188,10 @@ def run(
     """Run one case (default: the paper case by PEM) and write a netCDF result file."""
     configure_logging(verbose)
     c = resolve_case(
-        case, set_, _run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
+        case, set_, run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
-    target = out if out is not None else Path("results") / f"{c.name}.nc"
+    check_mcm_options({c.analysis.method}, samples, seed)
+    target = out if out is not None else Path("results") / f"{case_file_stem(c)}.nc"
     from vbipem.io import check_writable, write_dataset
 
     check_writable(target, overwrite)  # before any computing
@@ -214,7 +204,7 @@ def run(
     typer.echo(f"wrote {target}")
 
 
-@app.command()
+@app.command(epilog=examples(*SWEEP_EXAMPLES))
 def sweep(
     vary: Annotated[
         list[str] | None,
@@ -254,12 +244,21 @@ def sweep(
         )
     if recompute and not resume:
         raise CaseError("--recompute applies only with --resume", "recompute")
+    if resume and overwrite:
+        raise CaseError(
+            "--resume and --overwrite exclude each other: --resume keeps the points already "
+            "computed with the same case, --overwrite recomputes every point; give one",
+            "resume",
+        )
     from vbipem.studies.sweep import parse_scheduler, run_sweep, sweep_points
 
     c = resolve_case(
-        case, set_, _run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
+        case, set_, run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
     points = sweep_points(c, vary)  # every point validated before any work
+    check_mcm_options(
+        {c.with_overrides(p.overrides).analysis.method for p in points}, samples, seed
+    )
     parse_scheduler(scheduler)  # run_sweep checks the folder before any point runs
     for p in points:
         _warn_plausibility(c.with_overrides(p.overrides))
@@ -292,7 +291,7 @@ def _check_comparable(a: Any, b: Any, name_a: str, name_b: str) -> None:
             )
 
 
-@app.command()
+@app.command(epilog=examples(*COMPARE_EXAMPLES))
 def compare(
     a: Annotated[Path, typer.Argument(help="result file A")],
     b: Annotated[Path, typer.Argument(help="result file B (the reference)")],
@@ -377,7 +376,7 @@ def _parse_element(items: list[str] | None) -> int | dict[str, int] | None:
     return out
 
 
-@app.command()
+@app.command(epilog=examples(*PLOT_EXAMPLES))
 def plot(
     path: Annotated[Path, typer.Argument(help="result file, or a folder of result files")],
     out: Annotated[Path | None, typer.Option(help="figure folder")] = None,
@@ -418,7 +417,7 @@ def plot(
     typer.echo(f"wrote {len(written)} figure files to {target}")
 
 
-@app.command()
+@app.command(epilog=examples(*MODES_EXAMPLES))
 def modes(
     case: CaseOpt = "paper",
     set_: SetOpt = None,
@@ -429,7 +428,7 @@ def modes(
     """Natural frequencies (Hz) and character of the structure's modes."""
     if part not in ("bridge", "track", "structure"):
         raise CaseError(f"--part {part!r}: must be bridge, track or structure", key="part")
-    count = _number(n, "--n", "n", integer=True)
+    count = parse_number(n, "--n", "n", integer=True)
     if count < 1:
         raise CaseError(f"--n {n}: must be at least 1", key="n")
     c = resolve_case(case, set_)
@@ -444,16 +443,17 @@ def modes(
         typer.echo(f"{r['mode']:>5} {r['frequency_hz']:>10.4f}  {r['character']}")
 
 
-@case_app.command("show")
+@case_app.command("show", epilog=examples(*CASE_SHOW_EXAMPLES))
 def case_show(
     name: Annotated[str, typer.Argument(help="preset name or case file")] = "paper",
     set_: SetOpt = None,
 ) -> None:
-    """Print the fully resolved case as TOML."""
-    typer.echo(resolve_case(name, set_).to_toml(), nl=False)
+    """Print the fully resolved case as TOML (a preset's description with overrides names
+    them)."""
+    typer.echo(described_case(resolve_case(name, set_)).to_toml(), nl=False)
 
 
-@case_app.command("keys")
+@case_app.command("keys", epilog=examples(*CASE_KEYS_EXAMPLES))
 def case_keys_cmd(
     case: CaseOpt = "paper",
     fmt: Annotated[str, typer.Option("--format", help="text, markdown or json")] = "text",

@@ -21,7 +21,9 @@ before it (``case`` refers to ``size`` and ``plausibility`` and they to it for t
 - ``plausibility``: :func:`plausibility_warnings`, :func:`effective_sources`;
 - ``size``: :func:`analysis_size` and the size refusal;
 - ``case``: :class:`Case`, :func:`case_from_dict`;
-- ``loading``: :func:`load_case`, the presets, :func:`parse_set_option`;
+- ``loading``: :func:`load_case`, the presets, :func:`parse_set_option`, and a case's
+  overrides of its preset (:func:`case_overrides`, :func:`case_display_name`,
+  :func:`case_file_stem`, :func:`described_case`);
 - ``keys``: the case-key listing :func:`case_keys`, :func:`format_case_keys`.
 """
 
@@ -56,6 +58,11 @@ from vbipem.config.limits import (
 from vbipem.config.loading import (
     PAPER_METHOD,
     PRESETS,
+    case_display_name,
+    case_file_stem,
+    case_overrides,
+    case_preset,
+    described_case,
     load_case,
     parse_set_option,
 )
@@ -120,8 +127,13 @@ __all__ = [
     "VehicleParams",
     "analysis_size",
     "analysis_window_s",
+    "case_display_name",
+    "case_file_stem",
     "case_from_dict",
     "case_keys",
+    "case_overrides",
+    "case_preset",
+    "described_case",
     "effective_sources",
     "format_case_keys",
     "load_case",

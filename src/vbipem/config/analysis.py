@@ -332,7 +332,9 @@ class AnalysisParams(_Model):
     samples: Annotated[Int, Field(ge=2)] = Field(
         default=1000, description="MCM: number of samples."
     )
-    seed: Annotated[Int, Field(ge=0)] = Field(default=1, description="MCM: random seed.")
+    seed: Annotated[Int, Field(ge=0)] = Field(
+        default=1, description="MCM: random seed, 0 <= seed < 2**63."
+    )
 
     @property
     def effective_rail_model(self) -> str:
@@ -379,6 +381,14 @@ class AnalysisParams(_Model):
                 key="contact",
             )
         return self
+
+    @field_validator("seed")
+    @classmethod
+    def _seed_int64(cls, v: int) -> int:
+        # the random generator takes any integer >= 0, the result file's int64 attribute not
+        if v >= 2**63:
+            raise ValueError("must be below 2**63 = 9223372036854775808 (an int64)")
+        return v
 
     @field_validator("sources")
     @classmethod

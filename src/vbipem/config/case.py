@@ -23,7 +23,8 @@ class Case(_Model):
 
     name: str = Field(
         default="case",
-        description="Case name, a file stem: the default result file is results/<name>.nc.",
+        description="Case name, a file stem: the default result file is results/<name>.nc "
+        "(a preset's name with overrides: results/<name>+N-overrides-<hash>.nc).",
     )
     description: str = Field(default="", description="Free text describing the case.")
     train: TrainParams

@@ -1,9 +1,14 @@
 """Reading cases: the presets (package data under ``vbipem/presets``), case files laid over
-the ``paper`` preset, and the ``--set key=value`` options of the command line."""
+the ``paper`` preset, the ``--set key=value`` options of the command line, and how a case
+that differs from a preset says so (its overrides, display name, result file stem and
+description)."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import tomllib
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -79,6 +84,88 @@ def load_case(name_or_path: str | Path = "paper") -> Case:
 def _preset_dict(name: str) -> dict[str, Any]:
     text = resources.files("vbipem.presets").joinpath(f"{name}.toml").read_text("utf-8")
     return tomllib.loads(text)
+
+
+@lru_cache(maxsize=len(PRESETS))
+def _preset(name: str) -> Case:
+    return load_case(name)
+
+
+#: the line :func:`described_case` adds to a preset's description
+OVERRIDES_LINE = "with overrides: "
+
+
+def _description_base(description: str) -> str:
+    """The description without the overrides line :func:`described_case` added."""
+    return description.split(f"\n{OVERRIDES_LINE}", 1)[0]
+
+
+def case_preset(case: Case) -> str | None:
+    """The preset a case presents itself as: the one whose name it has, else the one whose
+    description it carries (a case file laid over the preset that renamed it only); None
+    for a case of its own."""
+    if case.name in PRESETS:
+        return case.name
+    base = _description_base(case.description)
+    return next((p for p in PRESETS if _preset(p).description == base), None)
+
+
+def case_overrides(case: Case) -> dict[str, Any]:
+    """The dotted keys whose values differ from the preset's (:func:`case_preset`), with the
+    case's values as JSON writes them (``inf`` as ``"inf"``), sorted by key; ``name`` and
+    ``description`` are not counted. Empty for the preset itself and for a case of its own.
+
+    Whatever made the difference (``--set``, a shorthand option, :meth:`Case.with_overrides`,
+    a case file laid over the preset) counts, and a value equal to the preset's does not."""
+    preset = case_preset(case)
+    if preset is None:
+        return {}
+    base = _preset(preset)
+    values = case.key_values()
+    return {k: values.get(k) for k in case.differing_keys(base, ignore=("name", "description"))}
+
+
+def _overrides_text(overrides: dict[str, Any]) -> str:
+    return ", ".join(f"{k} = {json.dumps(v, ensure_ascii=False)}" for k, v in overrides.items())
+
+
+def case_display_name(case: Case) -> str:
+    """The name results and progress lines give a case: its ``name``, and when that is a
+    preset's name but the case differs from the preset, how many keys differ
+    (``paper+3 overrides``; ``paper+1 override``)."""
+    over = case_overrides(case) if case.name in PRESETS else {}
+    if not over:
+        return case.name
+    return f"{case.name}+{len(over)} override{'s' if len(over) != 1 else ''}"
+
+
+def case_file_stem(case: Case) -> str:
+    """The stem of the case's default result file: ``name`` for a preset itself or a case
+    of its own; for a preset with overrides ``paper+3-overrides-<hash>``, the hash (8 hex
+    digits of the SHA-256 of the overrides as JSON) telling different override sets apart."""
+    over = case_overrides(case) if case.name in PRESETS else {}
+    if not over:
+        return case.name
+    digest = hashlib.sha256(json.dumps(over, sort_keys=True).encode("utf-8")).hexdigest()
+    return f"{case_display_name(case).replace(' ', '-')}-{digest[:8]}"
+
+
+def described_case(case: Case) -> Case:
+    """The case with a description that does not claim the preset's bridge and train: a
+    description that is the preset's (:func:`case_preset`) gets a line naming the
+    overrides (``with overrides: bridge.n_spans = 2, ...``), and a stale such line is
+    replaced; any other description is the user's and stays."""
+    preset = case_preset(case)
+    if preset is None:
+        return case
+    base = _description_base(case.description)
+    if base != _preset(preset).description:
+        return case
+    over = case_overrides(case)
+    text = f"{base}\n{OVERRIDES_LINE}{_overrides_text(over)}" if over else base
+    if text == case.description:
+        return case
+    return case.model_copy(update={"description": text})
 
 
 def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import re
@@ -12,7 +13,15 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem._version import __version__
-from vbipem.config import Case, effective_sources, plausibility_warnings
+from vbipem.config import (
+    Case,
+    case_display_name,
+    case_overrides,
+    case_preset,
+    described_case,
+    effective_sources,
+    plausibility_warnings,
+)
 from vbipem.coupling.system import CoupledSystem
 from vbipem.response.on_bridge import (
     bridge_entry_exit_times,
@@ -267,12 +276,15 @@ def _global_attrs(
         # 1: the track's pseudo-excitation ran at prewarped frequencies (PEM only, D-48)
         "frequency_prewarp": int(method == "pem" and case.analysis.frequency_prewarp),
         "vbipem_version": __version__,
-        "case_toml": case.to_toml(),
+        # the description says how the case differs from the preset it is named after
+        "case_toml": described_case(case).to_toml(),
         "seismic_formulation": case.analysis.seismic_formulation,
-        "title": f"vbipem {method.upper()} standard deviations: {case.name}",
+        "title": f"vbipem {method.upper()} standard deviations: {case_display_name(case)}",
         "Conventions": "CF-1.8",
         "coordinate_system": COORDINATE_SYSTEM,
     }
+    if case_preset(case) is not None:  # the keys in which the case differs from its preset
+        attrs["overrides"] = json.dumps(case_overrides(case), ensure_ascii=False)
     warnings = plausibility_warnings(case)
     extra = dict(extra_attrs)
     own = extra.pop("warnings", None)  # the solver's (a fixed frequency count below its rule)

@@ -13,6 +13,7 @@ import itertools
 import json
 import logging
 import math
+import os
 import re
 import tomllib
 from collections.abc import Callable, Iterable
@@ -308,7 +309,7 @@ def check_resume(case: Case, points: list[Point], out: Path) -> list[Point]:
 def run_sweep(
     case: Case,
     vary: list[str],
-    out: Path,
+    out: str | os.PathLike[str],
     scheduler: str | None = None,
     resume: bool = False,
     workers: int | None = None,
@@ -326,9 +327,17 @@ def run_sweep(
 
     A folder that already holds results is refused unless ``resume`` (keep the points whose
     file was computed with the same case; a point computed with another case is refused
-    unless ``recompute``, which recomputes it) or ``overwrite`` (recompute every point).
-    The folder is locked for the sweep: a second sweep into it is refused.
+    unless ``recompute``, which recomputes it) or ``overwrite`` (recompute every point);
+    ``resume`` and ``overwrite`` together are refused. The folder (``out``, a path or its
+    text) is locked for the sweep: a second sweep into it is refused.
     """
+    if resume and overwrite:
+        raise CaseError(
+            "resume and overwrite exclude each other: resume keeps the points already "
+            "computed with the same case, overwrite recomputes every point",
+            "resume",
+        )
+    out = Path(out)
     points = sweep_points(case, vary)
     case = resolve_for_sweep(case, points)  # one model across the sweep (D-65)
     kind, arg = parse_scheduler(scheduler)
