@@ -38,6 +38,9 @@ def tiny(paper_case):
             "track.approach_ground": "abutment",  # supports-only ground histories below
             "track.right_approach_m": 23.0,
             "track.fastener_spacing_m": 2.0,
+            # rail nodes at the fasteners only: 303 free DOFs instead of 575, a quarter of
+            # the all-mode runs' cost; both formulations stay exact changes of variables
+            "track.rail_elements_per_spacing": 1,
             "analysis.sources": ["seismic"],
             "analysis.dt_s": 0.004,
             "analysis.seismic_damping_term": True,

@@ -1,8 +1,19 @@
-"""The documentation site's sources: navigation, links, the tutorial notebook, the hook.
+"""The documentation site's sources: navigation, links, the tutorial notebook, the hook,
+and the Python snippets of README.md and docs/*.md, which are run.
 
 The site itself is built by ``mkdocs build --strict`` (``pip install -e '.[docs]'``), which
 checks every link between pages and executes the notebook; these tests need none of the
 documentation packages and catch the mistakes that are cheap to catch.
+
+The snippets: every ```python block of a page runs, in the page's order and in one
+namespace (a later block uses what an earlier one defined), in an empty folder holding
+``results/paper.nc``. A block whose first line is ``# not run: <reason>`` is skipped, its
+reason visible on the page. The snippets show usage, not results, so they run on cheap
+numerics: every case that ``vbipem.load_case`` returns while they run has
+:data:`CHEAP_NUMERICS` laid over it (a coarse mesh, the modal rail, few modes and
+frequencies, one worker; the snippet's own overrides still apply on top), MCM sample
+counts are capped at :data:`MAX_SAMPLES`, and ``results/paper.nc`` is such a run of the
+paper case with one car.
 """
 
 from __future__ import annotations
@@ -10,6 +21,7 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -168,3 +180,117 @@ def test_generated_pages_keep_their_markers() -> None:
     ):
         assert marker in hook
         assert marker in (DOCS / page).read_text(encoding="utf-8"), page
+
+
+# ---- the Python snippets of the pages --------------------------------------------------------
+
+#: laid over every case the snippets load: cheap numerics, the same keys and outputs
+CHEAP_NUMERICS: dict[str, Any] = {
+    "bridge.elements_per_span": 4,
+    "analysis.rail_model": "modal",
+    "analysis.n_modes": 20,
+    "analysis.n_frequencies": 6,
+    "analysis.dt_s": 0.005,
+    "analysis.run_in_s": 0.0,
+    "analysis.workers": 1,
+}
+#: MCM sample counts above this run with this many (nested counts are kept distinct)
+MAX_SAMPLES = 20
+
+NOT_RUN = re.compile(r"#\s*not run:\s*\S")
+
+
+def python_blocks(page: Path) -> list[tuple[int, str]]:
+    """The ```python blocks of ``page``: (line of the fence, code)."""
+    text = page.read_text(encoding="utf-8")
+    return [
+        (text[: m.start()].count("\n") + 1, m.group(1))
+        for m in re.finditer(r"^```python[^\n]*\n(.*?)^```", text, flags=re.S | re.M)
+    ]
+
+
+def _pages_with_code() -> list[Path]:
+    return [p for p in _pages_and_readme() if python_blocks(p)]
+
+
+def test_not_run_marker_needs_a_reason() -> None:
+    for page in _pages_and_readme():
+        for line, code in python_blocks(page):
+            first = code.splitlines()[0] if code.strip() else ""
+            if "not run" in first:
+                assert NOT_RUN.match(first), f"{page.name}:{line}: say why it is not run"
+
+
+@pytest.fixture(scope="module")
+def docs_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder with ``results/paper.nc``: the paper case on the cheap numerics, one car."""
+    from vbipem.config import load_case
+    from vbipem.io import write_dataset
+    from vbipem.solvers.pem import run_pem
+
+    folder = tmp_path_factory.mktemp("docs")
+    case = load_case("paper").with_overrides({**CHEAP_NUMERICS, "train.cars": ["motor"]})
+    write_dataset(run_pem(case), folder / "results" / "paper.nc")
+    return folder
+
+
+@pytest.fixture
+def cheap_vbipem(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``vbipem.load_case`` with :data:`CHEAP_NUMERICS`, MCM counts capped."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import vbipem
+    import vbipem.api
+
+    real_load = vbipem.load_case
+
+    def load_case(*args: Any, **kwargs: Any) -> Any:
+        return real_load(*args, **kwargs).with_overrides(CHEAP_NUMERICS)
+
+    def capped(run: Any) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            if kwargs.get("samples") is not None:
+                kwargs["samples"] = min(kwargs["samples"], MAX_SAMPLES)
+            if kwargs.get("nested") is not None:
+                n = sorted(kwargs["nested"])
+                kwargs["nested"] = [min(x, MAX_SAMPLES + i) for i, x in enumerate(n)]
+            return run(*args, **kwargs)
+
+        return call
+
+    monkeypatch.setattr(vbipem, "load_case", load_case)
+    monkeypatch.setattr(vbipem, "run_mcm", capped(vbipem.run_mcm))
+    monkeypatch.setattr(vbipem.api.Model, "run_mcm", capped(vbipem.api.Model.run_mcm))
+
+
+@pytest.mark.parametrize("page", _pages_with_code(), ids=lambda p: p.name)
+def test_python_snippets_run(
+    page: Path, docs_folder: Path, cheap_vbipem: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import matplotlib.pyplot as plt
+
+    monkeypatch.chdir(docs_folder)
+    try:
+        run_blocks(page.name, python_blocks(page))
+    finally:
+        plt.close("all")
+
+
+def run_blocks(name: str, blocks: list[tuple[int, str]]) -> None:
+    """Run ``blocks`` of page ``name`` in order in one namespace, skipping the not-run ones;
+    a failing block is an AssertionError naming the page and the block's line."""
+    namespace: dict[str, Any] = {"__name__": "docs_snippet"}
+    for line, code in blocks:
+        if NOT_RUN.match(code.lstrip()):
+            continue
+        try:
+            exec(compile(code, f"{name}:{line}", "exec"), namespace)
+        except Exception as exc:
+            raise AssertionError(f"{name}, the block at line {line}: {exc!r}") from exc
+
+
+def test_a_drifted_snippet_fails_and_a_marked_one_is_skipped() -> None:
+    run_blocks("p.md", [(1, "x = 1\n"), (5, "# not run: needs a cluster\nraise SystemError\n")])
+    with pytest.raises(AssertionError, match=r"p\.md, the block at line 9: .*renamed"):
+        run_blocks("p.md", [(1, "import vbipem\n"), (9, "vbipem.renamed()\n")])

@@ -41,9 +41,12 @@ N_SAMPLES = 300
 
 @pytest.fixture(scope="module")
 def tiny_case(small_case):
-    """Two spans, one motor car, 30 modes, 12 frequencies, 3 s at 10 ms: seismic only."""
+    """Two spans, one motor car, 30 modes, 12 frequencies, 3 s at 10 ms: seismic only. On the
+    modal rail: the components' rules do not depend on how the rail under the wheels is
+    modelled, and it saves the residual band's build and per-step matrices."""
     return small_case.with_overrides(
         {
+            "analysis.rail_model": "modal",
             "analysis.n_modes": 30,
             "analysis.n_frequencies": 12,
             "analysis.dt_s": 0.01,
