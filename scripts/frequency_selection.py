@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
             from vbipem.io import write_dataset
 
             Path(args.keep).mkdir(parents=True, exist_ok=True)
-            write_dataset(ds, Path(args.keep) / f"{n}.nc")
+            write_dataset(ds, Path(args.keep) / f"{n}.nc", overwrite=True)
         row: dict[str, Any] = {"wall_s": round(wall, 1), "columns": int(ds.attrs["n_columns"])}
         for k, v in ds.attrs.items():
             if k.startswith(("n_frequencies_", "frequency_")) or k == "columns_per_pass":

@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         pem = vbipem.run_pem(case) if model is None else model.run_pem()
         t_pem = time.perf_counter() - t0
-        write_dataset(pem, out / "pem.nc")
+        write_dataset(pem, out / "pem.nc", overwrite=True)
     span = min(6, case.bridge.n_spans)
     n_cars = len(case.train.cars)
     elements = {"span": span, "car": min(5, max(n_cars, 1)), "wheelset": min(18, 4 * n_cars)}
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         summary["mcm_s_per_sample_core"] = t_m * args.workers / max(mcms)
     for n, m in sorted(mcms.items()):
         if not args.replot:
-            write_dataset(m, out / f"mcm_{n}.nc")
+            write_dataset(m, out / f"mcm_{n}.nc", overwrite=True)
         row = {"samples": n}
         for var, dim in OUTPUTS:
             if m[var].size:

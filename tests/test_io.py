@@ -48,7 +48,7 @@ def test_written_file_has_ordinary_permissions(tmp_path, umask, mask, expected):
     assert mode(plain) == expected == io.new_file_mode()
     # replacing an existing result gives it the same permissions
     os.chmod(out, 0o600)
-    write_dataset(tiny(), out)
+    write_dataset(tiny(), out, overwrite=True)
     assert mode(out) == expected
     assert read_dataset(out)["x"].values.tolist() == [0.0, 1.0, 2.0]
 
@@ -94,20 +94,26 @@ def test_remove_stale_parts_reports_what_it_removed(tmp_path):
     assert io.remove_stale_parts(tmp_path / "missing" / "r.nc") == []
 
 
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="reads /proc")
 def test_temporary_name_carries_host_and_pid(tmp_path, monkeypatch):
     """While the file is written, its temporary name is .<name>.<host>.<pid>.<random>.part."""
     seen: list[str] = []
+    real = io.os.write
 
-    def spy(self, path, *args, **kwargs):
-        seen.append(Path(path).name)
-        raise RuntimeError("stop")
+    def spy(fd, data):
+        seen.append(Path(os.readlink(f"/proc/self/fd/{fd}")).name)
+        if seen[-1].endswith(".part"):
+            raise RuntimeError("stop")
+        return real(fd, data)
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", spy)
+    monkeypatch.setattr(io.os, "write", spy)
     with pytest.raises(RuntimeError):
         write_dataset(tiny(), tmp_path / "r.nc")
-    (name,) = seen
-    assert io._part_pattern("r.nc").fullmatch(name)
-    assert name.startswith(f".r.nc.{io._host()}.{os.getpid()}.")
+    monkeypatch.setattr(io.os, "write", real)
+    lock, part = seen  # the reservation's line, then the result's bytes
+    assert lock == ".r.nc.lock"
+    assert io._part_pattern("r.nc").fullmatch(part)
+    assert part.startswith(f".r.nc.{io._host()}.{os.getpid()}.")
     assert list(tmp_path.iterdir()) == []  # the failed write left nothing
 
 

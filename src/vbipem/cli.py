@@ -1,9 +1,11 @@
 """The ``vbipem`` command line: parse, check, call the library, write. No physics here.
 
 Exit codes: 0 success; 2 bad input or a usage error (one line naming the key or option,
-nothing written); 1 an internal failure; 130 interrupted (Ctrl-C), 143 terminated (SIGTERM),
-both leaving no partial output. Logging goes to stderr: ``-v`` (INFO) / ``-vv`` (DEBUG) or
-the environment variable ``VBIPEM_LOG`` (a level name) set it; ``-q`` drops the progress.
+nothing written); 1 an internal failure, or a result the file system refused (a full disk
+or quota: one line naming the file, no partial output); 130 interrupted (Ctrl-C), 143
+terminated (SIGTERM), both leaving no partial output. Logging goes to stderr: ``-v`` (INFO)
+/ ``-vv`` (DEBUG) or the environment variable ``VBIPEM_LOG`` (a level name) set it; ``-q``
+drops the progress.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from vbipem.cli_input import (
     run_shorthands,
 )
 from vbipem.config import Case, case_file_stem, described_case, load_case
-from vbipem.errors import CaseError, NotAvailableError
+from vbipem.errors import CaseError, NotAvailableError, WriteError
 
 #: -h beside --help on every command (subcommands inherit the context settings)
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -107,10 +109,33 @@ def _err(msg: str) -> None:
 _GLOBAL = {"verbose": 0}
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A stream handler on ``sys.stderr`` as it is when a record comes, not as it was when
+    the handler was made: a program that runs :func:`main` more than once, or replaces
+    stderr between runs, gets the records where it now looks. ``setStream`` sets another
+    stream (the progress display's while a live bar is shown); setting ``sys.stderr`` itself
+    follows it again."""
+
+    def __init__(self) -> None:
+        self._fixed: Any = None
+        super().__init__(sys.stderr)
+
+    @property
+    def stream(self) -> Any:
+        return sys.stderr if self._fixed is None else self._fixed
+
+    @stream.setter
+    def stream(self, value: Any) -> None:
+        self._fixed = None if value is sys.stderr else value
+
+
 def configure_logging(verbose: int = 0) -> None:
-    """One stderr handler for vbipem and the libraries it drives (Dask). ``VBIPEM_LOG``
-    gives the level unless ``-v`` (of the command or before it) says otherwise.
-    (no progress) keeps warnings."""
+    """One stderr handler for vbipem and the libraries it drives (Dask), on the stderr of
+    each record (:class:`_StderrHandler`).
+    ``VBIPEM_LOG`` gives the level unless ``-v`` (of the command or before it) says
+    otherwise; ``-q`` (no progress) keeps warnings. While a live progress bar is shown the
+    handler prints above it (:mod:`vbipem.progress`); the stages of the work
+    (``vbipem.stages``) are the progress display's lines then, not log records."""
     verbose = max(verbose, _GLOBAL["verbose"])
     env = os.environ.get("VBIPEM_LOG", "WARNING").upper()
     level = getattr(logging, env, logging.WARNING)
@@ -119,10 +144,9 @@ def configure_logging(verbose: int = 0) -> None:
     if verbose:
         level = logging.INFO if verbose == 1 else logging.DEBUG
     root = logging.getLogger()
-    if not any(getattr(h, "_vbipem", False) for h in root.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+    if not any(isinstance(h, _StderrHandler) for h in root.handlers):
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
-        handler._vbipem = True  # type: ignore[attr-defined]
         root.addHandler(handler)
     root.setLevel(level)
     # Dask sets up its own loggers; keep them at our level (no INFO flood under -q)
@@ -175,32 +199,41 @@ def run(
     sources: SourcesOpt = None,
     set_: SetOpt = None,
     out: Annotated[
-        Path | None,
+        str | None,
         typer.Option(
-            help="result netCDF file (default results/<name>.nc, for a preset with "
-            "overrides results/<name>+N-overrides-<hash>.nc)"
+            metavar="FILE.nc",
+            help="result netCDF file, a name ending in .nc (default results/<name>.nc, for "
+            "a preset with overrides results/<name>+N-overrides-<hash>.nc); "
+            "an existing file is kept unless --overwrite",
         ),
     ] = None,
     overwrite: OverwriteOpt = False,
     quiet: QuietOpt = False,
     verbose: VerboseOpt = 0,
 ) -> None:
-    """Run one case (default: the paper case by PEM) and write a netCDF result file."""
+    """Run one case (default: the paper case by PEM) and write a netCDF result file.
+
+    The file is reserved before the run starts: a second run writing the same file is
+    refused at once, and an existing file is never replaced without --overwrite."""
     configure_logging(verbose)
     c = resolve_case(
         case, set_, run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
     check_mcm_options({c.analysis.method}, samples, seed)
-    target = out if out is not None else Path("results") / f"{case_file_stem(c)}.nc"
-    from vbipem.io import check_writable, write_dataset
+    target = out if out is not None else str(Path("results") / f"{case_file_stem(c)}.nc")
+    from vbipem.io import Reservation, check_writable
 
     check_writable(target, overwrite)  # before any computing
     from vbipem.api import case_label, run_case
     from vbipem.progress import bar
 
-    with bar(case_label(c), "steps", enabled=not quiet) as cb:
-        ds = run_case(c, progress=cb if cb is not None else False)
-    write_dataset(ds, target)
+    # held from before the first time step until the file is in place, released on every
+    # way out (an error, Ctrl-C, SIGTERM)
+    with Reservation(target, overwrite=overwrite) as slot:
+        unit = "samples" if c.analysis.method == "mcm" else "steps"
+        with bar(case_label(c), unit, enabled=not quiet) as cb:
+            ds = run_case(c, progress=cb if cb is not None else False)
+        slot.write(ds)
     typer.echo(f"wrote {target}")
 
 
@@ -222,7 +255,10 @@ def sweep(
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
     scheduler: Annotated[
         str | None,
-        typer.Option(help="inprocess (default), pool:N, local:N (Dask) or tcp://HOST:PORT"),
+        typer.Option(
+            help="inprocess (default), pool:N, local:N (Dask) or tcp://HOST:PORT (a Dask "
+            "scheduler, which must answer within 5 s)"
+        ),
     ] = None,
     resume: Annotated[
         bool, typer.Option(help="keep the points already computed with the same case")
@@ -265,18 +301,22 @@ def sweep(
     from vbipem.progress import bars
 
     labels = [(f"sweep {out}", "points"), ("time steps of the point", "steps")]
-    with bars(labels, enabled=not quiet) as (pts, steps):
-        files = run_sweep(
-            c,
-            vary,
-            out,
-            scheduler=scheduler,
-            resume=resume,
-            overwrite=overwrite,
-            recompute=recompute,
-            progress=pts,
-            step_progress=steps,
-        )
+    try:
+        with bars(labels, enabled=not quiet) as (pts, steps):
+            files = run_sweep(
+                c,
+                vary,
+                out,
+                scheduler=scheduler,
+                resume=resume,
+                overwrite=overwrite,
+                recompute=recompute,
+                progress=pts,
+                step_progress=steps,
+            )
+    except WriteError as exc:  # a full disk: the points written so far are kept
+        exc.note = "the points already written are kept; free space and add --resume"
+        raise
     typer.echo(f"wrote {len(files)} points, {out / 'sweep.csv'} and {out / 'sweep.nc'}")
 
 
@@ -499,8 +539,8 @@ def _on_sigterm(signum: int, frame: object) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: maps errors to exit codes (2 bad input, 1 internal failure, 130/143
-    interrupted/terminated)."""
+    """Entry point: maps errors to exit codes (2 bad input, 1 internal failure or a result
+    that could not be written, 130/143 interrupted/terminated)."""
     _GLOBAL["verbose"] = 0
     _SIGNAL["terminated"] = False
     configure_logging()
@@ -515,6 +555,9 @@ def main(argv: list[str] | None = None) -> int:
         _err(str(exc))
         return 2
     except NotAvailableError as exc:
+        _err(str(exc))
+        return 1
+    except WriteError as exc:  # a full disk or quota: the message names the file
         _err(str(exc))
         return 1
     except typer.Exit as exc:

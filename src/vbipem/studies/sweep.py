@@ -8,7 +8,9 @@ point does not depend on where it ran. ``resume`` skips points whose file exists
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import itertools
 import json
 import logging
@@ -16,8 +18,7 @@ import math
 import os
 import re
 import tomllib
-from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,9 +27,18 @@ import numpy as np
 
 from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
-from vbipem.forked import share_cores, stop_pool, worker_init
-from vbipem.io import check_writable_dir
+from vbipem.forked import share_cores
+from vbipem.io import check_writable_dir, remove_reservations
 from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, SD_VARIABLES, on_bridge_max_name
+from vbipem.studies.backends import (
+    SweepLock,
+    close_dask,
+    dask_client,
+    holds_only_lock,
+    make_folder,
+    run_dask,
+    run_pool,
+)
 
 log = logging.getLogger(__name__)
 
@@ -204,66 +214,27 @@ def _run_point(
     path: str,
     progress: Callable[[int, int], None] | None = None,
     share: bool = False,
+    overwrite: bool = False,
 ) -> str:
     """Worker: run one point and write it atomically (top-level, so it pickles).
 
     ``progress(done, total)`` over the point's time steps (in-process sweeps); ``share``: the
     process runs beside the sweep's other point workers, so ``analysis.workers = "auto"``
-    means one process (:func:`vbipem.forked.share_cores`)."""
+    means one process (:func:`vbipem.forked.share_cores`). The point's file is reserved
+    (:class:`vbipem.io.Reservation`) before the point runs and replaced only where
+    ``overwrite``; a full disk raises :class:`vbipem.errors.WriteError`."""
     from vbipem.config import case_from_dict
-    from vbipem.io import write_dataset
+    from vbipem.io import Reservation
     from vbipem.solvers.run import run_case
 
     if share:
         share_cores()
     case = case_from_dict(tomllib.loads(case_toml)).with_overrides(overrides)
-    ds = run_case(case, progress=progress)
-    ds.attrs["sweep_overrides"] = repr(overrides)
-    write_dataset(ds, path)
+    with Reservation(path, overwrite=overwrite) as slot:
+        ds = run_case(case, progress=progress)
+        ds.attrs["sweep_overrides"] = repr(overrides)
+        slot.write(ds)
     return path
-
-
-LOCK_NAME = ".sweep.lock"
-
-
-class SweepLock:
-    """An exclusive lock on a sweep folder (``flock`` on ``DIR/.sweep.lock``), held for the
-    whole sweep; the kernel releases it when the process ends, however it ends."""
-
-    def __init__(self, folder: Path) -> None:
-        self.path = folder / LOCK_NAME
-        self._fh: Any = None
-
-    def __enter__(self) -> SweepLock:
-        import os
-
-        try:
-            import fcntl
-        except ImportError:  # pragma: no cover - not POSIX: no lock
-            return self
-        fh = self.path.open("a+")
-        try:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            fh.seek(0)
-            holder = fh.read().strip() or "another process"
-            fh.close()
-            raise CaseError(
-                f"--out {str(self.path.parent)!r}: another sweep (pid {holder}) is writing to "
-                "this folder; wait for it or choose another --out",
-                "out",
-            ) from None
-        fh.seek(0)
-        fh.truncate()
-        fh.write(str(os.getpid()))
-        fh.flush()
-        self._fh = fh
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self._fh is not None:
-            self._fh.close()  # closing releases the flock
-            self._fh = None
 
 
 def case_differences(stored: Case, wanted: Case) -> list[str]:
@@ -344,127 +315,88 @@ def run_sweep(
     if workers is not None and kind == "pool" and scheduler == "pool":
         arg = workers
     check_writable_dir(out, overwrite=resume or overwrite)  # writable, and not used unasked
-    out.mkdir(parents=True, exist_ok=True)
-    with SweepLock(out):
-        for stale in out.glob(".*.part"):  # left by a killed run: never a result (locked)
-            stale.unlink()
-        if resume and not overwrite:
-            mismatched = check_resume(case, points, out)
-            if mismatched and not recompute:
-                raise CaseError(
-                    f"--resume: {len(mismatched)} point file(s) in {str(out)!r} were computed "
-                    f"with a different case (first: {mismatched[0].stem}.nc; the log names the "
-                    "keys); pass --recompute to recompute them, or choose another --out",
-                    "resume",
-                )
-            redo = {p.index for p in mismatched}
-            todo = [p for p in points if p.index in redo or not (out / f"{p.stem}.nc").is_file()]
-        else:
-            todo = list(points)
-        toml = case.to_toml()
-        done = len(points) - len(todo)
-        log.info("sweep %s: %d points, %d to compute (%s)", out, len(points), len(todo), kind)
-        if progress:
-            progress(done, len(points))
-        if kind == "inprocess":
-            for p in todo:
-                _run_point(toml, p.overrides, str(out / f"{p.stem}.nc"), step_progress)
-                done += 1
-                if progress:
-                    progress(done, len(points))
-        elif kind == "pool":
-            _run_pool(int(arg), toml, todo, out, progress, done, len(points))
-        else:
-            _run_dask(kind, arg, toml, todo, out, progress, done, len(points))
-        write_index(points, out)
+    # a Dask scheduler is reached (or a local cluster started) before the folder is made, so
+    # that an unreachable one leaves nothing behind
+    dask = dask_client(kind, arg) if kind in ("local", "tcp") else None
+    try:
+        created = make_folder(out)
+        try:
+            with SweepLock(out) as lock:
+                try:
+                    _sweep_locked(
+                        case, points, out, kind, arg, dask, resume, overwrite, recompute,
+                        progress, step_progress,
+                    )  # fmt: skip
+                except BaseException:
+                    if created and holds_only_lock(out):  # nothing of this sweep's to keep
+                        lock.remove()
+                    raise
+        except BaseException:
+            for folder in reversed(created):
+                with contextlib.suppress(OSError):  # not empty: kept
+                    folder.rmdir()
+            raise
+    finally:
+        if dask is not None:
+            close_dask(*dask)
     return [out / f"{p.stem}.nc" for p in points]
 
 
-def _collect(
-    finished: Iterable[Any], progress: Callable[[int, int], None] | None, done: int, total: int
-) -> None:
-    """Wait for the points' futures as they finish (re-raising a point's error), counting."""
-    for f in finished:
-        f.result()
-        done += 1
-        if progress:
-            progress(done, total)
-
-
-def _run_pool(
-    n: int,
-    toml: str,
-    todo: list[Point],
+def _sweep_locked(
+    case: Case,
+    points: list[Point],
     out: Path,
-    progress: Callable[[int, int], None] | None,
-    done: int,
-    total: int,
-) -> None:
-    ex = ProcessPoolExecutor(max_workers=n, initializer=worker_init)
-    try:
-        futs = [
-            ex.submit(_run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), None, True)
-            for p in todo
-        ]
-        _collect(as_completed(futs), progress, done, total)
-    except BaseException:
-        # interrupted or a point failed: stop the workers now instead of letting them finish
-        # the queue (their half-written files are removed by the next sweep into the folder)
-        stop_pool(ex)
-        raise
-    ex.shutdown(wait=True)
-
-
-def _run_dask(
     kind: str,
     arg: int | str,
-    toml: str,
-    todo: list[Point],
-    out: Path,
+    dask: tuple[Any, Any] | None,
+    resume: bool,
+    overwrite: bool,
+    recompute: bool,
     progress: Callable[[int, int], None] | None,
-    done: int,
-    total: int,
+    step_progress: Callable[[int, int], None] | None,
 ) -> None:
-    try:
-        from dask.distributed import Client, LocalCluster
-        from dask.distributed import as_completed as d_completed
-    except ImportError:
-        raise CaseError(
-            "--scheduler needs dask.distributed: pip install 'vbipem[distributed]'", "scheduler"
-        ) from None
-    quiet = logging.getLogger("vbipem").getEffectiveLevel() > logging.INFO
-    if quiet:  # Dask's own logging config (INFO) is applied at import: lower it again
-        for name in list(logging.root.manager.loggerDict):
-            if name.split(".")[0] in ("distributed", "dask", "tornado", "bokeh"):
-                logging.getLogger(name).setLevel(logging.WARNING)
-    if kind == "local":
-        cluster = LocalCluster(
-            n_workers=int(arg),
-            threads_per_worker=1,
-            processes=True,
-            silence_logs=logging.WARNING if quiet else logging.INFO,
-            dashboard_address=None,
-        )
-        client = Client(cluster)
-    else:
-        cluster = None
-        client = Client(str(arg))
-    futs: list[Any] = []
-    try:
-        futs = [
-            client.submit(
-                _run_point, toml, p.overrides, str(out / f"{p.stem}.nc"), None, True, pure=False
+    """The body of :func:`run_sweep`, in the locked folder ``out``."""
+    for stale in out.glob(".*.part"):  # left by a killed run: never a result (locked)
+        stale.unlink(missing_ok=True)
+    remove_reservations(out)  # of point writers that no longer run
+    redo: set[int] = set()
+    if resume and not overwrite:
+        mismatched = check_resume(case, points, out)
+        if mismatched and not recompute:
+            raise CaseError(
+                f"--resume: {len(mismatched)} point file(s) in {str(out)!r} were computed "
+                f"with a different case (first: {mismatched[0].stem}.nc; the log names the "
+                "keys); pass --recompute to recompute them, or choose another --out",
+                "resume",
             )
-            for p in todo
-        ]
-        _collect(d_completed(futs), progress, done, total)
-    except BaseException:
-        client.cancel(futs)
-        raise
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        redo = {p.index for p in mismatched}
+        todo = [p for p in points if p.index in redo or not (out / f"{p.stem}.nc").is_file()]
+    else:
+        todo = list(points)
+    toml = case.to_toml()
+    done = len(points) - len(todo)
+    log.info("sweep %s: %d points, %d to compute (%s)", out, len(points), len(todo), kind)
+    if progress:
+        progress(done, len(points))
+    # a point's file is replaced only where asked: --overwrite, or --recompute of a point
+    # computed with another case
+    replace = {p.index for p in todo} if overwrite else redo
+    calls = [
+        (toml, p.overrides, str(out / f"{p.stem}.nc"), None, True, p.index in replace) for p in todo
+    ]
+    if kind == "inprocess":
+        for p in todo:
+            path = str(out / f"{p.stem}.nc")
+            _run_point(toml, p.overrides, path, step_progress, False, p.index in replace)
+            done += 1
+            if progress:
+                progress(done, len(points))
+    elif kind == "pool":
+        run_pool(int(arg), _run_point, calls, progress, done, len(points))
+    else:
+        assert dask is not None
+        run_dask(dask[0], _run_point, calls, progress, done, len(points))
+    write_index(points, out)
 
 
 def _key_unit(key: str) -> str | None:
@@ -482,7 +414,7 @@ def write_index(points: list[Point], out: Path) -> Path:
     """``sweep.csv`` and ``sweep.nc``: per point, its values and the max over time of every
     SD per span/car/wheelset, and for cars and wheelsets also the max over the time each is
     on the bridge (``<name>_max_on_bridge``, NaN where an element is never on it)."""
-    from vbipem.io import read_dataset, write_dataset
+    from vbipem.io import read_dataset, write_bytes, write_dataset
 
     rows = []
     maxima: dict[str, list[Any]] = {}
@@ -513,15 +445,14 @@ def write_index(points: list[Point], out: Path) -> Path:
                 row[f"{name}[{j}]"] = float(val)
         rows.append(row)
     path = out / "sweep.csv"
-    tmp = path.with_suffix(".csv.part")
     cols: list[str] = []
     for r in rows:
         cols += [c for c in r if c not in cols]
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        w.writerows(rows)
-    tmp.replace(path)
+    table = io.StringIO(newline="")
+    w = csv.DictWriter(table, fieldnames=cols)
+    w.writeheader()
+    w.writerows(rows)
+    write_bytes(table.getvalue().encode(), path, overwrite=True)  # the folder is locked
     if done:
         import xarray as xr
 
@@ -550,5 +481,5 @@ def write_index(points: list[Point], out: Path) -> Path:
             idx[v].attrs["statistic"] = "maximum over time of the standard deviation"
             if "long_name" in idx[v].attrs:
                 idx[v].attrs["long_name"] = "maximum over time of the " + idx[v].attrs["long_name"]
-        write_dataset(idx, out / "sweep.nc")
+        write_dataset(idx, out / "sweep.nc", overwrite=True)
     return path
