@@ -15,7 +15,13 @@ from vbipem.solvers.pem import pem_blocks
 @pytest.fixture(scope="module")
 def case(small_case):
     return small_case.with_overrides(
-        {"analysis.n_modes": 20, "analysis.n_frequencies": 6, "analysis.dt_s": 0.005}
+        {
+            "analysis.n_modes": 20,
+            "analysis.n_frequencies": 6,
+            "analysis.dt_s": 0.005,
+            # the first second of the crossing: the identities below hold for any window
+            "analysis.t_end_s": 1.0,
+        }
     )
 
 

@@ -503,7 +503,10 @@ def all_pairs_system(two_spans):
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
-        return build_system(two_spans.with_overrides({"analysis.n_modes": 40}))
+        # rail nodes at the fasteners only: the identity holds on any mesh, and the 30 m band
+        # is built over half the rail nodes
+        over = {"analysis.n_modes": 40, "track.rail_elements_per_spacing": 1}
+        return build_system(two_spans.with_overrides(over))
 
 
 def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(all_pairs_system):
