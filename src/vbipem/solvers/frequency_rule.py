@@ -55,10 +55,11 @@ Array = NDArray[np.float64]
 #: (decisions.md D-63: the paper's 200 log points over its seismic band sit there)
 K_MEMORY = 4.0
 #: the alias lag 2π/Δω reaches LAG_NODES times the longest input lag τ (nodes per period
-#: 2π/τ): past τ the lag content is the ring-down of the pairs farthest apart. Measured on
-#: the bridge alone under a wave at 100 m/s (D-63): alias lags 0.95 τ and 0.8 τ leave the
-#: bridge's lateral acceleration 5.4 % and 18 % off, 1.2 τ 0.38 %, 1.6 τ 0.28 %
-LAG_NODES = 1.2
+#: 2π/τ): past τ the lag content is the ring-down of the pairs farthest apart. Measured
+#: (D-63) on 10 spans under a wave at 100 m/s against the train with one car: alias lags of
+#: 1.2 τ, 1.3 τ and 1.4 τ leave the bridge's lateral acceleration 1.4 %, 0.45 % and 0.26 %
+#: off; on the bridge alone 0.8 τ and 0.95 τ leave it 18 % and 5.4 % off
+LAG_NODES = 1.3
 
 
 @dataclass(frozen=True)
