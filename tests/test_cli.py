@@ -185,6 +185,11 @@ def test_quiet_and_verbose(py, tmp_path):
     # nothing but the warnings (TINY's 6 frequencies are below the grid rule's, D-63)
     assert q.returncode == 0, q.stderr
     assert all(ln.startswith("WARNING ") for ln in q.stderr.splitlines()), q.stderr
+    # a count of the case's own below the rule's: the key, the count and the rule's count,
+    # on stderr and in the result's warnings (decisions.md D-66)
+    said = "analysis.n_frequencies=6 is below the "
+    assert said in q.stderr and "frequencies the grid rule asks for" in q.stderr, q.stderr
+    assert said in read_dataset(tmp_path / "q.nc").attrs["warnings"]
     v = vbipem(py, "-v", "run", *TINY, "-q", "--out", str(tmp_path / "v.nc"))
     assert v.returncode == 0 and "INFO vbipem" in v.stderr
     v2 = vbipem(py, "run", *TINY, "-v", "--out", str(tmp_path / "v2.nc"))
