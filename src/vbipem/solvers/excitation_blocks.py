@@ -477,9 +477,11 @@ def make_seismic_block(
     """
     s = case.seismic
     lo, hi = s.band_rad_s
-    if kind == "hybrid":
-        cross = lag_crossover(seismic_lag_span_s(case, x_supports))
+    cross = lag_crossover(seismic_lag_span_s(case, x_supports)) if kind == "hybrid" else 0.0
+    if kind == "hybrid" and cross < hi:
         omega, w = hybrid_grid(lo, hi, n, cross)
+    elif kind == "hybrid":  # the crossover beyond the band: the log grid itself
+        omega, w = frequency_grid(lo, hi, n, "log")
     else:
         omega, w = frequency_grid(lo, hi, n, kind)
     return seismic_block_at(case, x_supports, omega, w)

@@ -86,9 +86,10 @@ class SourceRule:
 
     def grid(self, n: int) -> tuple[Array, Array]:
         """Nodes and weights (rad/s) of the source's fixed grid of n intervals."""
-        if self.kind == "hybrid":
+        if self.kind == "hybrid" and self.crossover < self.high:
             return hybrid_grid(self.low, self.high, n, self.crossover)
-        return frequency_grid(self.low, self.high, n, self.kind)
+        kind = "log" if self.kind == "hybrid" else self.kind  # crossover beyond the band
+        return frequency_grid(self.low, self.high, n, kind)
 
     def worst(self, n: int) -> float:
         """max over the nodes of Δω U / 2π on n intervals: ≤ 1 where the rule is met."""
