@@ -52,18 +52,36 @@ def _close(a, b, rtol: float) -> None:
         np.testing.assert_allclose(x, y, rtol=rtol, atol=rtol * float(np.abs(y).max()), err_msg=v)
 
 
-def test_block_size_is_honoured_and_does_not_change_the_result(case, model):
-    """The progress callback counts the samples of every finished block."""
+def _block_recorder(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
+    """(first sample, samples) of every block integrated from now on."""
+    from vbipem.solvers import mcm
+
+    blocks: list[tuple[int, int]] = []
+    inner = mcm._block_sums
+
+    def record(case, sys_, times, rngs, n_terms, start, *args, **kwargs):
+        blocks.append((start, len(rngs)))
+        return inner(case, sys_, times, rngs, n_terms, start, *args, **kwargs)
+
+    monkeypatch.setattr(mcm, "_block_sums", record)
+    return blocks
+
+
+def test_block_size_is_honoured_and_does_not_change_the_result(case, model, monkeypatch):
+    """The blocks integrated are those asked for; the progress callback counts samples up
+    to all of them, in steps of one (a block's samples advance together)."""
+    blocks = _block_recorder(monkeypatch)
     calls2, progress2 = _recorder()
-    calls5, progress5 = _recorder()
     two = model.run_mcm(block_size=2, progress=progress2)
-    five = model.run_mcm(block_size=5, progress=progress5)
-    assert calls2 == [(2, 5), (4, 5), (5, 5)]
-    assert calls5 == [(5, 5)]
+    assert blocks == [(0, 2), (2, 2), (4, 1)]
+    blocks.clear()
+    five = model.run_mcm(block_size=5)
+    assert blocks == [(0, 5)]
+    assert calls2 == [(k, 5) for k in range(1, 6)]
     _close(two, five, 1e-10)
-    calls3, progress3 = _recorder()
-    top = vbipem.run_mcm(case, block_size=3, progress=progress3)
-    assert calls3 == [(3, 5), (5, 5)]
+    blocks.clear()
+    top = vbipem.run_mcm(case, block_size=3)
+    assert blocks == [(0, 3), (3, 2)]
     _close(top, five, 1e-10)
 
 

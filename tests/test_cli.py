@@ -172,8 +172,11 @@ def test_run_writes_a_readable_file_with_progress_lines(py, tmp_path):
         os.umask(old)
     assert r.returncode == 0, r.stderr
     assert out.stat().st_mode & 0o777 == 0o644
-    # no terminal: plain progress lines on stderr, labelled with what the case is
-    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("vbipem: PEM")]
+    # no terminal: plain progress lines on stderr, labelled with what the case is (after
+    # the lines of the model build's stages)
+    lines = [
+        ln for ln in r.stderr.splitlines() if ln.startswith("vbipem: PEM") and " steps (" in ln
+    ]
     assert 2 <= len(lines) <= 12, r.stderr
     assert "250 km/h" in lines[0] and "100 %" in lines[-1]
     ds = read_dataset(out)

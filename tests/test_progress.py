@@ -4,6 +4,11 @@ report) named and reported from the point reached."""
 
 from __future__ import annotations
 
+import logging
+import re
+import sys
+import time
+
 import pytest
 
 from vbipem import progress
@@ -42,3 +47,66 @@ def test_passes_restart_when_the_count_falls() -> None:
     assert p.label("x") == "x"
     assert not p.update(10, 90)  # grew, but the count had not reached the old total
     assert p.label("x") == "x"
+
+
+# ---- stages and the live bar ---------------------------------------------------------------
+
+ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
+
+
+def terminal_lines(text: str) -> list[str]:
+    """What a terminal shows line by line, roughly: control sequences dropped, every carriage
+    return or newline a break (a live bar redraws its line after a carriage return)."""
+    return [seg.strip() for seg in re.split(r"[\r\n]", ANSI.sub("", text))]
+
+
+def test_stage_lines_in_batch_and_none_when_disabled(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A stage record (the logger ``vbipem.stages``) is a line of its own while a bar is
+    shown, and not a log record; with the bar disabled (``-q``) it is not shown."""
+    monkeypatch.setattr(progress, "interactive", lambda: False)
+    stages = logging.getLogger("vbipem.stages")
+    with progress.bar("PEM case", "steps") as cb:
+        assert cb is not None
+        stages.info("mesh: %d free DOFs", 2031)
+        cb(1, 2)
+    with progress.bar("PEM case", "steps", enabled=False):
+        stages.info("eigen solution: the lowest 20 modes")
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "vbipem: PEM case: mesh: 2031 free DOFs (0 s)"
+    assert lines[1].startswith("vbipem: PEM case: 1/2 steps (50 %")
+    assert not any("eigen" in ln for ln in lines)
+    assert not logging.getLogger("vbipem.stages").handlers  # left as it was
+
+
+def test_live_bar_shows_no_none_and_prints_warnings_above_it(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On a terminal (forced: ``TTY_COMPATIBLE=1`` makes rich draw the live bar into the
+    captured stderr) a bar whose total is not known shows no "None", the stage follows the
+    label, and a warning logged through a stderr handler (as the command line's) while the
+    bar is shown gets a line of its own instead of running into the bar's line."""
+    monkeypatch.setattr(progress, "interactive", lambda: True)
+    monkeypatch.setenv("TTY_COMPATIBLE", "1")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    root = logging.getLogger()
+    root.addHandler(handler)
+    try:
+        with progress.bar("PEM case", "steps") as cb:
+            assert cb is not None
+            logging.getLogger("vbipem.stages").info("eigen solution: 20 modes")
+            time.sleep(0.25)  # a redraw with the stage, the total still unknown
+            logging.getLogger("vbipem.test").warning("a value that defeats the model")
+            for k in range(1, 5):
+                cb(k, 4)
+                time.sleep(0.05)
+    finally:
+        root.removeHandler(handler)
+    shown = terminal_lines(capsys.readouterr().err)
+    assert not any("None" in seg for seg in shown), [s for s in shown if "None" in s]
+    assert "WARNING vbipem.test: a value that defeats the model" in shown, shown
+    assert any(seg.startswith("eigen solution: 20 modes (") for seg in shown), shown
+    assert any("4/4 steps" in seg for seg in shown), shown
+    assert handler.stream is sys.stderr  # given back

@@ -390,10 +390,17 @@ class PemSize(NamedTuple):
     run_in_steps: int
 
 
-def build_model(case: Case) -> Model:
+def build_model(case: Case, progress: bool | None = None) -> Model:
     """Build the model of ``case`` once (structure, modes, train, the constant part of Eq. 32
     and the time step's constants) for runs of it and of cases of the same model
-    (:class:`Model`). Seismic runs need a model built from a case with the seismic source."""
+    (:class:`Model`). Seismic runs need a model built from a case with the seismic source.
+
+    ``progress``: the stages of the build (mesh, eigen solution, residual band …) on
+    stderr, as the runs show them (:mod:`vbipem.progress`); ``None`` (the default) where a
+    person is watching (a terminal, Jupyter)."""
+    from vbipem import progress as bars
     from vbipem.solvers.model import build_model as build
 
-    return Model(build(case))
+    enabled = bars.interactive() if progress is None else bool(progress)
+    with bars.bar(f"model of {case.name}", "steps", enabled):
+        return Model(build(case))

@@ -109,29 +109,9 @@ def _err(msg: str) -> None:
 _GLOBAL = {"verbose": 0}
 
 
-class _StderrHandler(logging.StreamHandler):
-    """A stream handler on ``sys.stderr`` as it is when a record comes, not as it was when
-    the handler was made: a program that runs :func:`main` more than once, or replaces
-    stderr between runs, gets the records where it now looks. ``setStream`` sets another
-    stream (the progress display's while a live bar is shown); setting ``sys.stderr`` itself
-    follows it again."""
-
-    def __init__(self) -> None:
-        self._fixed: Any = None
-        super().__init__(sys.stderr)
-
-    @property
-    def stream(self) -> Any:
-        return sys.stderr if self._fixed is None else self._fixed
-
-    @stream.setter
-    def stream(self, value: Any) -> None:
-        self._fixed = None if value is sys.stderr else value
-
-
 def configure_logging(verbose: int = 0) -> None:
     """One stderr handler for vbipem and the libraries it drives (Dask), on the stderr of
-    each record (:class:`_StderrHandler`).
+    each record (:class:`vbipem.progress.StderrHandler`).
     ``VBIPEM_LOG`` gives the level unless ``-v`` (of the command or before it) says
     otherwise; ``-q`` (no progress) keeps warnings. While a live progress bar is shown the
     handler prints above it (:mod:`vbipem.progress`); the stages of the work
@@ -143,9 +123,11 @@ def configure_logging(verbose: int = 0) -> None:
         level = logging.WARNING
     if verbose:
         level = logging.INFO if verbose == 1 else logging.DEBUG
+    from vbipem.progress import StderrHandler
+
     root = logging.getLogger()
-    if not any(isinstance(h, _StderrHandler) for h in root.handlers):
-        handler = _StderrHandler()
+    if not any(isinstance(h, StderrHandler) for h in root.handlers):
+        handler = StderrHandler()
         handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
         root.addHandler(handler)
     root.setLevel(level)

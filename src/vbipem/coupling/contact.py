@@ -3,6 +3,9 @@ of the static correction's residual flexibility (decisions.md D-13, D-18, D-38).
 
 from __future__ import annotations
 
+import logging
+import time
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -11,6 +14,8 @@ from vbipem.kinematics import Kinematics
 from vbipem.structure import Modes, Structure, residual_flexibility
 
 Array = NDArray[np.float64]
+#: the stages of the model build, for the progress display (:mod:`vbipem.progress`)
+stage = logging.getLogger("vbipem.stages")
 
 
 def gamma_matrix(gauge: float) -> Array:
@@ -47,6 +52,7 @@ def residual_table(
 ) -> tuple[Array, Array]:
     """F_res(x) on a uniform grid covering every position a wheelset visits over the
     kinematics' window (D-18)."""
+    t0 = time.perf_counter()
     x_w0 = kinematics.x_w0
     lo = float(x_w0.min())
     hi = float(kinematics.positions(kinematics.t_end_s).max())
@@ -56,4 +62,5 @@ def residual_table(
     xs = np.clip(xs, structure.rail_x[0], structure.rail_x[-1])
     table = residual_flexibility(structure, modes, xs)
     table = 0.5 * (table + np.transpose(table, (0, 2, 1)))
+    stage.info("residual flexibility: %d rail positions, in %.1f s", n, time.perf_counter() - t0)
     return np.asarray(lo + h * np.arange(n), dtype=np.float64), np.asarray(table)

@@ -22,6 +22,9 @@ from vbipem.solvers.shared_operator import OperatorRing
 from vbipem.solvers.step_residual import operator_layout, uses_trapezoid_residual
 
 log = logging.getLogger(__name__)
+#: the stages of a run before its first time step, for the progress display
+#: (:mod:`vbipem.progress`)
+stage = logging.getLogger("vbipem.stages")
 
 #: forked workers of one run share the per-step operator where their steps agree
 #: (:mod:`vbipem.solvers.shared_operator`); False makes each compute its own (benchmarks)
@@ -92,8 +95,35 @@ def accumulate_groups(
             el = _time.perf_counter() - t_loop
             log.info("PEM step %d/%d, %.1f s, %.2f s/step", k, total, el, el / k)
 
-    eng.run(times, reduce, progress=cb)
+    eng.run(times, reduce, progress=cb, steps=_run_in_stages(total))
     return acc, mean
+
+
+#: seconds a long stage goes on before the next tenth of it is reported
+STAGE_REPORT_S = 5.0
+
+
+def _run_in_stages(window: int) -> Callable[[int, int], None]:
+    """A ``steps(i, n)`` callback of :meth:`Engine.run` that logs the run-in (the n − window
+    steps before t = 0, which the window's progress does not count) as a stage: its start,
+    and the tenths reached once it has gone on for :data:`STAGE_REPORT_S` since the last
+    line."""
+    t0 = _time.perf_counter()
+    last = [-1, t0]
+
+    def steps(i: int, n: int) -> None:
+        k0 = n - window
+        if i > k0:
+            return
+        tenth, now = (10 * (i - 1)) // k0, _time.perf_counter()
+        if tenth == 0 and last[0] < 0:
+            stage.info("run-in: %d steps before t = 0 (analysis.run_in_s)", k0)
+            last[0] = 0
+        elif tenth > last[0] and now - last[1] >= STAGE_REPORT_S:
+            stage.info("run-in: %d %% of %d steps, %.0f s so far", 10 * tenth, k0, now - t0)
+            last[:] = [tenth, now]
+
+    return steps
 
 
 #: the work of a parallel run, inherited by forked workers (never pickled)
@@ -168,6 +198,10 @@ def accumulate_split(
         counter=counter,
     )
     total = times.size - 1
+    dt = float(times[1] - times[0]) if times.size > 1 else sys_.case.analysis.dt_s
+    k0 = run_in_steps(sys_.case, [*parts_b[0], *([sw] if sw is not None else [])], dt)
+    if k0:  # the workers' own run-in stages are theirs, not shown
+        stage.info("run-in: %d steps before t = 0 (analysis.run_in_s), in each worker", k0)
     try:
         parts = map_forked(_worker, workers, counter, total, progress)
     finally:

@@ -400,11 +400,14 @@ class Engine:
         reduce: Callable[[int, Any], None],
         progress: Callable[[int], None] | None = None,
         state: Callable[[int, Any, Any, Any], None] | None = None,
+        steps: Callable[[int, int], None] | None = None,
     ) -> None:
         """Integrate over ``times`` (uniform, from the window start ``t0``) and call
         ``reduce(k, Y)`` every step.
 
-        ``state(k, x, v, a)``, if given, also receives the raw state blocks. With
+        ``progress(k)`` follows the window's steps (k = 1 … n_t − 1); ``steps(i, n)``, if
+        given, every step integrated, the run-in's first (i = 1 … n, n − (n_t − 1) of them
+        before t = 0). ``state(k, x, v, a)``, if given, also receives the raw state blocks. With
         ``analysis.run_in_s`` = T > 0 the integration starts at t = −T (the train further
         back, the track input tapered in by the blocks) and ``reduce``/``state`` see only
         t_k = k dt ≥ 0, with k counted from t = 0. Blocks that are at rest before t = 0 (the
@@ -423,6 +426,8 @@ class Engine:
                 state(k - k0, x, v, a)
 
         def tick(k: int) -> None:
+            if steps is not None:
+                steps(k, n_steps)
             if progress is not None and k > k0:
                 progress(k - k0)
 

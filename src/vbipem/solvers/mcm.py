@@ -164,9 +164,12 @@ def _block_sums(
     n_terms: int,
     start: int,
     tracker: PeakTracker | None = None,
+    step: Callable[[int, int], None] | None = None,
 ) -> tuple[Array, Array] | None:
     """Integrate one block of samples; per time step the sum and the sum of squares of every
-    output over the block's samples: (n_t, n_out) each, or ``None`` without a random source."""
+    output over the block's samples: (n_t, n_out) each, or ``None`` without a random source.
+    ``step(i, n)`` is called after each of the n steps integrated, the run-in's included
+    (:meth:`~vbipem.solvers.engine.Engine.run`)."""
     blk = sample_block(case, sys_, times, rngs, n_terms)
     if not blk.blocks:
         return None
@@ -180,7 +183,7 @@ def _block_sums(
         if tracker is not None:
             tracker.update(k, Y, start)
 
-    eng.run(times, reduce)
+    eng.run(times, reduce, steps=step)
     return s1, s2
 
 
@@ -193,11 +196,24 @@ def _segment_sums(
 ) -> dict[int, tuple[Array, Array]]:
     """Worker j's blocks of ``job["edges"]`` (:func:`_deal_blocks`), their sums added per
     segment (the samples between two consecutive checkpoints): memory grows with the
-    checkpoints, not the samples."""
+    checkpoints, not the samples.
+
+    ``tick(k)`` counts k more samples done. A block's samples advance together, so a block
+    of m samples counts m·i/n samples after i of its n time steps (the run-in's included:
+    the work done, in samples): the count moves with the steps however large the block."""
     edges, seg_of = job["edges"], job["segment"]
     out: dict[int, tuple[Array, Array]] = {}
     for b in _deal_blocks(edges, workers)[j]:
         lo, hi = edges[b], edges[b + 1]
+        counted = 0
+
+        def step(i: int, n: int, m: int = hi - lo) -> None:
+            nonlocal counted
+            now = (m * i) // max(n, 1)
+            if now > counted:
+                tick(now - counted)
+                counted = now
+
         r = _block_sums(
             job["case"],
             job["system"],
@@ -206,6 +222,7 @@ def _segment_sums(
             job["n_terms"],
             lo,
             job["tracker"],
+            step,
         )
         if r is not None:
             g = seg_of[b]
@@ -214,7 +231,9 @@ def _segment_sums(
                 out[g][1][...] += r[1]
             else:
                 out[g] = r
-        tick(hi - lo)
+        if hi - lo > counted:
+            tick(hi - lo - counted)
+        log.debug("MCM: samples %d-%d done", lo, hi - 1)
     return out
 
 
@@ -337,15 +356,17 @@ def run_mcm_nested(
 
 
 def _sample_ticker(n: int, progress: Callable[[int, int], None] | None) -> Callable[[int], None]:
-    """A callback counting finished samples: reports ``progress(done, n)`` and logs."""
+    """A callback counting samples done (:func:`_segment_sums`): reports
+    ``progress(done, n)`` and logs every tenth."""
     done = 0
 
     def tick(k: int) -> None:
         nonlocal done
-        done += k
+        before, done = done, done + k
         if progress is not None:
             progress(done, n)
-        log.info("MCM: %d/%d samples", done, n)
+        if (10 * done) // n > (10 * before) // n:
+            log.info("MCM: %d/%d samples", done, n)
 
     return tick
 

@@ -18,6 +18,7 @@ and returns the :class:`~vbipem.structure.model.Structure`.
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -37,6 +38,8 @@ if TYPE_CHECKING:
 __all__ = ["build_structure"]
 
 log = logging.getLogger(__name__)
+#: the stages of the model build, for the progress display (:mod:`vbipem.progress`)
+stage = logging.getLogger("vbipem.stages")
 
 IntArray = NDArray[np.int64]
 
@@ -71,6 +74,8 @@ def build_structure(
     """
     if rail_subdivisions is None:
         rail_subdivisions = case.track.rail_elements_per_spacing
+    t0 = time.perf_counter()
+    stage.info("mesh: %d span(s) and the approaches: assembling the structure", case.bridge.n_spans)
     mesh = build_mesh(case, part, rail_subdivisions=rail_subdivisions)
     raw = _raw_matrices(case, mesh)
     P, free_raw = constraint_map(mesh, case.bridge.bearing_offset_m)
@@ -115,7 +120,7 @@ def build_structure(
         _P=P,
         _girder_raw=mesh.girder_raw,
     )
-    _log_sizes(st)
+    _log_sizes(st, t0)
     return st
 
 
@@ -150,7 +155,8 @@ def _raw_matrices(case: Case, mesh: Mesh) -> _RawMatrices:
     )
 
 
-def _log_sizes(st: Structure) -> None:
+def _log_sizes(st: Structure, t0: float) -> None:
+    """Log the structure's sizes, and as the mesh stage (begun at ``t0``, perf_counter)."""
     log.info(
         "structure (%s): %d free DOFs (%d rail, %d girder, %d pier), %d ground DOFs",
         st.part,
@@ -159,6 +165,12 @@ def _log_sizes(st: Structure) -> None:
         st.girder_dofs.size,
         st.pier_dofs.size,
         st.n_ground,
+    )
+    stage.info(
+        "mesh%s: %d free DOFs (%d rail, %d girder, %d pier), in %.1f s",
+        "" if st.part == "structure" else f" ({st.part})",
+        *(st.n_free, st.rail_dofs.size, st.girder_dofs.size, st.pier_dofs.size),
+        time.perf_counter() - t0,
     )
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Literal
@@ -32,6 +33,8 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+#: the stages of the model build, for the progress display (:mod:`vbipem.progress`)
+stage = logging.getLogger("vbipem.stages")
 
 FloatArray = NDArray[np.float64]
 
@@ -301,6 +304,7 @@ def _sliced_eigsh(
        it is repeated with a few more (k = m + 8) and filtered.
     """
     nf = K.shape[0]
+    t0 = time.perf_counter()
     count = _Inertia(K, M)
     hi = float(np.min(K.diagonal() / M.diagonal()))
     while count(hi) < n:
@@ -331,6 +335,10 @@ def _sliced_eigsh(
         vecs.append(phi[:, inside][:, order])
         log.debug("slice sigma=%.6g: %d eigenvalues in (%.6g, %.6g]", sigma, m, a, b)
         a, n_a = b, n_b
+        if n_a < n:
+            stage.info(
+                "eigen solution: %d of %d modes, %.0f s so far", n_a, n, time.perf_counter() - t0
+            )
     return np.concatenate(vals)[:n], np.concatenate(vecs, axis=1)[:, :n]
 
 

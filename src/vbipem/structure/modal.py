@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +35,8 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+#: the stages of the model build, for the progress display (:mod:`vbipem.progress`)
+stage = logging.getLogger("vbipem.stages")
 
 FloatArray = NDArray[np.float64]
 
@@ -143,6 +146,8 @@ def modal_basis(
                 key="analysis.max_mode_frequency_hz",
             )
         n_modes = n_below
+    t0 = time.perf_counter()
+    stage.info("eigen solution: the lowest %d modes of %d DOFs", n_modes, structure.n_free)
     lam, phi = lowest_eigenpairs(structure.K, structure.M, n_modes, method)
     if np.any(lam <= 0):
         raise ValueError("non-positive eigenvalue: the structure is not restrained")
@@ -153,6 +158,10 @@ def modal_basis(
         structure.n_free,
         om[0] / (2 * np.pi),
         om[-1] / (2 * np.pi),
+    )
+    stage.info(
+        "eigen solution: %d modes, %.4g-%.4g Hz, in %.1f s",
+        *(n_modes, om[0] / (2 * np.pi), om[-1] / (2 * np.pi), time.perf_counter() - t0),
     )
     return Modes(om, phi)
 
@@ -183,10 +192,15 @@ def quasi_static_influence(structure: Structure) -> FloatArray:
     ndarray, shape (n_free, n_ground)
         R, m/m (translations) and rad/m (rotations).
     """
+    t0 = time.perf_counter()
     lu = structure.k_factor()
     rhs = np.asarray(structure.K_fg.toarray())
     with one_blas_thread():
-        return np.asarray(-lu.solve(rhs))
+        R = np.asarray(-lu.solve(rhs))
+    stage.info(
+        "seismic influence: %d ground DOFs, in %.1f s", rhs.shape[1], time.perf_counter() - t0
+    )
+    return R
 
 
 def residual_flexibility(

@@ -23,6 +23,8 @@ from the wheel-local rows W of each step.
 from __future__ import annotations
 
 import logging
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,7 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from vbipem.forked import fork_available, map_forked, resolve_workers
+from vbipem.forked import fork_available, map_forked, resolve_workers, shared_counter
 from vbipem.structure.eigen import one_blas_thread
 from vbipem.structure.modal import Modes, modal_basis
 from vbipem.structure.model import PART_RAIL, Structure
@@ -45,6 +47,8 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+#: the stages of the model build, for the progress display (:mod:`vbipem.progress`)
+stage = logging.getLogger("vbipem.stages")
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -309,17 +313,20 @@ def residual_band(
     nb = 2 * width + 1
     names: tuple[str, ...] = ("flex", "mass", "damp")
     names += ("mass12", "mass22", "damp12", "damp22") if order == 2 else ()
+    t0 = time.perf_counter()
     lu = structure.k_factor()
     starts = np.arange(0, n_nodes, chunk)
     workers = max(1, min(resolve_workers(workers), starts.size)) if fork_available() else 1
     shares = np.array_split(starts, workers)
+    report = _band_stage(n_nodes, nb, order, workers, t0)
+    counter = shared_counter() if workers > 1 else None
 
     def job(j: int) -> tuple[int, dict[str, FloatArray]]:
         own = shares[j]
         a0, top = int(own[0]), min(n_nodes, int(own[-1]) + chunk + width)
         part = {k: np.zeros((top - a0, nb, 8, 8)) for k in names}
         with one_blas_thread():
-            for a in own:
+            for i, a in enumerate(own):
                 _chunk_blocks(
                     part,
                     a0,
@@ -330,9 +337,13 @@ def residual_band(
                     structure,
                     per_node,
                 )
+                _count(counter, report, i + 1, starts.size)
         return a0, part
 
-    parts = map_forked(job, workers) if workers > 1 else [job(0)]
+    if workers > 1:
+        parts = map_forked(job, workers, counter, starts.size, report)
+    else:
+        parts = [job(0)]
     bands = {k: np.zeros((n_nodes, nb, 8, 8)) for k in names}
     for a0, part in parts:  # every block is written by one node, hence by one worker
         for k in names:
@@ -348,9 +359,57 @@ def residual_band(
         "residual band: %d rail nodes x %d neighbours, order %d, %d worker(s)",
         *(n_nodes, nb, order, workers),
     )
+    stage.info("residual band: done in %.1f s", time.perf_counter() - t0)
     return ResidualBand(
         width, bands["flex"], bands["mass"], bands["damp"], local, node, X1, krylov, outputs
     )
+
+
+#: seconds a long stage goes on before the next tenth of it is reported
+STAGE_REPORT_S = 5.0
+
+
+def _band_stage(
+    n_nodes: int, nb: int, order: int, workers: int, t0: float
+) -> Callable[[int, int], None]:
+    """Log the start of the residual band's stage (begun at ``t0``, perf_counter); the
+    ``report(done, total)`` of its node chunks (:func:`_tenths`)."""
+    stage.info(
+        "residual band: %d rail nodes x %d neighbours, order %d, %d worker(s)",
+        *(n_nodes, nb, order, workers),
+    )
+    return _tenths(
+        lambda done, total: stage.info(
+            "residual band: %d %% of the rail nodes, %.0f s so far",
+            100 * done // total,
+            time.perf_counter() - t0,
+        )
+    )
+
+
+def _count(counter: Any, report: Callable[[int, int], None], done: int, total: int) -> None:
+    """One more chunk done: on the shared ``counter`` of forked workers (their parent
+    reports it), else ``report(done, total)`` at once."""
+    if counter is None:
+        report(done, total)
+        return
+    with counter.get_lock():
+        counter.value += 1
+
+
+def _tenths(report: Callable[[int, int], None]) -> Callable[[int, int], None]:
+    """``report(done, total)`` passed on at a tenth of the total reached, once the stage has
+    gone on for :data:`STAGE_REPORT_S` since the last report (not at 100 %: the stage's end
+    says that)."""
+    last = [0, time.perf_counter()]
+
+    def tick(done: int, total: int) -> None:
+        tenth, now = (10 * done) // max(total, 1), time.perf_counter()
+        if last[0] < tenth < 10 and now - last[1] >= STAGE_REPORT_S:
+            last[:] = [tenth, now]
+            report(done, total)
+
+    return tick
 
 
 def output_shapes(structure: Structure, modes: Modes, order: int = 1) -> FloatArray:

@@ -42,6 +42,12 @@ from vbipem.studies.backends import (
 
 log = logging.getLogger(__name__)
 
+#: the most points one sweep runs (the product of the ``--vary`` value counts): each point is
+#: checked before any runs (a few ms each) and takes minutes, so a larger count is a typo
+#: (a STEP too fine) more often than a plan; it is refused at once, before the points are
+#: made
+MAX_SWEEP_POINTS = 1000
+
 
 @dataclass(frozen=True)
 class Point:
@@ -112,6 +118,12 @@ def parse_vary(spec: str) -> tuple[str, list[Any]]:
         if c <= 0 or b < a:
             raise CaseError(f"--vary {spec!r}: need STEP > 0 and STOP >= START", key)
         n = math.floor((b - a) / c + 1e-9) + 1
+        if n > MAX_SWEEP_POINTS:  # before the list is made: a huge range answers at once
+            raise CaseError(
+                f"--vary {spec!r}: {n} values, more than the {MAX_SWEEP_POINTS} points a "
+                "sweep runs; take a coarser STEP or split the study into several sweeps",
+                key,
+            )
         vals: list[Any] = [a + i * c for i in range(n)]
         if all(float(v).is_integer() for v in (a, b, c)):
             vals = [round(v) for v in vals]
@@ -126,13 +138,22 @@ def parse_vary(spec: str) -> tuple[str, list[Any]]:
 
 
 def sweep_points(case: Case, vary: list[str]) -> list[Point]:
-    """All points of the Cartesian product, each validated against the case."""
+    """All points of the Cartesian product, each validated against the case; more than
+    :data:`MAX_SWEEP_POINTS` are refused before any is made or checked."""
     if not vary:
         raise CaseError("--vary: give at least one key=START:STOP:STEP or key=v1,v2,...", "vary")
     specs = [parse_vary(v) for v in vary]
     keys = [k for k, _ in specs]
     if len(set(keys)) != len(keys):
         raise CaseError(f"--vary names a key twice: {keys}", "vary")
+    sizes = [len(vals) for _, vals in specs]
+    if math.prod(sizes) > MAX_SWEEP_POINTS:
+        raise CaseError(
+            f"--vary: {' x '.join(map(str, sizes))} = {math.prod(sizes)} points, more than "
+            f"the {MAX_SWEEP_POINTS} a sweep runs; take fewer values or split the study into "
+            "several sweeps",
+            "vary",
+        )
     points = []
     for i, combo in enumerate(itertools.product(*[vals for _, vals in specs])):
         over = dict(zip(keys, combo, strict=True))
