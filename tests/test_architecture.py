@@ -26,8 +26,8 @@ response    what is computed about the response: the output definitions and thei
 solvers     the time step (``solvers.step``: operator constants, state, update), the engine,
             the PEM and MCM drivers, the result datasets
 studies     sweeps and source combinations over many runs
-edge        ``vbipem`` itself, ``api``, ``cli`` and ``cli_input`` (what it reads), ``__main__``,
-            ``compare``, ``plots``, ``progress``
+edge        ``vbipem`` itself, ``api``, ``cli``, ``cli_input`` (what it reads),
+            ``cli_signals``, ``__main__``, ``compare``, ``plots``, ``progress``
 ==========  ==================================================================================
 
 Rules checked:
@@ -97,6 +97,7 @@ LAYERS: tuple[Layer, ...] = (
             "vbipem.api",
             "vbipem.cli",
             "vbipem.cli_input",
+            "vbipem.cli_signals",
             "vbipem.compare",
             "vbipem.plots",
             "vbipem.progress",

@@ -13,13 +13,13 @@ from __future__ import annotations
 import json
 import logging
 import os
-import signal
 import sys
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
+from vbipem import cli_signals
 from vbipem.cli_input import (
     CASE_KEYS_EXAMPLES,
     CASE_SHOW_EXAMPLES,
@@ -34,6 +34,7 @@ from vbipem.cli_input import (
     resolve_case,
     run_shorthands,
 )
+from vbipem.cli_signals import raise_if_signalled, watched
 from vbipem.config import Case, case_file_stem, described_case, load_case
 from vbipem.errors import CaseError, NotAvailableError, WriteError
 
@@ -214,7 +215,8 @@ def run(
     with Reservation(target, overwrite=overwrite) as slot:
         unit = "samples" if c.analysis.method == "mcm" else "steps"
         with bar(case_label(c), unit, enabled=not quiet) as cb:
-            ds = run_case(c, progress=cb if cb is not None else False)
+            ds = run_case(c, progress=watched(cb))
+        raise_if_signalled()
         slot.write(ds)
     typer.echo(f"wrote {target}")
 
@@ -293,8 +295,8 @@ def sweep(
                 resume=resume,
                 overwrite=overwrite,
                 recompute=recompute,
-                progress=pts,
-                step_progress=steps,
+                progress=watched(pts),
+                step_progress=watched(steps),
             )
     except WriteError as exc:  # a full disk: the points written so far are kept
         exc.note = "the points already written are kept; free space and add --resume"
@@ -511,28 +513,26 @@ def _show_usage_error(exc: Any) -> None:
     _err(" ".join(str(message).split()) + hint)
 
 
-_SIGNAL = {"terminated": False}
-
-
-def _on_sigterm(signum: int, frame: object) -> None:
-    """SIGTERM takes Ctrl-C's path (the same clean-up), remembered for the exit code."""
-    _SIGNAL["terminated"] = True
-    raise KeyboardInterrupt
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point: maps errors to exit codes (2 bad input, 1 internal failure or a result
     that could not be written, 130/143 interrupted/terminated)."""
     _GLOBAL["verbose"] = 0
-    _SIGNAL["terminated"] = False
     configure_logging()
-    previous = signal.getsignal(signal.SIGTERM)
-    try:
-        signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread (an embedding program): leave signals alone
-        previous = None
+    with cli_signals.handled():
+        code = _dispatch(argv)
+    if code == 130 and cli_signals.STATE["terminated"]:
+        _err("terminated; no partial output was kept")
+        return 143
+    if code == 130:
+        _err("interrupted; no partial output was kept")
+    return code
+
+
+def _dispatch(argv: list[str] | None) -> int:
+    """The command, its errors mapped to exit codes (130 for either signal)."""
     try:
         rv = app(args=argv, standalone_mode=False, prog_name="vbipem")
+        raise_if_signalled()  # a signal whose exception was lost on the way
     except CaseError as exc:
         _err(str(exc))
         return 2
@@ -560,16 +560,7 @@ def main(argv: list[str] | None = None) -> int:
         log.debug("internal failure", exc_info=True)
         _err(f"internal failure: {type(exc).__name__}: {exc} (run with VBIPEM_LOG=DEBUG or -vv)")
         return 1
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-    code = rv if isinstance(rv, int) else 0
-    if code == 130 and _SIGNAL["terminated"]:
-        _err("terminated; no partial output was kept")
-        return 143
-    if code == 130:
-        _err("interrupted; no partial output was kept")
-    return code
+    return rv if isinstance(rv, int) else 0
 
 
 def entry() -> None:
