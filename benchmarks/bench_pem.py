@@ -5,8 +5,8 @@ against the machine's dense matrix-multiply rate, measured in the same process.
     python benchmarks/bench_pem.py --grids 200 auto:auto [--json benchmarks/out/grids.json]
 
 Prints a table and writes JSON. Ratios are the point: absolute times on shared machines vary.
-``--grids`` instead runs the case once per frequency setting (``N`` a fixed grid, ``auto``
-the automatic selection, ``:W`` with W workers, ``:auto`` with ``analysis.workers = "auto"``;
+``--grids`` instead runs the case once per frequency setting (``N`` a fixed grid, ``rule``
+the grid rule's fixed grid, ``auto`` the automatic selection, ``:W`` with W workers, ``:auto`` with ``analysis.workers = "auto"``;
 without it one worker) on one built model, one after the other in
 this process, and reports per source the frequencies and columns, the wall times and their
 ratios to the first setting, and the largest SD difference of every output to it and to the
@@ -99,7 +99,7 @@ def grids(case: Any, settings: list[str], json_path: str) -> int:
         n, _, w = setting.partition(":")
         run = case.with_overrides(
             {
-                "analysis.n_frequencies": n if n == "auto" else int(n),
+                "analysis.n_frequencies": n if n in ("auto", "rule") else int(n),
                 "analysis.workers": w if w == "auto" else int(w or 1),
             }
         )

@@ -97,7 +97,7 @@ def run_case(name: str, old: bool) -> dict[str, Any]:
     model = vbipem.build_model(base)
     row: dict[str, Any] = {"case": name, "build_s": round(time.perf_counter() - t0, 1)}
     t0 = time.perf_counter()
-    rule = model.run_pem(base, progress=False)  # the preset's count, sized by the rule
+    rule = model.run_pem(base, progress=False)  # the preset's n_frequencies = "rule"
     row["rule_s"] = round(time.perf_counter() - t0, 1)
     counts = {
         k[len("n_frequencies_") :]: int(v)

@@ -131,10 +131,10 @@ def _largest_sd_error(ds, ref) -> float:
     return worst
 
 
-def test_the_preset_count_is_raised_for_a_slow_wave_and_a_count_below_the_rule_warns(
+def test_the_preset_grid_rule_resolves_a_slow_wave_and_a_count_below_the_rule_warns(
     slow_wave_case,
 ):
-    """The preset's 200 per source is raised to the rule's count, which resolves the 2.4 s lag
+    """The preset's ``n_frequencies = "rule"`` takes the rule's count, which resolves the lag
     (within 1 % of a grid four times finer on every output's largest SD); the former grid
     (200 log points, what a rule ignoring the lag keeps) is not within 1 %, and an explicit
     count below the rule's runs as asked with a warning naming the key, the count and the
@@ -149,7 +149,7 @@ def test_the_preset_count_is_raised_for_a_slow_wave_and_a_count_below_the_rule_w
     model = vbipem.build_model(slow_wave_case)
     sized = model.run_pem(slow_wave_case, progress=False)
     n = int(sized.attrs["n_frequencies_seismic"])
-    assert sized.attrs["n_frequencies"] == 200 and n == sized.attrs["frequency_rule_seismic"]
+    assert sized.attrs["n_frequencies"] == "rule" and n == sized.attrs["frequency_rule_seismic"]
     assert n > 200
     assert "warnings" not in sized.attrs
     fine = model.run_pem(
@@ -166,8 +166,9 @@ def test_the_preset_count_is_raised_for_a_slow_wave_and_a_count_below_the_rule_w
         pem.fixed_counts, pem.make_seismic_block = saved
     assert int(old.attrs["n_columns"]) == 200
     assert _largest_sd_error(old, fine) > 0.01
-    # a count of the case's own below the rule's: kept, and warned about
-    low = n // 2
+    # a count of the case's own below the rule's, the former preset's 200 included: kept as
+    # given, and warned about
+    low = 200
     logger = logging.getLogger("vbipem.solvers.frequency_rule")
     seen: list[str] = []
     handler = logging.Handler()

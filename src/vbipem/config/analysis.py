@@ -225,17 +225,16 @@ class AnalysisParams(_Model):
         description="If set, keep every mode below this frequency (at most n_modes) instead of "
         "the lowest n_modes.",
     )
-    #: "auto": the selection to frequency_tolerance (D-46); an integer: a fixed grid of that
-    #: many per source, the paper preset's 200 raised per source to the count the grid rule
-    #: asks for (the longest input lag, the lightest modal damping, the window; D-63), any
-    #: other count kept as given and warned about where the rule asks for more
-    n_frequencies: Annotated[Int, Field(ge=2, le=100000)] | Literal["auto"] = Field(
+    #: "auto": the selection to frequency_tolerance (D-46); "rule": a fixed grid per source
+    #: of the count the grid rule asks for (the longest input lag, the lightest modal
+    #: damping, the window; D-63, the paper preset's setting); an integer: a fixed grid of
+    #: that many per source, kept as given and warned about where the rule asks for more
+    n_frequencies: Annotated[Int, Field(ge=2, le=100000)] | Literal["auto", "rule"] = Field(
         default="auto",
         description="Frequency points per source of the PSD integral: auto (chosen per "
-        "source until the SDs meet frequency_tolerance) or a fixed count; the paper "
-        "preset's 200 is raised per source to what the case's longest lag and lightest "
-        "damping ask for (the grid rule), any other count is kept and warned about where "
-        "the rule asks for more.",
+        "source until the SDs meet frequency_tolerance), rule (a fixed grid per source "
+        "sized by what the case's longest input lag and lightest modal damping ask for) or "
+        "a fixed count (kept, and warned about where the rule asks for more).",
     )
     #: relative, in the norm max_o max_t |σ_fine − σ_coarse| / max_t σ (D-46)
     frequency_tolerance: Annotated[Float, Field(gt=0.0, lt=1.0)] = Field(

@@ -104,7 +104,7 @@ NOTES: dict[str, str] = {
     "analysis.sources": "non-empty, no repeats",
     "analysis.dt_s": "(size limits)",
     "analysis.n_modes": "(size limits)",
-    "analysis.n_frequencies": "or auto; (size limits)",
+    "analysis.n_frequencies": "or auto, rule; (size limits)",
     "analysis.frequency_tolerance": "used with n_frequencies = auto",
     "analysis.workers": "or auto (one per core, at most 4)",
     "analysis.max_mode_frequency_hz": "at most n_modes modes below it",

@@ -74,8 +74,9 @@ def analysis_window_s(case: Case) -> float:
 
 
 def _frequencies(n: int | str, band: tuple[float, float]) -> float:
-    """Frequency nodes of one source: the count, or for ``"auto"`` the pilot pass's least."""
-    if n == "auto":
+    """Frequency nodes of one source: the count, or for ``"auto"`` and ``"rule"`` the pilot
+    pass's least (the rule's count needs the modes' damping; this is an estimate)."""
+    if n in ("auto", "rule"):
         return math.log(band[1] / band[0]) / AUTO_PILOT_STEP
     return float(n)
 

@@ -28,13 +28,12 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vbipem.config import Case, load_case
+from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.solvers.excitation_blocks import (
     frequency_grid,
@@ -162,12 +161,6 @@ def source_rules(case: Case, system: CoupledSystem, times: Array) -> list[Source
     return out
 
 
-@lru_cache(maxsize=1)
-def preset_count() -> int | str:
-    """``analysis.n_frequencies`` of the paper preset (the count the rule may raise)."""
-    return load_case("paper").analysis.n_frequencies
-
-
 @dataclass(frozen=True)
 class FixedCounts:
     """The counts of a fixed grid: per source ("track", "seismic") the count used and the
@@ -196,39 +189,33 @@ def fixed_counts(
 ) -> FixedCounts:
     """Per source, the fixed count of ``analysis.n_frequencies`` against the rule's.
 
-    The paper preset's count (:func:`preset_count`, 200) is the default sized for the case:
-    where the rule asks for more it is raised to the rule's count (logged at INFO). Any other
-    count is the case's own and is kept; where the rule asks for more, a warning names the
+    ``"rule"`` (the paper preset's setting) takes the rule's count for each source. An
+    integer is the case's own and is kept; where the rule asks for more, a warning names the
     key, the count and the rule's count (logged, and returned for the result's
     ``warnings`` attribute; ``log_warnings = False`` only returns them)."""
     n = case.analysis.n_frequencies
     if n == "auto":
         raise ValueError("fixed_counts: analysis.n_frequencies is 'auto'")
-    nf = int(n)
-    sized = n == preset_count()
+    sized = n == "rule"
+    nf = 0 if sized else int(n)
     used: dict[str, int] = {}
     rule: dict[str, int] = {}
     warnings: list[str] = []
     for r in source_rules(case, system, times):
         need = r.count()
         rule[r.source] = need
-        used[r.source] = max(nf, need) if sized else nf
+        used[r.source] = need if sized else nf
         what = (
             f"the {r.source} source (longest lag {r.lag_s:.3g} s, lightest modal damping "
             f"{r.zeta:.3g}, input {r.window_s:.3g} s; decisions.md D-63)"
         )
-        if sized and need > nf:
-            log.info(
-                "analysis.n_frequencies = %d (the preset's) raised to %d for %s",
-                nf,
-                need,
-                what,
-            )
+        if sized:
+            log.info("analysis.n_frequencies = rule: %d for %s", need, what)
         elif need > nf:
             warnings.append(
                 f"analysis.n_frequencies={nf} is below the {need} frequencies the grid rule "
                 f"asks for {what}: its SDs may be off by the grid's aliasing; set "
-                f'analysis.n_frequencies >= {need}, or "auto"'
+                f'analysis.n_frequencies >= {need}, "rule" or "auto"'
             )
     if log_warnings:
         for w in warnings:

@@ -48,10 +48,10 @@ def pem_blocks(
     ground: list[Any] = []
     if "track" in case.analysis.sources and system.n_wheelsets:
         kin = system.kinematics.with_window(case)  # the system's object for its own case
-        n = counts.used.get("track", int(nf))
+        n = counts.used["track"]
         wheel = list(make_track_blocks(case, kin, n, case.analysis.track_grid))
     if "seismic" in case.analysis.sources and case.seismic.intensity != "0":
-        n = counts.used.get("seismic", int(nf))
+        n = counts.used["seismic"]
         ground = [make_seismic_block(case, system.structure.x_supports, n)]
     return wheel, ground
 
