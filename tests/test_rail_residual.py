@@ -554,8 +554,9 @@ def test_bridge_modes_stop_below_the_structures_lowest_rail_mode(structure_and_m
     rail = rail_energy_fraction(st, spectrum) > 0.5
     first = int(np.argmax(rail))
     assert rail.any() and 40 < first < 100
-    with caplog.at_level("WARNING", logger="vbipem.structure.residual"):
+    with caplog.at_level("INFO", logger="vbipem.structure.residual"):
         capped = bridge_modes(st, 250)
+    # said at INFO: stopping there is the design, nothing for the user to change (D-62)
     assert "lowest rail mode" in caplog.text
     np.testing.assert_allclose(capped.frequency_hz, spectrum.frequency_hz[:first], rtol=1e-8)
     few = bridge_modes(st, 30)
