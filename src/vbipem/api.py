@@ -227,7 +227,7 @@ def _simulate(
     }
     numbers = {
         dim: (dim, np.arange(1, ds.sizes[dim] + 1), {"long_name": f"{dim} number"})
-        for dim in ("span", "car", "wheelset")
+        for dim in ("span", "pier", "car", "wheelset")
         if dim in ds.dims
     }
     return ds.isel(run=0).assign_coords(numbers).assign_attrs(attrs)

@@ -305,7 +305,7 @@ def sweep(
 
 
 def _check_comparable(a: Any, b: Any, name_a: str, name_b: str) -> None:
-    for dim in ("span", "car", "wheelset"):
+    for dim in ("span", "pier", "car", "wheelset"):
         na, nb = a.sizes.get(dim, 0), b.sizes.get(dim, 0)
         if na != nb:
             raise CaseError(

@@ -128,11 +128,11 @@ def report(diffs: list[Difference], name_a: str, name_b: str) -> str:
     lines = [
         f"A = {name_a}",
         f"B = {name_b} (reference)",
-        f"{'variable':32s} {'elem':>4s} {'max|A-B|/maxB':>14s} {'(A-B)/B@peak':>13s} "
+        f"{'variable':38s} {'elem':>4s} {'max|A-B|/maxB':>14s} {'(A-B)/B@peak':>13s} "
         f"{'t_peak s':>9s} {'max A':>11s} {'max B':>11s} {'bridge A':>11s} {'bridge B':>11s}",
     ]
     lines += [
-        f"{d.variable:32s} {d.element:4d} {d.max_rel:14.4%} {d.peak_rel:13.4%} "
+        f"{d.variable:38s} {d.element:4d} {d.max_rel:14.4%} {d.peak_rel:13.4%} "
         f"{d.peak_time_s:9.3f} " + " ".join(_number(getattr(d, c)) for c in MAXIMA_COLUMNS)
         for d in diffs
     ]

@@ -25,13 +25,22 @@ LABELS = {
     "bridge_vertical_acceleration": ("SD of vertical acceleration", "m s$^{-2}$"),
     "bridge_lateral_displacement": ("SD of lateral displacement", "m"),
     "bridge_vertical_displacement": ("SD of vertical displacement", "m"),
+    "bridge_lateral_relative_displacement": ("SD of lateral displacement rel. to supports", "m"),
+    "bridge_vertical_relative_displacement": ("SD of vertical displacement rel. to supports", "m"),
+    "pier_lateral_drift": ("SD of lateral pier drift", "m"),
+    "pier_longitudinal_drift": ("SD of longitudinal pier drift", "m"),
     "car_lateral_acceleration": ("SD of car-body lateral acceleration", "m s$^{-2}$"),
     "car_vertical_acceleration": ("SD of car-body vertical acceleration", "m s$^{-2}$"),
     "wheel_lateral_force": ("SD of lateral wheel–rail force", "N"),
     "wheel_vertical_force": ("SD of vertical wheel–rail force", "N"),
     "offload_factor": ("SD of offload factor", "–"),
 }
-DIM_LABEL = {"span": "span number", "car": "car number", "wheelset": "wheelset number"}
+DIM_LABEL = {
+    "span": "span number",
+    "pier": "pier number",
+    "car": "car number",
+    "wheelset": "wheelset number",
+}
 #: above this many curves a figure colours them along a colormap (in the order given, e.g.
 #: by speed) and puts one legend outside the panels instead of one per panel
 MANY_CURVES = 10

@@ -14,6 +14,23 @@ OUTPUTS: dict[str, tuple[str, str, str]] = {
     "bridge_vertical_acceleration": ("span", "m s-2", "vertical acceleration at span midpoint"),
     "bridge_lateral_displacement": ("span", "m", "lateral displacement at span midpoint"),
     "bridge_vertical_displacement": ("span", "m", "vertical displacement at span midpoint"),
+    # relative to the supports: free of the ground's rigid-body motion (D-67, D-68)
+    "bridge_lateral_relative_displacement": (
+        "span",
+        "m",
+        "lateral displacement at span midpoint relative to the span's girder ends",
+    ),
+    "bridge_vertical_relative_displacement": (
+        "span",
+        "m",
+        "vertical displacement at span midpoint relative to the span's girder ends",
+    ),
+    "pier_lateral_drift": ("pier", "m", "lateral pier-top displacement relative to the pier base"),
+    "pier_longitudinal_drift": (
+        "pier",
+        "m",
+        "longitudinal pier-top displacement relative to the pier base",
+    ),
     "car_lateral_acceleration": ("car", "m s-2", "car-body lateral acceleration at CG"),
     "car_vertical_acceleration": ("car", "m s-2", "car-body vertical acceleration at CG"),
     "wheel_lateral_force": ("wheelset", "N", "lateral wheel-rail contact force of wheelset"),
@@ -65,9 +82,10 @@ class OutputLayout:
 
 
 def output_layout(n_spans: int, n_cars: int, n_wheelsets: int) -> OutputLayout:
-    """The stacked layout of all output groups for a case of this size."""
+    """The stacked layout of all output groups for a case of this size (a pier under every
+    inner support: n_spans − 1 of them)."""
     lay = OutputLayout()
-    sizes = {"span": n_spans, "car": n_cars, "wheelset": n_wheelsets}
+    sizes = {"span": n_spans, "pier": max(n_spans - 1, 0), "car": n_cars, "wheelset": n_wheelsets}
     for name, (dim, _, _) in OUTPUTS.items():
         lay.add(name, sizes[dim])
     return lay

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
@@ -26,6 +27,7 @@ from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
 from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import output_layout
+from vbipem.response.relative import pier_drift_rows, relative_midspan_rows
 from vbipem.solvers.approach import ApproachGround
 from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
 from vbipem.solvers.step_residual import run_trapezoid_residual, uses_trapezoid_residual
@@ -105,9 +107,25 @@ class Engine:
         # output rows of the bridge, in modal and ground coordinates
         rows_y = st.midspan_rows("y")
         rows_z = st.midspan_rows("z")
-        # lateral and vertical rows stacked: one pass over q for both directions
+        # lateral and vertical rows stacked: one pass over q for both directions; below
+        # them the relative displacements' rows (span midpoints relative to the girder ends,
+        # then the piers' drifts y, x: vbipem.response.relative)
         self.n_out_y = rows_y.shape[0]
-        self.Oyz = np.vstack([np.asarray(rows_y @ phi), np.asarray(rows_z @ phi)])
+        rel = [
+            relative_midspan_rows(st, "y"),
+            relative_midspan_rows(st, "z"),
+            pier_drift_rows(st, "y"),
+            pier_drift_rows(st, "x"),
+        ]
+        rel_f = sp.vstack([f for f, _ in rel]).tocsr()
+        rel_g = sp.vstack([g for _, g in rel]).tocsr()[:, self.ground_cols]
+        #: the relative rows' count (the last rows of Oyz)
+        self.n_out_rel = rel_f.shape[0]
+        self.Oyz = np.vstack(
+            [np.asarray(rows_y @ phi), np.asarray(rows_z @ phi), np.asarray(rel_f @ phi)]
+        )
+        #: the relative rows' ground part: u_rel = rel_f u_f + rel_g u_g
+        self.Orel_g = np.asarray(rel_g.toarray())
         if self.has_ground:
             if self.formulation == "decomposition":
                 if system.R is None:
@@ -119,6 +137,8 @@ class Engine:
                 self.Rg = Rg
                 self.Oy_g = np.asarray(rows_y @ Rg)
                 self.Oz_g = np.asarray(rows_z @ Rg)
+                # u_f = Φ q + R u_g: the quasi-static part of the relative rows
+                self.Orel_g = self.Orel_g + np.asarray(rel_f @ Rg)
                 # inertial load −Φᵀ(M R + M_fg) ü_g (Eq. 40) and the damping twin (Eq. 39)
                 self.Lm = -np.asarray(phi.T @ (st.M @ Rg + st.M_fg[:, self.ground_cols]))
                 self.Lc = -np.asarray(phi.T @ (st.C @ Rg + st.C_fg[:, self.ground_cols]))
@@ -334,19 +354,32 @@ class Engine:
         structure blocks of t if the last ones built are of another time)."""
         if not has_structure_blocks(self.sys, t):
             self.sys.matrices_at(t)
-        return output_rows(self.sys, t)
+        P, Pd, Pdd = output_rows(self.sys, t)
+        # the relative rows of Oyz: the midspan's residual motion, the girder ends' and
+        # pier tops' left out (decisions.md D-67)
+        n_pier_rows = self.n_out_rel - P.shape[0]
+
+        def rows(X: Any) -> Any:
+            return np.vstack([X, X, np.zeros((n_pier_rows, X.shape[1]), X.dtype)])
+
+        return rows(P), rows(Pd), rows(Pdd)
 
     def stack(
         self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
     ) -> Any:
-        """The output block from the bridge rows Oyz q, Oyz q̈ (modal part), the car-body
+        """The output block from the bridge rows Oyz q, Oyz q̈ (modal part; the relative
+        displacements' rows last, their accelerations unused), the car-body
         accelerations and the total contact forces (3 N_w × m); adds the quasi-static
         (ground) part of the bridge motion in the decomposition."""
         Y = np.zeros((self.layout.size, d_yz.shape[1]), dtype=d_yz.dtype)
         L = self.layout.slices
         ny = self.n_out_y
-        dy, dz = d_yz[:ny], d_yz[ny:]
-        ay, az = a_yz[:ny], a_yz[ny:]
+        nyz = 2 * ny
+        dy, dz, drel = d_yz[:ny], d_yz[ny:nyz], d_yz[nyz:]
+        ay, az = a_yz[:ny], a_yz[ny:nyz]
+        if self.has_ground:  # the ground's part of the relative rows
+            gi = self.seismic_idx
+            drel[:, gi] += rmatmul(self.Orel_g, c["ug"][:, gi])
         if self.has_ground and self.formulation == "decomposition":
             gi = self.seismic_idx
             ug, ugdd = c["ug"][:, gi], c["ugdd"][:, gi]
@@ -356,6 +389,12 @@ class Engine:
             az[:, gi] += rmatmul(self.Oz_g, ugdd)
         Y[L["bridge_lateral_displacement"]] = dy
         Y[L["bridge_vertical_displacement"]] = dz
+        nrel = 2 * ny
+        Y[L["bridge_lateral_relative_displacement"]] = drel[:ny]
+        Y[L["bridge_vertical_relative_displacement"]] = drel[ny:nrel]
+        npier = (drel.shape[0] - nrel) // 2
+        Y[L["pier_lateral_drift"]] = drel[nrel : nrel + npier]
+        Y[L["pier_longitudinal_drift"]] = drel[nrel + npier :]
         Y[L["bridge_lateral_acceleration"]] = ay
         Y[L["bridge_vertical_acceleration"]] = az
         if Fc is not None:

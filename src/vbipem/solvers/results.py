@@ -181,6 +181,11 @@ def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[
             np.arange(1, case.bridge.n_spans + 1),
             {"units": "1", "long_name": "span number"},
         ),
+        "pier": (
+            "pier",
+            np.arange(1, max(case.bridge.n_spans - 1, 0) + 1),
+            {"units": "1", "long_name": "pier number (pier p under support p + 1)"},
+        ),
         "car": (
             "car",
             np.arange(1, len(case.train.cars) + 1),

@@ -38,7 +38,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from vbipem.coupling.residual import OperatorMatrix, last_structure_blocks, output_rows
+from vbipem.coupling.residual import OperatorMatrix, last_structure_blocks
+from vbipem.response.relative import relative_row_count
 
 __all__ = [
     "operator_layout",
@@ -98,7 +99,9 @@ def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
     tr = system.train
     n, r, nz, nq = system.n, 3 * system.n_wheelsets, system.n_z, system.n_q
     st = system.structure
+    # the engine's output rows Oyz: midspan y, z, then the relative displacements' rows
     no = st.midspan_rows("y").shape[0] + st.midspan_rows("z").shape[0]
+    no += relative_row_count(st.n_spans)
     nh = _vehicle_rows(tr).size
     ns = nz + nq
     return {
@@ -198,7 +201,7 @@ class _ResidualRun:
         T[n + r :, n:] = -(O @ AW[qo:])
         blk = last_structure_blocks(sys_, t)  # the structure blocks A's assembly built
         nz = self.nz
-        P, Pd, Pdd = output_rows(sys_, t)
+        P, Pd, Pdd = self.engine.residual_output_rows(t)  # the rows of Oyz, relative ones too
         return {
             "P": P,
             "Pd2": 2.0 * Pd,

@@ -61,7 +61,8 @@ def combine_sources(
             ds["time"].values, ref["time"].values
         ):
             raise ValueError("combine_sources: results on different time grids")
-    out = xr.Dataset(coords={c: ref[c] for c in ("time", "span", "car", "wheelset")})
+    dims = ("time", "span", "pier", "car", "wheelset")
+    out = xr.Dataset(coords={c: ref[c] for c in dims if c in ref.coords})
     for name in (*DIRECT_SD, "wheel_left_load", "wheel_right_load"):
         var = f"{name}_variance"
         pieces = [
