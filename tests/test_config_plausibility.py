@@ -210,8 +210,9 @@ def test_size_estimates_follow_the_engine_and_the_structure(paper):
         x_w0 = c.train.front_position_m + np.asarray(c.wheelset_offsets_m(), dtype=float)
         x_sup = c.bridge.span_m * np.arange(c.bridge.n_spans + 1, dtype=float)
         assert analysis_window_s(c) == pytest.approx(analysis_end(c, x_w0, x_sup), rel=1e-12)
-    # performance.md: 3,305 output steps + 500 run-in steps on the paper case
-    assert analysis_size(paper).time_steps == 3805
+    # 3,305 output steps + 7,910 run-in steps on the paper case (the "auto" run-in of its
+    # cars, 15.82 s at dt = 2 ms: tests/test_run_in.py)
+    assert analysis_size(paper).time_steps == 3305 + 7910
     small = paper.with_overrides({"bridge.n_spans": 2, "train.cars": ["motor"]})
     n_free = build_structure(small).n_free
     assert n_free <= analysis_size(small).structure_dofs <= 1.05 * n_free

@@ -16,6 +16,10 @@ from vbipem.api import Model, build_model, run_case, run_mcm, run_pem, simulate_
 from vbipem.config import Case, load_case
 from vbipem.errors import CaseError
 
+# the vehicle model registers the decay rates that size analysis.run_in_s = "auto"
+# (vbipem.config.run_in); importing any part of the package runs this first
+import vbipem.vehicle  # noqa: F401  isort: skip
+
 __all__ = [
     "Case",
     "CaseError",

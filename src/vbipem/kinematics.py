@@ -217,7 +217,7 @@ class Kinematics:
         return cls(
             speed_m_s=case.train.speed_m_s,
             x_w0=x0,
-            run_in_s=case.analysis.run_in_s,
+            run_in_s=case.run_in_s,
             t_end_s=analysis_end(case, x0, ends),
             t_first_s=analysis_start(case, x0, ends),
             x_supports=ends,
@@ -228,7 +228,7 @@ class Kinematics:
         the window is the same. ``case`` must imply the same speed and start positions."""
         t_end = analysis_end(case, self.x_w0, self.x_supports)
         t_first = analysis_start(case, self.x_w0, self.x_supports)
-        run_in = case.analysis.run_in_s
+        run_in = case.run_in_s
         if t_end == self.t_end_s and run_in == self.run_in_s and t_first == self.t_first_s:
             return self
         return dataclasses.replace(self, run_in_s=run_in, t_end_s=t_end, t_first_s=t_first)

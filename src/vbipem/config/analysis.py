@@ -260,15 +260,18 @@ class AnalysisParams(_Model):
         "(one per core, at most 4; one per point inside a parallel sweep) or a count (1 = "
         "in-process).",
     )
-    #: seconds the train runs on the left approach before t = 0 with the track irregularity
-    #: tapered in by a C² smootherstep (the weight acts from −T), so that t = 0 finds it in
-    #: motion instead of at rest; outputs are kept for t ≥ 0 only; the "auto" left approach
-    #: grows by v·T. 0 = start at rest. Default 1 s from the convergence study in
-    #: docs/validation.md "Run-in" (docs/decisions.md D-24).
-    run_in_s: Annotated[FiniteFloat, Field(ge=0, le=60)] = Field(
-        default=1.0,
-        description="Time the train runs before t = 0 with the irregularity tapered in (0 = "
-        "start at rest); outputs are kept for t ≥ 0.",
+    #: seconds the train runs on the left approach before t = 0, from rest, with the track
+    #: input tapered in over the first second (C² smootherstep; the weight acts from −T), so
+    #: that t = 0 finds it in its stationary state; outputs are kept for t ≥ 0 only; the
+    #: "auto" left approach grows by v·T. "auto": sized from the slowest vehicle mode's decay
+    #: (config/run_in.py, docs/decisions.md D-69, D-70; docs/validation.md "Run-in"); a
+    #: number: as given; 0 = start at rest.
+    run_in_s: Annotated[FiniteFloat, Field(ge=0, le=60)] | Literal["auto"] = Field(
+        default="auto",
+        description="Time the train runs before t = 0 from rest, the irregularity tapered in "
+        "over its first second: auto (1 s + ln(100)/(ζω) of the train's slowest vehicle "
+        "mode, so that the start transient is below 1 % of each output's SD at t = 0), "
+        "or seconds (0 = start at rest); outputs are kept for t ≥ 0.",
     )
     t_end_s: PositiveFloat | None = Field(
         default=None,

@@ -12,6 +12,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from vbipem.config.analysis import AnalysisParams, SafetyParams, SeismicParams
 from vbipem.config.limits import NAME_PATTERN, _Model
 from vbipem.config.plausibility import plausibility_warnings
+from vbipem.config.run_in import resolve_run_in_s
 from vbipem.config.size import _check_size
 from vbipem.config.system import BridgeParams, TrackParams, TrainParams, VehicleParams
 from vbipem.errors import CaseError
@@ -67,10 +68,11 @@ class Case(_Model):
             if val != "auto" and self.train.cars:
                 need = self.approach_lengths_required()[0 if key.startswith("left") else 1]
                 if val < need:
+                    run_in = self.run_in_s
                     extra = (
-                        f", of which {self.train.speed_m_s * self.analysis.run_in_s:.2f} m "
-                        f"for analysis.run_in_s={self.analysis.run_in_s:g}"
-                        if key.startswith("left") and self.analysis.run_in_s > 0
+                        f", of which {self.train.speed_m_s * run_in:.2f} m "
+                        f"for analysis.run_in_s={self.analysis.run_in_s} ({run_in:.3g} s)"
+                        if key.startswith("left") and run_in > 0
                         else ""
                     )
                     raise CaseError(
@@ -107,6 +109,12 @@ class Case(_Model):
         return self
 
     # ---- derived geometry -------------------------------------------------------------------
+    @property
+    def run_in_s(self) -> float:
+        """The run-in before t = 0, s: ``analysis.run_in_s`` resolved (``"auto"``: from the
+        train's slowest vehicle mode, :func:`vbipem.config.run_in.resolve_run_in_s`)."""
+        return resolve_run_in_s(self)
+
     def wheelset_offsets_m(self) -> list[float]:
         """x of every wheelset relative to the front wheelset at t = 0 (<= 0), m.
 
@@ -140,7 +148,7 @@ class Case(_Model):
         v = self.train.speed_m_s
         # the run-in starts the train v·T earlier, further back on the left approach, and
         # the window itself may start before t = 0 (kinematics.analysis_start, D-36)
-        early = self.analysis.run_in_s - analysis_start(self)
+        early = self.run_in_s - analysis_start(self)
         left = max(train_len - x_front0, 0.0) + v * early + 1.0
         x_front_end = front_position_at_end(self)
         one_car = max(self.vehicles[c].length_over_wheelsets_m for c in self.train.cars)

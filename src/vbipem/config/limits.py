@@ -74,9 +74,10 @@ MAX_SPAN_M = 300.0
 MIN_DT_S = 1e-5
 
 # ---- size of the analysis (analysis_size) -----------------------------------------------------
-#: integrated time steps (run-in included): 260× the paper case at 210 km/h (3,805 steps);
-#: at the paper case's ≈ 0.05 s per step this is already about 14 hours.
-MAX_TIME_STEPS = 1_000_000
+#: integrated time steps (run-in included): 270× the paper case at 210 km/h (11,215 steps,
+#: 7,910 of them the run-in), enough for it at the smallest step MIN_DT_S (2.24 million); at
+#: the paper case's ≈ 0.05 s per step this is already about 40 hours.
+MAX_TIME_STEPS = 3_000_000
 #: step in s = ln ω of the first pass of ``analysis.n_frequencies = "auto"``: a source's
 #: pilot has at least ln(ω_hi/ω_lo) / AUTO_PILOT_STEP nodes (vbipem.solvers.auto_frequencies)
 AUTO_PILOT_STEP = 0.06

@@ -105,7 +105,7 @@ def analysis_size(case: Case) -> AnalysisSize:
     # as the engine's time grid: ceil(window / dt) output steps and round(run_in / dt) before
     raw = window / dt
     out_steps = float(max(1, math.ceil(raw - 1e-9))) if math.isfinite(raw) else raw
-    run_in = float(round(a.run_in_s / dt)) if track_on else 0.0
+    run_in = float(round(case.run_in_s / dt)) if track_on else 0.0
     steps = out_steps + run_in
 
     br = case.bridge
@@ -203,8 +203,8 @@ def _check_size(case: Case) -> None:
             fix = f"change {key}={value}, which makes the window long, or raise analysis.dt_s"
         raise CaseError(
             f"analysis.dt_s={a.dt_s:g} s over an analysis window of {s.window_s:.4g} s "
-            f"(+ analysis.run_in_s={a.run_in_s:g} s) gives {s.time_steps:.3g} time steps, more "
-            f"than {MAX_TIME_STEPS:,}: {fix}",
+            f"(+ analysis.run_in_s={case.run_in_s:.4g} s) gives {s.time_steps:.3g} time steps, "
+            f"more than {MAX_TIME_STEPS:,}: {fix}",
             key=key,
         )
     if not s.structure_dofs <= MAX_STRUCTURE_DOFS:

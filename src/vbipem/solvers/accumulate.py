@@ -17,7 +17,7 @@ import numpy as np
 
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import fork_available, map_forked, shared_counter
-from vbipem.solvers.engine import Engine, run_in_steps
+from vbipem.solvers.engine import Engine, describe_run_in, run_in_steps
 from vbipem.solvers.shared_operator import OperatorRing
 from vbipem.solvers.step_residual import operator_layout, uses_trapezoid_residual
 
@@ -95,7 +95,7 @@ def accumulate_groups(
             el = _time.perf_counter() - t_loop
             log.info("PEM step %d/%d, %.1f s, %.2f s/step", k, total, el, el / k)
 
-    eng.run(times, reduce, progress=cb, steps=_run_in_stages(total))
+    eng.run(times, reduce, progress=cb, steps=_run_in_stages(total, sys_.case))
     return acc, mean
 
 
@@ -103,7 +103,7 @@ def accumulate_groups(
 STAGE_REPORT_S = 5.0
 
 
-def _run_in_stages(window: int) -> Callable[[int, int], None]:
+def _run_in_stages(window: int, case: Any) -> Callable[[int, int], None]:
     """A ``steps(i, n)`` callback of :meth:`Engine.run` that logs the run-in (the n − window
     steps before t = 0, which the window's progress does not count) as a stage: its start,
     and the tenths reached once it has gone on for :data:`STAGE_REPORT_S` since the last
@@ -117,7 +117,7 @@ def _run_in_stages(window: int) -> Callable[[int, int], None]:
             return
         tenth, now = (10 * (i - 1)) // k0, _time.perf_counter()
         if tenth == 0 and last[0] < 0:
-            stage.info("run-in: %d steps before t = 0 (analysis.run_in_s)", k0)
+            stage.info("run-in: %d steps before t = 0 (%s)", k0, describe_run_in(case))
             last[0] = 0
         elif tenth > last[0] and now - last[1] >= STAGE_REPORT_S:
             stage.info("run-in: %d %% of %d steps, %.0f s so far", 10 * tenth, k0, now - t0)
@@ -201,7 +201,9 @@ def accumulate_split(
     dt = float(times[1] - times[0]) if times.size > 1 else sys_.case.analysis.dt_s
     k0 = run_in_steps(sys_.case, [*parts_b[0], *([sw] if sw is not None else [])], dt)
     if k0:  # the workers' own run-in stages are theirs, not shown
-        stage.info("run-in: %d steps before t = 0 (analysis.run_in_s), in each worker", k0)
+        stage.info(
+            "run-in: %d steps before t = 0 (%s), in each worker", k0, describe_run_in(sys_.case)
+        )
     try:
         parts = map_forked(_worker, workers, counter, total, progress)
     finally:

@@ -59,7 +59,17 @@ def run_in_steps(case: Case, blocks: Sequence[Any], dt: float) -> int:
     anyway."""
     if all(getattr(b, "at_rest_before_zero", False) for b in blocks):
         return 0
-    return round(case.analysis.run_in_s / dt)
+    return round(case.run_in_s / dt)
+
+
+def describe_run_in(case: Case) -> str:
+    """The run-in of ``case`` in words for the log: its seconds and where they come from."""
+    if case.analysis.run_in_s == "auto":
+        return (
+            f'{case.run_in_s:.3f} s, analysis.run_in_s = "auto": 1 s taper + decay of the '
+            "slowest vehicle mode"
+        )
+    return f"{case.run_in_s:g} s, analysis.run_in_s"
 
 
 class Engine:

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
+from vbipem.config.run_in import RUN_IN_TAPER_S
 from vbipem.coupling.system import seismic_components, seismic_directions
 from vbipem.excitation import make_coherency_model, time_psd
 from vbipem.excitation.seismic import (
@@ -290,13 +291,14 @@ class TrackPseudoBlock:
 
 
 def run_in_taper(t: float, run_in: float) -> tuple[float, float, float]:
-    """w, ẇ, ẅ of the track-input taper over the run-in T: 0 before −T, 1 from t = 0, and
-    the C² "smootherstep" w = 10s³ − 15s⁴ + 6s⁵, s = (t + T)/T, in between (t counted from
-    the start of the analysis window).
+    """w, ẇ, ẅ of the track-input taper over the run-in T: 0 before −T, the C²
+    "smootherstep" w = 10s³ − 15s⁴ + 6s⁵, s = (t + T)/T_w, over the first
+    T_w = min(T, ``RUN_IN_TAPER_S``) of it, 1 from −T + T_w on (t counted from the start of
+    the analysis window).
 
-    Starting the train at rest under the full irregularity gives the wheelsets a step input
-    (a start transient in the car and wheel SDs); tapering it in over the run-in lets the
-    vehicles reach the moving state before t = 0 (decisions.md D-24). w, ẇ and ẅ are
+    Starting the train at rest under the full irregularity gives the wheelsets a step input;
+    the taper lets it in smoothly, and the rest of the run-in at full input lets the
+    vehicles' free vibration decay before t = 0 (decisions.md D-24, D-70). w, ẇ and ẅ are
     continuous, so r, ṙ and r̈ of the tapered input w·r (w r, w ṙ + ẇ r, w r̈ + 2ẇ ṙ + ẅ r)
     have no steps.
     """
@@ -304,10 +306,13 @@ def run_in_taper(t: float, run_in: float) -> tuple[float, float, float]:
         return 1.0, 0.0, 0.0
     if run_in <= 0.0 or t <= -run_in:
         return 0.0, 0.0, 0.0
-    s = (t + run_in) / run_in
+    t_w = min(run_in, RUN_IN_TAPER_S)
+    s = (t + run_in) / t_w
+    if s >= 1.0:
+        return 1.0, 0.0, 0.0
     w = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
-    w1 = 30.0 * s * s * (1.0 - s) ** 2 / run_in
-    w2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / run_in**2
+    w1 = 30.0 * s * s * (1.0 - s) ** 2 / t_w
+    w2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / t_w**2
     return float(w), float(w1), float(w2)
 
 

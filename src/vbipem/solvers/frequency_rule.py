@@ -138,7 +138,7 @@ def source_rules(case: Case, system: CoupledSystem, times: Array) -> list[Source
                 hi,
                 lag,
                 lightest_damping(system, hi),
-                window + case.analysis.run_in_s,
+                window + case.run_in_s,
                 kind,
                 lag_crossover(lag),
             )

@@ -272,6 +272,9 @@ def _global_attrs(
         "intensity": case.seismic.intensity,
         "v_app_m_s": v_app if not math.isinf(v_app) else np.inf,
         "dt_s": case.analysis.dt_s,
+        # the run-in before t = 0 as run, s (analysis.run_in_s resolved: "auto" sized from
+        # the slowest vehicle mode, D-69)
+        "run_in_s": case.run_in_s,
         "n_modes": system.n_q,
         "rail_model": system.rail_model,
         "n_residual": system.n_z,

@@ -32,6 +32,7 @@ definite.
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass
 
@@ -40,6 +41,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from vbipem.config import G_ACC, VehicleParams
+from vbipem.config.run_in import register_decay_rate
 from vbipem.vehicle.rigid import Assembly, RigidBody, SpringDamper
 
 __all__ = [
@@ -285,6 +287,16 @@ class CarModel:
         lam, modes = scipy.linalg.eigh(self.K_vv, self.M_v)
         return np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi), modes
 
+    def decay_rates(self) -> FloatArray:
+        """Decay rates σ = −Re λ = ζω of the damped modes of body + bogies with the wheelsets
+        held (the rigid track under perfect contact), ascending, 1/s: the eigenvalues λ of
+        M_v ẍ + C_vv ẋ + K_vv x = 0 in first-order form, each conjugate pair once."""
+        n = N_V
+        minv = np.diag(1.0 / np.diag(self.M_v))
+        a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ self.K_vv, -minv @ self.C_vv]])
+        lam = scipy.linalg.eigvals(a)
+        return np.asarray(np.sort(-lam[lam.imag >= 0.0].real), dtype=np.float64)
+
     def mode_names(self) -> tuple[str, ...]:
         """For each mode of :meth:`natural_frequencies_hz`, the v DOF label holding the largest
         share of its kinetic energy (a quick identification, e.g. ``"body.z"`` = bounce)."""
@@ -473,3 +485,13 @@ def build_car(params: VehicleParams) -> CarModel:
         np.array2string(F_static_w[1::3], precision=1),
     )
     return CarModel(params, asm, labels, *arrays)
+
+
+@functools.lru_cache(maxsize=64)
+def slowest_decay_rate(params: VehicleParams) -> float:
+    """The smallest decay rate σ_min of car type ``params`` (:meth:`CarModel.decay_rates`),
+    1/s: what ``analysis.run_in_s = "auto"`` is sized by (:mod:`vbipem.config.run_in`)."""
+    return float(build_car(params).decay_rates()[0])
+
+
+register_decay_rate(slowest_decay_rate)
