@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from vbipem.structure.mesh import DIRECTIONS, PART_PIER
 from vbipem.structure.model import Structure
 
-__all__ = ["pier_drift_rows", "relative_midspan_rows", "relative_row_count"]
+__all__ = ["pier_drift_rows", "relative_midspan_rows", "relative_row_count", "relative_rows"]
 
 
 def relative_row_count(n_spans: int) -> int:
@@ -79,3 +79,15 @@ def pier_drift_rows(st: Structure, direction: str) -> tuple[sp.csr_matrix, sp.cs
     gcols = [st.ground_col(p + 2, direction) for p in range(n_piers)]
     ground = sp.csr_matrix((-np.ones(n_piers), (rows, gcols)), shape=(n_piers, st.n_ground))
     return free, ground
+
+
+def relative_rows(st: Structure) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """``(free, ground)`` rows of all relative outputs, stacked in the engine's order: the
+    midpoints' y, then z, the piers' drift y, then x (:func:`relative_row_count` rows)."""
+    parts = [
+        relative_midspan_rows(st, "y"),
+        relative_midspan_rows(st, "z"),
+        pier_drift_rows(st, "y"),
+        pier_drift_rows(st, "x"),
+    ]
+    return sp.vstack([f for f, _ in parts]).tocsr(), sp.vstack([g for _, g in parts]).tocsr()

@@ -16,7 +16,6 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
@@ -27,7 +26,7 @@ from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
 from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import output_layout
-from vbipem.response.relative import pier_drift_rows, relative_midspan_rows
+from vbipem.response.relative import relative_rows
 from vbipem.solvers.approach import ApproachGround
 from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
 from vbipem.solvers.step_residual import run_trapezoid_residual, uses_trapezoid_residual
@@ -121,14 +120,8 @@ class Engine:
         # them the relative displacements' rows (span midpoints relative to the girder ends,
         # then the piers' drifts y, x: vbipem.response.relative)
         self.n_out_y = rows_y.shape[0]
-        rel = [
-            relative_midspan_rows(st, "y"),
-            relative_midspan_rows(st, "z"),
-            pier_drift_rows(st, "y"),
-            pier_drift_rows(st, "x"),
-        ]
-        rel_f = sp.vstack([f for f, _ in rel]).tocsr()
-        rel_g = sp.vstack([g for _, g in rel]).tocsr()[:, self.ground_cols]
+        rel_f, rel_g = relative_rows(st)
+        rel_g = rel_g[:, self.ground_cols]
         #: the relative rows' count (the last rows of Oyz)
         self.n_out_rel = rel_f.shape[0]
         self.Oyz = np.vstack(
