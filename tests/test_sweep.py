@@ -184,10 +184,11 @@ def test_a_speed_sweep_straddling_the_residual_order_switch_runs_one_model(tiny,
         ds = read_dataset(f)
         assert ds.attrs["residual_order"] == 2, f.name
         assert "residual_order = 2" in ds.attrs["case_toml"], f.name
-    # a sweep whose points all resolve alike keeps "auto" as it is
-    files = run_sweep(case, ["train.speed_kmh=200,210"], tmp_path / "low")
-    for f in files:
-        ds = read_dataset(f)
-        assert (
-            ds.attrs["residual_order"] == 1 and 'residual_order = "auto"' in ds.attrs["case_toml"]
-        )
+    # a sweep whose points all resolve alike keeps "auto" as it is (the run above shows the
+    # resolved case is the one each point runs and records)
+    from vbipem.studies.sweep import resolve_for_sweep, sweep_points
+
+    low = sweep_points(case, ["train.speed_kmh=200,210"])
+    assert resolve_for_sweep(case, low).analysis.residual_order == "auto"
+    both = sweep_points(case, ["train.speed_kmh=210,240"])
+    assert resolve_for_sweep(case, both).analysis.residual_order == 2
