@@ -23,7 +23,11 @@ from vbipem.structure.residual import bridge_modes, rail_energy_fraction, residu
 
 @pytest.fixture(scope="module")
 def two_spans(paper_case):
-    return paper_case.with_overrides({"bridge.n_spans": 2, "train.cars": ["motor"]})
+    # a 1 s run-in: the automatic one (15.8 s for the motor car) lengthens the approach, and
+    # with it the residual band, fivefold; what these tests check does not depend on it
+    return paper_case.with_overrides(
+        {"bridge.n_spans": 2, "train.cars": ["motor"], "analysis.run_in_s": 1.0}
+    )
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ import math
 from typing import TYPE_CHECKING
 
 from vbipem.config.limits import MIN_STEPS_PER_PERIOD
+from vbipem.config.run_in import run_in_warning
 
 if TYPE_CHECKING:  # Case.plausibility_warnings calls this module: no import at run time
     from vbipem.config.case import Case
@@ -76,6 +77,9 @@ def plausibility_warnings(case: Case) -> list[str]:
             f"{list(a.sources)} excites the model: every standard deviation is zero; set "
             "seismic.intensity, or add 'track' to analysis.sources with a train"
         )
+    run_in = run_in_warning(case)
+    if run_in is not None:
+        out.append(run_in)
     checks: list[tuple[float, str]] = []
     if track_on:
         lam = case.track.irregularity.wavelength_m[0]

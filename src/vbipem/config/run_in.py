@@ -28,13 +28,15 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from vbipem.errors import CaseError
-
 #: length of the track-input taper at the start of the run-in, s (the whole run-in where it
 #: is shorter)
 RUN_IN_TAPER_S = 1.0
 #: the start transient's SD relative to the stationary SD that ``"auto"`` allows at t = 0
 RUN_IN_SD_TOLERANCE = 0.01
+#: the longest run-in ``"auto"`` gives, s (the largest ``analysis.run_in_s`` accepted): a
+#: car with a mode this slowly damped, or undamped, is not stationary at t = 0, and the
+#: plausibility check says so
+RUN_IN_MAX_S = 60.0
 
 #: the slowest decay rate σ_min = min(−Re λ) of a car type (its VehicleParams), 1/s
 _DECAY_RATE: list[Callable[[Any], float]] = []
@@ -65,12 +67,29 @@ def resolve_run_in_s(case: Any) -> float:
             'analysis.run_in_s = "auto" needs the vehicle model: import vbipem (or '
             "vbipem.vehicle) first"
         )
-    rates = {name: _DECAY_RATE[0](case.vehicles[name]) for name in types}
-    name = min(rates, key=lambda k: rates[k])
-    if not (rates[name] > 0.0 and math.isfinite(rates[name])):
-        raise CaseError(
-            f'analysis.run_in_s = "auto": car type {name!r} has an undamped mode, so no '
-            "run-in reaches its stationary state; set analysis.run_in_s to a number of seconds",
-            key="analysis.run_in_s",
-        )
-    return run_in_for_decay_rate(rates[name])
+    sigma = slowest_decay_rate(case)
+    if not (sigma > 0.0 and math.isfinite(sigma)):
+        return RUN_IN_MAX_S
+    return min(run_in_for_decay_rate(sigma), RUN_IN_MAX_S)
+
+
+def slowest_decay_rate(case: Any) -> float:
+    """σ_min over the car types of the train, 1/s (inf without a train)."""
+    types = sorted(set(case.train.cars))
+    return min((_DECAY_RATE[0](case.vehicles[name]) for name in types), default=math.inf)
+
+
+def run_in_warning(case: Any) -> str | None:
+    """The plausibility warning of an ``"auto"`` run-in cut at :data:`RUN_IN_MAX_S`: the
+    train is then not in its stationary state at t = 0."""
+    if case.analysis.run_in_s != "auto" or not case.train.cars:
+        return None
+    sigma = slowest_decay_rate(case)
+    if sigma > 0.0 and run_in_for_decay_rate(sigma) <= RUN_IN_MAX_S:
+        return None
+    return (
+        f'analysis.run_in_s = "auto": the train\'s slowest vehicle mode decays at '
+        f"{sigma:.3g} 1/s, so its start transient is not below {RUN_IN_SD_TOLERANCE:.0%} "
+        f"of its SD after the longest run-in ({RUN_IN_MAX_S:g} s): the car SDs near t = 0 "
+        "are too low; check the car's dampers"
+    )

@@ -77,6 +77,8 @@ def _frequencies(n: int | str, band: tuple[float, float]) -> float:
     """Frequency nodes of one source: the count, or for ``"auto"`` and ``"rule"`` the pilot
     pass's least (the rule's count needs the modes' damping; this is an estimate)."""
     if n in ("auto", "rule"):
+        if not 0.0 < band[0] < band[1]:  # a band that vanishes (a train at rest)
+            return 2.0
         return math.log(band[1] / band[0]) / AUTO_PILOT_STEP
     return float(n)
 

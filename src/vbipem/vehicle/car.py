@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -290,12 +291,17 @@ class CarModel:
     def decay_rates(self) -> FloatArray:
         """Decay rates σ = −Re λ = ζω of the damped modes of body + bogies with the wheelsets
         held (the rigid track under perfect contact), ascending, 1/s: the eigenvalues λ of
-        M_v ẍ + C_vv ẋ + K_vv x = 0 in first-order form, each conjugate pair once."""
+        M_v ẍ + C_vv ẋ + K_vv x = 0 in first-order form, each conjugate pair once. The pencil
+        (A, B) is solved as it stands, M_v not inverted, so that a mass at the bottom of its
+        allowed range gives infinite eigenvalues (dropped) instead of an overflow."""
         n = N_V
-        minv = np.diag(1.0 / np.diag(self.M_v))
-        a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ self.K_vv, -minv @ self.C_vv]])
-        lam = scipy.linalg.eigvals(a)
-        return np.asarray(np.sort(-lam[lam.imag >= 0.0].real), dtype=np.float64)
+        eye, zero = np.eye(n), np.zeros((n, n))
+        a = np.block([[zero, eye], [-self.K_vv, -self.C_vv]])
+        b = np.block([[eye, zero], [zero, self.M_v]])
+        with np.errstate(all="ignore"):
+            lam = scipy.linalg.eigvals(a, b)
+        lam = lam[np.isfinite(lam) & (lam.imag >= 0.0)]
+        return np.asarray(np.sort(-lam.real), dtype=np.float64)
 
     def mode_names(self) -> tuple[str, ...]:
         """For each mode of :meth:`natural_frequencies_hz`, the v DOF label holding the largest
@@ -490,8 +496,19 @@ def build_car(params: VehicleParams) -> CarModel:
 @functools.lru_cache(maxsize=64)
 def slowest_decay_rate(params: VehicleParams) -> float:
     """The smallest decay rate σ_min of car type ``params`` (:meth:`CarModel.decay_rates`),
-    1/s: what ``analysis.run_in_s = "auto"`` is sized by (:mod:`vbipem.config.run_in`)."""
-    return float(build_car(params).decay_rates()[0])
+    1/s: what ``analysis.run_in_s = "auto"`` is sized by (:mod:`vbipem.config.run_in`).
+    Called while a case is validated: the car's static solve may be ill-conditioned at the
+    edge of the parameters' ranges, which the decay rates do not use (the run builds the car
+    again and warns there)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            car = build_car(params)
+            rates = car.decay_rates()
+        except (np.linalg.LinAlgError, ValueError):  # singular at the parameters' edge
+            return 0.0  # no decay rate: the run-in is cut at its longest, and warned about
+    return float(rates[0]) if rates.size else 0.0
 
 
 register_decay_rate(slowest_decay_rate)
