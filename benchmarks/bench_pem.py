@@ -6,12 +6,12 @@ against the machine's dense matrix-multiply rate, measured in the same process.
 
 Prints a table and writes JSON. Ratios are the point: absolute times on shared machines vary.
 ``--grids`` instead runs the case once per frequency setting (``N`` a fixed grid, ``rule``
-the grid rule's fixed grid, ``auto`` the automatic selection, ``:W`` with W workers, ``:auto`` with ``analysis.workers = "auto"``;
-without it one worker) on one built model, one after the other in
-this process, and reports per source the frequencies and columns, the wall times and their
-ratios to the first setting, and the largest SD difference of every output to it and to the
-last setting (put the finest there: ``200 400 auto`` gives both fixed grids' differences to
-the selection).
+the grid rule's fixed grid, ``auto`` the automatic selection, ``:W`` with W workers,
+``:auto`` with ``analysis.workers = "auto"``; without it one worker) on one built model, one
+after the other in this process, and reports per source the frequencies and columns, the
+wall times and their ratios to the first setting, and the largest SD difference of every
+output to it and to the last setting (put the finest there: ``200 400 auto`` gives both
+fixed grids' differences to the selection).
 """
 
 from __future__ import annotations
