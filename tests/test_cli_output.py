@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from tests.test_cli import TINY, assert_usage_error, vbipem
+from tests.test_io import dead_pid
 
 from vbipem import io
 from vbipem.cli import main
@@ -38,16 +39,6 @@ def files(folder: Path) -> list[str]:
 
 def error_lines(stderr: str) -> list[str]:
     return [ln for ln in stderr.splitlines() if ln.startswith("vbipem: error:")]
-
-
-def dead_pid() -> int:
-    p = subprocess.Popen([PY, "-c", "pass"])
-    p.wait()
-    try:
-        os.kill(p.pid, 0)
-    except ProcessLookupError:
-        return p.pid
-    pytest.skip("the exited process's id was reused at once")
 
 
 # ---- two writers of one file -----------------------------------------------------------------

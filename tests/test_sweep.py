@@ -25,7 +25,7 @@ def tiny(paper_case):
             "analysis.n_modes": 20,
             "analysis.n_frequencies": 6,
             "analysis.dt_s": 0.01,
-            # the former 1 s run-in: the automatic one lengthens every point's approach
+            # a 1 s run-in: the automatic one lengthens every point's approach
             "analysis.run_in_s": 1.0,
             # one process per point everywhere: a run split over workers sums its columns in
             # another order, and the points are compared bit for bit

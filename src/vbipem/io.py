@@ -161,7 +161,7 @@ class Reservation:
 
     def acquire(self) -> None:
         """Take the reservation (see the class); on failure nothing is left behind."""
-        self._created = _make_folders(self.target.parent)
+        self._created = make_folders(self.target.parent)
         try:
             self._take()
             if self.target.is_dir():
@@ -250,7 +250,7 @@ def remove_reservations(folder: str | Path) -> list[Path]:
     return removed
 
 
-def _make_folders(folder: Path) -> list[Path]:
+def make_folders(folder: Path) -> list[Path]:
     """Create ``folder`` and its missing ancestors; return those created, outermost first."""
     missing: list[Path] = []
     p = folder

@@ -8,7 +8,6 @@ of a folder while one writes to it.
 
 from __future__ import annotations
 
-import errno
 import logging
 import os
 from collections.abc import Callable, Iterable
@@ -16,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from vbipem.errors import CaseError, WriteError
+from vbipem.errors import CaseError
 from vbipem.forked import stop_pool, worker_init
 
 log = logging.getLogger(__name__)
@@ -82,20 +81,6 @@ def _same_file(fd: int, path: Path) -> bool:
     except OSError:
         return False
     return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
-
-
-def make_folder(out: Path) -> list[Path]:
-    """Create ``out`` and its missing ancestors; return those created, outermost first."""
-    missing: list[Path] = []
-    p = out
-    while not p.exists() and p != p.parent:
-        missing.append(p)
-        p = p.parent
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise WriteError(exc.errno or errno.EIO, exc.strerror or str(exc), str(out)) from None
-    return list(reversed(missing))
 
 
 def holds_only_lock(out: Path) -> bool:

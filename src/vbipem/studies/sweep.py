@@ -28,14 +28,13 @@ import numpy as np
 from vbipem.config import Case, parse_set_option
 from vbipem.errors import CaseError
 from vbipem.forked import share_cores
-from vbipem.io import check_writable_dir, remove_reservations
+from vbipem.io import check_writable_dir, make_folders, remove_reservations
 from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, SD_VARIABLES, on_bridge_max_name
 from vbipem.studies.backends import (
     SweepLock,
     close_dask,
     dask_client,
     holds_only_lock,
-    make_folder,
     run_dask,
     run_pool,
 )
@@ -340,7 +339,7 @@ def run_sweep(
     # that an unreachable one leaves nothing behind
     dask = dask_client(kind, arg) if kind in ("local", "tcp") else None
     try:
-        created = make_folder(out)
+        created = make_folders(out)
         try:
             with SweepLock(out) as lock:
                 try:
