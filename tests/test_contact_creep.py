@@ -4,6 +4,7 @@ motion in the coupled system (decisions.md D-205, D-206), its inputs and its val
 from __future__ import annotations
 
 import dataclasses
+import math
 import subprocess
 import sys
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+import vbipem
 from vbipem.coupling.system import build_system
 from vbipem.errors import CaseError
 from vbipem.solvers.results import creep_validity
@@ -224,3 +226,56 @@ def test_coupled_hunting_on_a_stiff_track_is_the_cars(paper_case, speed_kmh):
     assert coupled.imag == pytest.approx(rigid.imag, rel=2e-3)
     assert coupled.real == pytest.approx(rigid.real, abs=0.01)
     assert (coupled.real > 0) == (speed_kmh > 236.0)
+
+
+CREEP_SAMPLES = 1000
+#: relative standard error of a sample SD 1/√(2N) (Kendall & Stuart, Advanced Theory of
+#: Statistics, §10.8), 3.5 of them, plus 2 % for either route's frequency quadrature, as
+#: tests/test_pem_mcm_travelling_wave.py allows
+CREEP_TOL = 3.5 / math.sqrt(2 * CREEP_SAMPLES) + 0.02
+
+
+@pytest.mark.slow
+def test_pem_and_mcm_agree_under_creep(paper_case):
+    """Two routes to one answer under creep: PEM and MCM (the same coupled operator, the
+    track's irregularities as a pseudo-excitation or as sampled histories) on one motor car
+    crossing two spans at 160 km/h (below its 236 km/h critical speed); for every wheel and
+    the car, the lateral and vertical outputs at the time of their largest PEM SD agree within
+    the sampling error of MCM's SD, and the bridge's lateral acceleration likewise."""
+    case = paper_case.with_overrides(
+        {
+            "bridge.n_spans": 2,
+            "train.cars": ["motor"],
+            "train.speed_kmh": 160.0,
+            "analysis.contact": "creep",
+            "analysis.sources": ["track"],
+            "analysis.n_modes": 40,
+            "analysis.n_frequencies": "rule",
+            "analysis.dt_s": 0.002,
+            "analysis.run_in_s": 0.5,
+            "analysis.t_end_s": 1.0,
+            "analysis.samples": CREEP_SAMPLES,
+            "analysis.seed": 5,
+            "analysis.workers": 1,
+            "analysis.frequency_prewarp": False,  # MCM's samples are not prewarped (D-48)
+        }
+    )
+    model = vbipem.build_model(case)
+    p, m = model.run_pem(case, progress=False), model.run_mcm(case, progress=False)
+    assert p.attrs["sd_valid"] == 1
+    worst = 0.0
+    for name in (
+        "wheel_lateral_force",
+        "wheel_vertical_force",
+        "car_lateral_acceleration",
+        "car_vertical_acceleration",
+        "bridge_lateral_acceleration",
+    ):
+        sp = p[name].transpose("time", ...).values.reshape(p["time"].size, -1)
+        sm = m[name].transpose("time", ...).values.reshape(p["time"].size, -1)
+        for j in range(sp.shape[1]):
+            k = int(np.argmax(sp[:, j]))
+            r = sm[k, j] / sp[k, j] - 1.0
+            worst = max(worst, abs(r))
+            assert abs(r) <= CREEP_TOL, (name, j, r)
+    assert worst > 0

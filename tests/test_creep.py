@@ -21,6 +21,7 @@ from vbipem.vehicle.creep import (
     hertz_ellipse,
     kalker_coefficients,
     kinematic_wavelength,
+    poisson_interpolation,
     wheelset_state_matrix,
 )
 
@@ -86,6 +87,41 @@ def test_kalker_table_transcription() -> None:
     cols = np.array([kalker_coefficients(x, 0.3) for x in np.geomspace(0.1, 10, 40)])
     assert np.all(np.diff(cols[:, :3], axis=0) > 0)
     assert np.all(np.diff(cols[:, 3]) < 0)
+
+
+# Kalker (1990), Three-dimensional elastic bodies in rolling contact, Kluwer, Table E.3, as
+# printed there (C11, C22, C23 for nu = 0, 1/4, 1/2): rows g = a/b = 0.1, 0.5, 1.0 and
+# b/a = 0.5, 0.1. An independent transcription of the source against the module's table.
+_TABLE_E3 = {
+    0.1: (2.51, 3.31, 4.85, 2.51, 2.52, 2.53, 0.334, 0.473, 0.731),
+    0.5: (2.88, 3.62, 4.83, 2.88, 3.01, 3.14, 0.827, 0.929, 1.07),
+    1.0: (3.40, 4.12, 5.20, 3.40, 3.67, 3.98, 1.33, 1.47, 1.63),
+    2.0: (4.37, 5.10, 6.11, 4.37, 4.90, 5.56, 2.35, 2.62, 2.96),
+    10.0: (10.7, 11.7, 12.9, 10.7, 12.8, 16.0, 12.2, 14.6, 18.0),
+}
+
+
+@pytest.mark.parametrize("a_over_b", sorted(_TABLE_E3))
+def test_kalker_table_against_table_e3(a_over_b: float) -> None:
+    """The module's C₁₁, C₂₂, C₂₃ at the table's own nodes (a/b and ν = 0, ¼, ½) are
+    Kalker's printed values (Kalker 1990, Table E.3) to the three digits printed."""
+    got = [kalker_coefficients(a_over_b, nu)[j] for j in range(3) for nu in (0.0, 0.25, 0.5)]
+    assert got == pytest.approx(_TABLE_E3[a_over_b], rel=1e-9)
+
+
+def test_poisson_interpolation_is_exact_where_one_over_c_is_linear() -> None:
+    """Kalker's narrow-ellipse limit C₁₁ = π²/(4(1−ν)) (Kalker 1967) has 1/C linear in ν:
+    the interpolation between ν = 0, ¼, ½ reproduces it at every ν to round-off (linear
+    interpolation in C is 2.6 % high at ν = 0.3), and a constant (C₂₂'s limit π²/4) stays
+    constant. On the table itself, at a/b = 0.1 and the steel's ν = 0.3, C₁₁ is within
+    0.5 % of that limit (the O(g) terms the limit neglects are 1.7 % at the nodes)."""
+    limit = np.array([math.pi**2 / (4 * (1 - nu)) for nu in (0.0, 0.25, 0.5)])
+    for nu in np.linspace(0.0, 0.5, 11):
+        assert poisson_interpolation(nu, limit) == pytest.approx(
+            math.pi**2 / (4 * (1 - nu)), rel=1e-12
+        )
+        assert poisson_interpolation(nu, [math.pi**2 / 4] * 3) == pytest.approx(math.pi**2 / 4)
+    assert kalker_coefficients(0.1, 0.3)[0] == pytest.approx(math.pi**2 / (4 * 0.7), rel=5e-3)
 
 
 def test_creep_coefficients_of_the_default_profile() -> None:

@@ -54,7 +54,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 import scipy.special
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from vbipem.config import Case, VehicleParams
 from vbipem.vehicle.car import build_car, yaw_assembly
@@ -73,6 +73,7 @@ __all__ = [
     "hertz_ellipse",
     "kalker_coefficients",
     "kinematic_wavelength",
+    "poisson_interpolation",
     "profile_of_case",
     "wheelset_creep_matrices",
     "wheelset_state_matrix",
@@ -112,13 +113,12 @@ KALKER_TABLE: FloatArray = np.array(_KALKER_ROWS, dtype=np.float64)
 """Kalker's table, shape (19, 13): column 0 the ratio a/b, then C₁₁, C₂₂, C₂₃, C₃₃ each for
 Poisson's ratio 0, 0.25, 0.5 (dimensionless)."""
 KALKER_TABLE.setflags(write=False)
-_KALKER_NU = np.array([0.0, 0.25, 0.5])
 
 
 def kalker_coefficients(a_over_b: float, poisson: float) -> tuple[float, float, float, float]:
     """Kalker's C₁₁, C₂₂, C₂₃, C₃₃ for the ellipse ratio ``a_over_b`` (a in the rolling
-    direction) and Poisson's ratio ``poisson``, interpolated linearly in the table's own
-    argument (a/b up to 1, b/a beyond) and in Poisson's ratio.
+    direction) and Poisson's ratio ``poisson``: linear in the table's own argument (a/b up
+    to 1, b/a beyond), then :func:`poisson_interpolation` between the table's ν = 0, ¼, ½.
 
     Raises
     ------
@@ -138,8 +138,27 @@ def kalker_coefficients(a_over_b: float, poisson: float) -> tuple[float, float, 
     for j in range(4):
         cols = KALKER_TABLE[:, 1 + 3 * j : 4 + 3 * j]
         at_g = np.array([np.interp(x, arg, cols[:, k]) for k in range(3)])
-        out.append(float(np.interp(poisson, _KALKER_NU, at_g)))
+        out.append(poisson_interpolation(poisson, at_g))
     return out[0], out[1], out[2], out[3]
+
+
+def poisson_interpolation(poisson: float, at_nodes: ArrayLike) -> float:
+    """A Kalker coefficient at Poisson's ratio ``poisson`` from its values at ν = 0, ¼, ½:
+    the parabola through the reciprocals 1/C (Lagrange), then inverted.
+
+    The reciprocal is the quantity that varies simply with ν: the narrow-ellipse limits
+    C₁₁ → π²/(4(1−ν)) and C₃₃ → π²/(16(1−ν)g) make 1/C linear in ν, which the parabola
+    reproduces exactly and linear interpolation in C does not (2.6 % high at ν = 0.3 there);
+    Kalker's CONTACT program interpolates the same way (docs/decisions.md D-208).
+    """
+    c0, c1, c2 = (float(v) for v in np.asarray(at_nodes, dtype=float))
+    nu = float(poisson)
+    inv = (
+        8.0 * (nu - 0.25) * (nu - 0.5) / c0
+        - 16.0 * nu * (nu - 0.5) / c1
+        + 8.0 * nu * (nu - 0.25) / c2
+    )
+    return 1.0 / inv
 
 
 def hertz_ellipse(
