@@ -4,10 +4,11 @@ the paper for the paper's bridge)."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
+from vbipem.config.imported import ImportedParams, check_imported
 from vbipem.config.limits import MAX_SPAN_M, MIN_SPAN_M, FiniteFloat, Int, PositiveFloat, _Model
 from vbipem.errors import CaseError
 
@@ -82,6 +83,15 @@ BASE_TYPE = "default"
 
 
 class BridgeParams(_Model):
+    model: Literal["native", "opensees", "matrices"] = Field(
+        default="native",
+        description='Where the structure comes from: "native" (built from these keys), '
+        '"opensees" (an OpenSeesPy script) or "matrices" (M, K files), see [bridge.imported].',
+    )
+    imported: ImportedParams | None = Field(
+        default=None,
+        description="The imported model: files, deck line, ground nodes (docs/imported.md).",
+    )
     n_spans: Annotated[Int, Field(ge=1, le=200)] | None = Field(
         default=None,
         description="Number of spans, the uniform shorthand with span_m (paper: 10); "
@@ -170,6 +180,7 @@ class BridgeParams(_Model):
     @model_validator(mode="after")
     def _layout(self) -> BridgeParams:
         _check_layout(self)
+        check_imported(self.model, self.imported)
         return self
 
     # ---- the resolved layout ------------------------------------------------------------------

@@ -21,7 +21,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from vbipem.structure.mesh import DIRECTIONS, PART_PIER
 from vbipem.structure.model import Structure
 
 __all__ = ["pier_drift_rows", "relative_midspan_rows", "relative_row_count", "relative_rows"]
@@ -65,19 +64,12 @@ def pier_drift_rows(st: Structure, direction: str) -> tuple[sp.csr_matrix, sp.cs
     if direction not in ("x", "y"):
         raise ValueError(f"direction {direction!r}: must be 'x' or 'y'")
     n_piers = max(st.n_spans - 1, 0)
-    d = DIRECTIONS.index(direction)
-    cols = np.zeros(n_piers, dtype=np.int64)
-    for p in range(n_piers):
-        dofs = np.flatnonzero(
-            (st.dof_part == PART_PIER) & (st.dof_member == p) & (st.dof_direction == d)
-        )
-        if dofs.size == 0:
-            raise ValueError(f"pier {p + 1} has no free {direction} DOF")
-        cols[p] = dofs[np.argmax(st.dof_node[dofs])]  # the top node: the last, base to top
+    free, ground = st.pier_top_rows(direction)
     rows = np.arange(n_piers)
-    free = sp.csr_matrix((np.ones(n_piers), (rows, cols)), shape=(n_piers, st.n_free))
     gcols = [st.ground_col(p + 2, direction) for p in range(n_piers)]
-    ground = sp.csr_matrix((-np.ones(n_piers), (rows, gcols)), shape=(n_piers, st.n_ground))
+    ground = (
+        ground - sp.csr_matrix((np.ones(n_piers), (rows, gcols)), shape=(n_piers, st.n_ground))
+    ).tocsr()
     return free, ground
 
 

@@ -373,6 +373,9 @@ def _global_attrs(
         "title": f"vbipem {method.upper()} standard deviations: {case_display_name(case)}",
         "Conventions": "CF-1.8",
         "coordinate_system": COORDINATE_SYSTEM,
+        # where the structure came from: "native", or an imported model's files, their
+        # SHA-256 and DOF counts (docs/imported.md)
+        **system.structure.source,
     }
     if case.seismic.pga_g is not None:
         attrs["pga_g"] = case.seismic.pga_g

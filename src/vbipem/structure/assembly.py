@@ -74,6 +74,12 @@ def build_structure(
     """
     if rail_subdivisions is None:
         rail_subdivisions = case.track.rail_elements_per_spacing
+    if case.bridge.model != "native" and part != "track":  # the engineer's own model
+        from vbipem.structure.imported import build_imported_structure
+
+        if part not in ("structure", "bridge"):
+            raise ValueError(f"part {part!r}: must be 'structure', 'bridge' or 'track'")
+        return build_imported_structure(case, part, rail_subdivisions)
     t0 = time.perf_counter()
     n_spans = case.bridge.span_count
     stage.info("mesh: %d span(s) and the approaches: assembling the structure", n_spans)

@@ -122,6 +122,12 @@ class Structure:
     _P: sp.csr_matrix = field(repr=False)
     _girder_raw: IntArray = field(repr=False)
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
+    #: an imported bridge (structure.imported): the deck elements' breaks (girder_rows
+    #: locates positions on them instead of the supports), the pier tops' raw DOFs
+    #: (n_piers, 6; −1 where none) and where the model came from (result-file attributes)
+    deck_breaks_x: FloatArray | None = field(default=None, repr=False)
+    pier_top_raw: IntArray | None = field(default=None, repr=False)
+    source: dict[str, Any] = field(default_factory=lambda: {"structure_source": "native"})
 
     # ---- geometry ------------------------------------------------------------------------------
     @property
@@ -233,7 +239,7 @@ class Structure:
         rows_raw = girder_rows(
             np.atleast_1d(np.asarray(x, dtype=float)),
             direction,
-            self.x_supports,
+            self.x_supports if self.deck_breaks_x is None else self.deck_breaks_x,
             self.girder_node_x,
             self._girder_raw,
             self._P.shape[0],
@@ -258,16 +264,7 @@ class Structure:
             Rows such that u = rows @ u_f (+ ground rows @ u_g), m.
         """
         mid_f, mid_g = self.midspan_rows(direction, ground=True)
-        d = DIRECTIONS.index(direction)
-        n_p = self.pier_xyz.shape[0]
-        cols = np.zeros(n_p, dtype=np.int64)
-        for p in range(n_p):
-            dofs = np.flatnonzero(
-                (self.dof_part == PART_PIER) & (self.dof_member == p) & (self.dof_direction == d)
-            )
-            cols[p] = dofs[np.argmax(self.dof_node[dofs])]  # the top node: the last
-        top_f = sp.csr_matrix((np.ones(n_p), (np.arange(n_p), cols)), shape=(n_p, self.n_free))
-        top_g = sp.csr_matrix((n_p, self.n_ground))
+        top_f, top_g = self.pier_top_rows(direction)
         free, grd = [mid_f, top_f], [mid_g, top_g]
         if self.output_point_x.size:
             pt_f, pt_g = self.girder_rows(self.output_point_x, direction)
@@ -275,6 +272,37 @@ class Structure:
             grd.append(pt_g)
         f, g = sp.vstack(free).tocsr(), sp.vstack(grd).tocsr()
         return (f, g) if ground else f
+
+    def pier_top_rows(self, direction: str) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """``(free, ground)`` rows (n_piers × n_free, n_piers × n_ground) of each pier
+        top's displacement in ``direction`` ("x", "y", "z"), m.
+
+        Raises
+        ------
+        ValueError
+            If a pier has no DOF in that direction.
+        """
+        d = DIRECTIONS.index(direction)
+        n_p = self.pier_xyz.shape[0]
+        if self.pier_top_raw is not None:  # an imported bridge: through its constraints
+            raw = self.pier_top_raw[:, d]
+            if np.any(raw < 0):
+                raise ValueError(f"pier {int(np.argmax(raw < 0)) + 1} has no {direction} DOF")
+            sel = sp.csr_matrix(
+                (np.ones(n_p), (np.arange(n_p), raw)), shape=(n_p, self._P.shape[0])
+            )
+            red = (sel @ self._P).tocsr()
+            return red[:, : self.n_free].tocsr(), red[:, self.n_free :].tocsr()
+        cols = np.zeros(n_p, dtype=np.int64)
+        for p in range(n_p):
+            dofs = np.flatnonzero(
+                (self.dof_part == PART_PIER) & (self.dof_member == p) & (self.dof_direction == d)
+            )
+            if dofs.size == 0:
+                raise ValueError(f"pier {p + 1} has no free {direction} DOF")
+            cols[p] = dofs[np.argmax(self.dof_node[dofs])]  # the top node: the last
+        top_f = sp.csr_matrix((np.ones(n_p), (np.arange(n_p), cols)), shape=(n_p, self.n_free))
+        return top_f, sp.csr_matrix((n_p, self.n_ground))
 
     def midspan_rows(self, direction: str, ground: bool = False) -> Any:
         """Girder-centroid displacement at each span midpoint.
