@@ -147,9 +147,15 @@ def _dense_eigh(
     ε λ_max / λ. Where that exceeds :data:`RITZ_MAX_ERROR` (the subspace spans stiff modes:
     all 911 modes of one span with rails reach λ_max / λ_1 = 8·10⁹, and the step put the
     lowest frequencies 4·10⁻⁷ off) LAPACK's own eigenpairs are kept."""
-    lam0, phi = sla.eigh(
-        np.asarray(K.toarray()), np.asarray(M.toarray()), subset_by_index=[0, n - 1]
-    )
+    k_d, m_d = np.asarray(K.toarray()), np.asarray(M.toarray())
+    try:
+        lam0, phi = sla.eigh(k_d, m_d, subset_by_index=[0, n - 1])
+    except np.linalg.LinAlgError:
+        # M singular (massless DOFs, as imported models have: docs/decisions.md D-219):
+        # K φ = λ M φ as M φ = μ K φ, μ = 1/λ, K positive definite; the largest μ
+        nf = k_d.shape[0]
+        mu, phi = sla.eigh(m_d, k_d, subset_by_index=[nf - n, nf - 1])
+        lam0, phi = 1.0 / mu[::-1], phi[:, ::-1]
     if np.finfo(float).eps * abs(lam0[-1]) > RITZ_MAX_ERROR * abs(lam0[0]):
         return lam0, phi
     k_s = phi.T @ np.asarray(K @ phi)
@@ -306,7 +312,9 @@ def _sliced_eigsh(
     nf = K.shape[0]
     t0 = time.perf_counter()
     count = _Inertia(K, M)
-    hi = float(np.min(K.diagonal() / M.diagonal()))
+    kd, md = K.diagonal(), M.diagonal()
+    massive = md > 0  # massless DOFs (imported models) bound nothing
+    hi = float(np.min(kd[massive] / md[massive]))
     while count(hi) < n:
         hi *= 4.0
     a, n_a = 0.0, 0

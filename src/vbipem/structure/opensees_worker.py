@@ -195,7 +195,14 @@ def _read_model(ops: Any, mps: list[tuple[str, int, int, tuple[int, ...], int]])
         n += ndf[t]
     xyz = np.array([ops.nodeCoord(t) for t in tags], dtype=float)
     fixes = [(int(t), int(d)) for t in ops.getFixedNodes() for d in ops.getFixedDOFs(t)]
-    n_mp = len(ops.getConstrainedNodes())
+    twice = sorted({c for _, _, c, _, _ in mps if sum(m[2] == c for m in mps) > 1})
+    if twice:
+        _fail(
+            EXIT_MODEL,
+            f"node {twice[0]} is the constrained node of two multi-point constraints "
+            "(OpenSees' Transformation handler takes one per node)",
+        )
+    n_mp = len(set(ops.getConstrainedNodes()))
     if n_mp != len(mps):
         _fail(
             EXIT_MODEL,
