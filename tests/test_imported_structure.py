@@ -31,7 +31,7 @@ import vbipem
 from vbipem.errors import CaseError
 from vbipem.structure import build_structure
 from vbipem.structure.eigen import lowest_eigenpairs
-from vbipem.structure.imported import export_matrices
+from vbipem.structure.imported_export import export_matrices
 
 ops = pytest.importorskip("openseespy.opensees")
 

@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from vbipem.config.imported import ImportedParams, check_imported
+from vbipem.config.imported import ImportedParams
 from vbipem.config.limits import MAX_SPAN_M, MIN_SPAN_M, FiniteFloat, Int, PositiveFloat, _Model
 from vbipem.errors import CaseError
 
@@ -180,7 +180,6 @@ class BridgeParams(_Model):
     @model_validator(mode="after")
     def _layout(self) -> BridgeParams:
         _check_layout(self)
-        check_imported(self.model, self.imported)
         return self
 
     # ---- the resolved layout ------------------------------------------------------------------

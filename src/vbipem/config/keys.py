@@ -93,6 +93,18 @@ UNIT_BY_NAME: dict[str, str] = {
     "fixed_bearing": "-",
     "span_girder": "-",
     "pier_type": "-",
+    # the imported bridge model (docs/imported.md): labels, files, node tags
+    "model": "-",
+    "imported": "-",
+    "script": "-",
+    "mass": "-",
+    "stiffness": "-",
+    "dofs": "-",
+    "ties": "-",
+    "deck_nodes": "-",
+    "ground_nodes": "-",
+    "pier_top_nodes": "-",
+    "damping": "1",
     # tables of named sections (their fields carry their own units)
     "girder_types": "-",
     "pier_types": "-",

@@ -83,7 +83,21 @@ def load_case(name_or_path: str | Path = "paper") -> Case:
                 unlink_span_keys(data["bridge"], given)
         elif mode != "none":
             raise CaseError(f"base = {mode!r}: must be 'paper' or 'none'", key="base")
+    if base is not None:
+        _imported_paths(data, Path(source).resolve().parent)
     return case_from_dict(data)
+
+
+def _imported_paths(data: dict[str, Any], folder: Path) -> None:
+    """The files of ``[bridge.imported]`` taken relative to the case file's folder."""
+    bridge = data.get("bridge")
+    imp = bridge.get("imported") if isinstance(bridge, dict) else None
+    if not isinstance(imp, dict):
+        return
+    for key in ("script", "mass", "stiffness", "dofs", "ties"):
+        value = imp.get(key)
+        if isinstance(value, str) and not Path(value).is_absolute():
+            imp[key] = str(folder / value)
 
 
 def _preset_dict(name: str) -> dict[str, Any]:

@@ -54,13 +54,12 @@ def build_structure(
     case : vbipem.config.Case
         The case; uses ``case.bridge``, ``case.track`` and ``case.approach_lengths_m()``.
     part : {"structure", "bridge", "track"}
-        ``"structure"``: rails + fasteners + bridge; ``"bridge"``: girders, piers and bearings
-        on fixed supports; ``"track"``: the rails on fasteners on a rigid, fixed base.
+        Rails + fasteners + bridge; the bridge (girders, piers, bearings) on fixed
+        supports; the rails on fasteners on a rigid, fixed base.
     rail_subdivisions : int, optional
         Rail elements per fastener spacing (default ``track.rail_elements_per_spacing``, 1:
-        rail nodes at the fasteners only).
-        More resolve the rail's bending between fasteners under a wheel (see
-        docs/validation.md).
+        rail nodes at the fasteners only); more resolve the rail's bending between
+        fasteners under a wheel (docs/validation.md). An imported bridge: docs/imported.md.
 
     Returns
     -------
@@ -74,12 +73,8 @@ def build_structure(
     """
     if rail_subdivisions is None:
         rail_subdivisions = case.track.rail_elements_per_spacing
-    if case.bridge.model != "native" and part != "track":  # the engineer's own model
-        from vbipem.structure.imported import build_imported_structure
-
-        if part not in ("structure", "bridge"):
-            raise ValueError(f"part {part!r}: must be 'structure', 'bridge' or 'track'")
-        return build_imported_structure(case, part, rail_subdivisions)
+    if case.bridge.model != "native" and part in ("structure", "bridge"):  # the user's model
+        return _imported(case, part, rail_subdivisions)
     t0 = time.perf_counter()
     n_spans = case.bridge.span_count
     stage.info("mesh: %d span(s) and the approaches: assembling the structure", n_spans)
@@ -130,6 +125,15 @@ def build_structure(
     )
     _log_sizes(st, t0)
     return st
+
+
+def _imported(case: Case, part: Part, rail_subdivisions: int) -> Structure:
+    """The structure on an imported bridge (:mod:`vbipem.structure.imported`)."""
+    from vbipem.config.imported import check_imported
+    from vbipem.structure.imported import build_imported_structure
+
+    check_imported(case.bridge.model, case.bridge.imported)
+    return build_imported_structure(case, part, rail_subdivisions)
 
 
 def _bridge_layout(mesh: Mesh, case: Case) -> dict[str, Any]:
