@@ -59,18 +59,19 @@ def build_structure(
     rail_subdivisions : int, optional
         Rail elements per fastener spacing (default ``track.rail_elements_per_spacing``, 1:
         rail nodes at the fasteners only); more resolve the rail's bending between
-        fasteners under a wheel (docs/validation.md). An imported bridge: docs/imported.md.
+        fasteners under a wheel (docs/validation.md).
 
     Returns
     -------
     Structure
-        Sparse M, K, C on the free DOFs, free–ground couplings and DOF bookkeeping.
+        Sparse M, K, C on the free DOFs, free–ground couplings and DOF bookkeeping (on an
+        imported bridge, ``bridge.model``: docs/imported.md).
 
     Raises
     ------
     ValueError
-        If ``part`` is not one of the three or ``rail_subdivisions`` < 1.
-    """
+        If ``part`` is not one of the three or ``rail_subdivisions`` < 1 (CaseError: a bad
+        imported model)."""
     if rail_subdivisions is None:
         rail_subdivisions = case.track.rail_elements_per_spacing
     if case.bridge.model != "native" and part in ("structure", "bridge"):  # the user's model
@@ -84,10 +85,7 @@ def build_structure(
     n_free = free_raw.size
     K, K_fg, K_gg = partition(raw.k, P, n_free)
     M, M_fg, M_gg = partition(raw.m, P, n_free)
-    if part == "bridge":
-        a0, a1 = calibrate_rayleigh(K, M, case.bridge.damping_ratio)
-    else:
-        a0, a1 = _bridge_rayleigh(case, mesh, raw, P, free_raw)
+    a0, a1 = _bridge_rayleigh(case, mesh, raw, P, free_raw, (K, M) if part == "bridge" else None)
     c_raw = damping_matrix(a0, a1, raw.m_bridge, raw.k_bridge, raw.c_discrete)
     C, C_fg, C_gg = partition(c_raw, P, n_free)
     st = Structure(
@@ -206,11 +204,19 @@ def _sum(blocks: list[sp.csr_matrix], n: int) -> sp.csr_matrix:
 
 
 def _bridge_rayleigh(
-    case: Case, mesh: Mesh, raw: _RawMatrices, P: sp.csr_matrix, free_raw: IntArray
+    case: Case,
+    mesh: Mesh,
+    raw: _RawMatrices,
+    P: sp.csr_matrix,
+    free_raw: IntArray,
+    bridge: tuple[sp.csr_matrix, sp.csr_matrix] | None = None,
 ) -> tuple[float, float]:
     """Rayleigh coefficients calibrated on the bridge alone (girders, piers, bearings on
     fixed supports): its K and M are the bridge elements' on the free bridge DOFs, the
-    rows and columns of the rails left out (0, 0 without a bridge)."""
+    rows and columns of the rails left out (0, 0 without a bridge); ``bridge``: those K, M
+    where the structure is the bridge alone."""
+    if bridge is not None:
+        return calibrate_rayleigh(bridge[0], bridge[1], case.bridge.damping_ratio)
     if not mesh.with_bridge:
         return 0.0, 0.0
     n_free = free_raw.size
