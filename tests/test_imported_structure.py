@@ -302,10 +302,10 @@ def test_bad_matrix_files(tmp_path, paper_case) -> None:
     import scipy.io
     import scipy.sparse as sp
 
-    n = 12
+    n = 18
     k = sp.random(n, n, density=0.5, random_state=1) + sp.eye(n) * 10
     m = sp.eye(n) * 1e4
-    rows = [f"{1 + i // 6},{1 + i % 6},{12.0 * (i // 6)},0,0" for i in range(n)]
+    rows = [f"{1 + i // 6},{1 + i % 6},{3.0 * (i // 6)},0,0" for i in range(n)]
     (tmp_path / "dofs.csv").write_text("node,dof,x,y,z\n" + "\n".join(rows) + "\n")
     scipy.io.mmwrite(str(tmp_path / "k.mtx"), k)
     scipy.io.mmwrite(str(tmp_path / "m.mtx"), m)
@@ -313,14 +313,14 @@ def test_bad_matrix_files(tmp_path, paper_case) -> None:
         "mass": str(tmp_path / "m.mtx"),
         "stiffness": str(tmp_path / "k.mtx"),
         "dofs": str(tmp_path / "dofs.csv"),
-        "deck_nodes": [1, 2],
-        "ground_nodes": [1, 2],
+        "deck_nodes": [1, 2, 3],
+        "ground_nodes": [1, 3],
     }
 
     def case(**over):
         return paper_case.with_overrides(
             {
-                "bridge.spans_m": [12.0],
+                "bridge.spans_m": [6.0],
                 "bridge.model": "matrices",
                 "bridge.imported": {**keys, **over},
             }
@@ -337,7 +337,56 @@ def test_bad_matrix_files(tmp_path, paper_case) -> None:
     with pytest.raises(CaseError, match="NaN"):
         build_structure(case(stiffness=str(tmp_path / "knan.mtx")))
     (tmp_path / "short.csv").write_text("\n".join(rows[:-1]) + "\n")
-    with pytest.raises(CaseError, match="lists 11 DOFs, the matrices have 12"):
+    with pytest.raises(CaseError, match="lists 17 DOFs, the matrices have 18"):
         build_structure(case(dofs=str(tmp_path / "short.csv")))
     with pytest.raises(CaseError, match="no such file"):
         build_structure(case(mass=str(tmp_path / "absent.mtx")))
+    scipy.io.mmwrite(str(tmp_path / "kneg.mtx"), -(k + k.T) * 1e6)
+    with pytest.raises(CaseError, match="not positive definite"):
+        build_structure(case(stiffness=str(tmp_path / "kneg.mtx")))
+
+
+def test_modal_damping_ratios_hold_at_their_modes(paper3) -> None:
+    """``damping = [ratios]``: the bridge alone's modal damping φᵢᵀ C φᵢ = 2 ζᵢ ωᵢ (φ
+    mass-normalised) at each of the listed modes, the cross terms zero."""
+    _, imported, _ = paper3
+    ratios = [0.01, 0.02, 0.03, 0.05]
+    imp = imported.bridge.imported.model_dump()
+    case = imported.with_overrides({"bridge.imported": {**imp, "damping": ratios}})
+    st = build_structure(case, "bridge")
+    lam, phi = lowest_eigenpairs(st.K, st.M, 4)
+    phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, st.M @ phi))
+    c = phi.T @ (st.C @ phi)
+    np.testing.assert_allclose(np.diag(c), 2 * np.array(ratios) * np.sqrt(lam), rtol=1e-8)
+    assert np.max(np.abs(c - np.diag(np.diag(c)))) < 1e-8 * np.max(np.abs(c))
+
+
+def test_example_case_is_the_paper_bridge(paper_case) -> None:
+    """examples/imported_paper.toml (its script found beside it) is the paper's bridge: the
+    20 lowest frequencies of the bridge alone equal the native paper bridge's (round-off),
+    and ``vbipem modes`` on it exits 0."""
+    case = vbipem.load_case(ROOT / "examples" / "imported_paper.toml")
+    assert Path(case.bridge.imported.script).is_file()
+    a, b = build_structure(paper_case, "bridge"), build_structure(case, "bridge")
+    la, _ = lowest_eigenpairs(a.K, a.M, 20)
+    lb, _ = lowest_eigenpairs(b.K, b.M, 20)
+    np.testing.assert_allclose(np.sqrt(lb), np.sqrt(la), rtol=1e-8)
+
+
+def test_command_line_bad_script_exits_2(tmp_path, capsys) -> None:
+    """A script that raises: ``vbipem modes`` prints one line naming the key and the
+    script's own error, exit code 2, no traceback."""
+    from vbipem.cli import main
+
+    script = tmp_path / "bridge.py"
+    script.write_text(BEAM + "raise ValueError('no such section: box7')\n", encoding="utf-8")
+    case = tmp_path / "case.toml"
+    case.write_text(
+        '[bridge]\nspans_m = [24.0]\nmodel = "opensees"\n[bridge.imported]\n'
+        'script = "bridge.py"\ndeck_nodes = [1, 2, 3, 4, 5]\nground_nodes = [1, 5]\n',
+        encoding="utf-8",
+    )
+    assert main(["modes", "--case", str(case), "--part", "bridge"]) == 2
+    err = capsys.readouterr().err
+    assert "bridge.imported.script" in err and "no such section: box7" in err
+    assert "Traceback" not in err

@@ -301,7 +301,9 @@ def build_imported_structure(case: Case, part: Part, rail_subdivisions: int) -> 
     K, K_fg, K_gg = partition(k_raw, P, n_f)
     M, M_fg, M_gg = partition(m_raw, P, n_f)
     a0, a1, c_modal = _damping(case, K_b, M_b)
-    c_raw = (a0 * m_bridge + a1 * k_bridge + c_fast).tocsr()
+    # modal ratios: (a0, a1) only the frequency rule's estimate, the damping is c_modal
+    r0, r1 = (a0, a1) if c_modal is None else (0.0, 0.0)
+    c_raw = (r0 * m_bridge + r1 * k_bridge + c_fast).tocsr()
     C, C_fg, C_gg = partition(c_raw, P, n_f)
     if c_modal is not None:
         C = (C + _embed(c_modal, n_rail, n_f)).tocsr()
