@@ -151,6 +151,19 @@ def test_matrix_files_read_back_give_the_opensees_import(paper3) -> None:
         assert abs(x - y).max() <= 1e-14 * abs(x).max(), name
     assert b.source["structure_source"] == "matrices"
     assert len(b.source["structure_stiffness_sha256"]) == 64
+    # the same matrices as Harwell–Boeing (K) and a scipy.sparse .npz (M)
+    import scipy.io
+    import scipy.sparse as sp
+
+    k = scipy.io.mmread(str(paths["stiffness"]))
+    scipy.io.hb_write(str(folder / "k.rsa"), sp.csc_matrix(k))
+    sp.save_npz(str(folder / "m.npz"), sp.csr_matrix(scipy.io.mmread(str(paths["mass"]))))
+    keys.update({"stiffness": str(folder / "k.rsa"), "mass": str(folder / "m.npz")})
+    hb = build_structure(
+        native.with_overrides({"bridge.model": "matrices", "bridge.imported": keys})
+    )
+    assert abs(hb.K - a.K).max() <= 1e-14 * abs(a.K).max()
+    assert abs(hb.M - a.M).max() <= 1e-14 * abs(a.M).max()
 
 
 REDUCED = {
@@ -230,6 +243,7 @@ def test_haunched_girder_pem_run_with_a_train(paper_case) -> None:
         assert np.all(np.isfinite(ds[v])) and float(ds[v].max()) > 0, v
     assert ds.sizes["span"] == 3
     assert float(ds["pier_top_lateral_displacement"].max()) > 0
+    np.testing.assert_allclose(ds["pier_height_m"], [14.0, 14.0])  # the model's piers
 
 
 # ---- bad input: one-line errors naming the file or key ------------------------------------
@@ -328,6 +342,9 @@ def test_bad_matrix_files(tmp_path, paper_case) -> None:
 
     with pytest.raises(CaseError, match="stiffness matrix is not symmetric"):
         build_structure(case())
+    scipy.io.mmwrite(str(tmp_path / "rect.mtx"), sp.random(n, n + 1, density=0.3, random_state=2))
+    with pytest.raises(CaseError, match="not square"):
+        build_structure(case(stiffness=str(tmp_path / "rect.mtx")))
     scipy.io.mmwrite(str(tmp_path / "m5.mtx"), sp.eye(5))
     with pytest.raises(CaseError, match="the sizes differ"):
         build_structure(case(mass=str(tmp_path / "m5.mtx")))
@@ -390,3 +407,18 @@ def test_command_line_bad_script_exits_2(tmp_path, capsys) -> None:
     err = capsys.readouterr().err
     assert "bridge.imported.script" in err and "no such section: box7" in err
     assert "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_paper_case_imported_equals_native(paper_case) -> None:
+    """The whole paper case (10 spans, six cars, both sources, default settings) on the
+    paper's bridge read from examples/imported_paper.toml: every output's largest SD within
+    1 % of the native run (the structures coincide to round-off; docs/validation.md gives
+    the same comparison by the command line). About 25 min per run on one core."""
+    imported = vbipem.load_case(ROOT / "examples" / "imported_paper.toml")
+    a, b = _max_sds(vbipem.run_pem(paper_case)), _max_sds(vbipem.run_pem(imported))
+    scale: dict[str, float] = {}
+    for x, unit in a.values():
+        scale[unit] = max(scale.get(unit, 0.0), x)
+    for v, (x, unit) in a.items():
+        assert abs(b[v][0] - x) <= 0.01 * x + 1e-9 * scale[unit], v

@@ -139,6 +139,9 @@ def build_dataset(
         **_on_bridge_intervals(system, len(case.train.cars)),
     }
     coords = _coordinates(case, times, nw, sources)
+    if system.structure.pier_top_raw is not None:  # an imported bridge: its own piers
+        dim, _, attrs_h = coords["pier_height_m"]
+        coords["pier_height_m"] = (dim, system.structure.pier_heights, attrs_h)
     attrs = _global_attrs(case, system, method, extra_attrs)
     attrs.update(contact_validity(data["offload_factor"][1], attrs.get("warnings")))
     if system.contact == "creep":
