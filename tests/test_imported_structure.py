@@ -166,6 +166,34 @@ def test_matrix_files_read_back_give_the_opensees_import(paper3) -> None:
     assert abs(hb.M - a.M).max() <= 1e-14 * abs(a.M).max()
 
 
+SCRIPT_ANALYSES = """
+lam = ops.eigen(5)
+ops.timeSeries('Linear', 1)
+ops.pattern('Plain', 1, 1)
+for s in range(N_SPANS):
+    for i in range(1, ELEMENTS_PER_SPAN):
+        ops.load(1000 * (s + 1) + i, 0, 0, -1e5, 0, 0, 0)
+ops.constraints('Transformation'); ops.numberer('RCM'); ops.system('BandGeneral')
+ops.test('NormDispIncr', 1e-8, 10); ops.algorithm('Linear'); ops.integrator('LoadControl', 1.0)
+ops.analysis('Static'); ops.analyze(1); ops.loadConst('-time', 0.0)
+ops.rayleigh(0.1, 0.0, 0.001, 0.0)
+"""
+
+
+def test_a_script_that_runs_its_own_analyses(tmp_path, paper_case) -> None:
+    """A script that ends with an eigen analysis, a static gravity step held by loadConst
+    and Rayleigh factors gives the same bridge matrices as the bare model (the probes start
+    from its loads removed and the elements at zero displacement)."""
+    bare = paper_script(tmp_path, 2)
+    busy = tmp_path / "busy.py"
+    busy.write_text(bare.read_text(encoding="utf-8") + SCRIPT_ANALYSES, encoding="utf-8")
+    base = paper_case.with_overrides({"bridge.n_spans": 2})
+    a = build_structure(base.with_overrides(paper_import_keys(bare, 2)), "bridge")
+    b = build_structure(base.with_overrides(paper_import_keys(busy, 2)), "bridge")
+    assert abs(a.K - b.K).max() == 0.0
+    assert abs(a.M - b.M).max() == 0.0
+
+
 REDUCED = {
     "train.cars": ["motor"],
     "bridge.elements_per_span": 8,
