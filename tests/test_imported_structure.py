@@ -329,6 +329,22 @@ def test_bad_scripts_and_layouts(tmp_path, paper_case, body, imp, words) -> None
         build_structure(_imported(paper_case, script, **imp))
 
 
+def test_without_openseespy_the_error_says_how_to_install(tmp_path, paper_case, monkeypatch):
+    """Where openseespy cannot be imported (here hidden by a package of that name that
+    refuses to load), the error names the extra to install."""
+    import os
+
+    fake = tmp_path / "hide" / "openseespy"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError('hidden')\n", encoding="utf-8")
+    path = os.environ.get("PYTHONPATH", "")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(fake.parent), path]))
+    script = tmp_path / "bridge.py"
+    script.write_text(BEAM, encoding="utf-8")
+    with pytest.raises(CaseError, match=r"pip install 'vbipem\[opensees\]'"):
+        build_structure(_imported(paper_case, script))
+
+
 def test_spans_must_match_the_model(tmp_path, paper_case) -> None:
     """The case's spans are the model's (between its ground nodes), else the error says
     which to set."""
