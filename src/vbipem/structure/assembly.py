@@ -54,26 +54,28 @@ def build_structure(
     case : vbipem.config.Case
         The case; uses ``case.bridge``, ``case.track`` and ``case.approach_lengths_m()``.
     part : {"structure", "bridge", "track"}
-        ``"structure"``: rails + fasteners + bridge; ``"bridge"``: girders, piers and bearings
-        on fixed supports; ``"track"``: the rails on fasteners on a rigid, fixed base.
+        Rails + fasteners + bridge; the bridge (girders, piers, bearings) on fixed
+        supports; the rails on fasteners on a rigid, fixed base.
     rail_subdivisions : int, optional
         Rail elements per fastener spacing (default ``track.rail_elements_per_spacing``, 1:
-        rail nodes at the fasteners only).
-        More resolve the rail's bending between fasteners under a wheel (see
-        docs/validation.md).
+        rail nodes at the fasteners only); more resolve the rail's bending between
+        fasteners under a wheel (docs/validation.md).
 
     Returns
     -------
     Structure
-        Sparse M, K, C on the free DOFs, free–ground couplings and DOF bookkeeping.
+        Sparse M, K, C on the free DOFs, free–ground couplings and DOF bookkeeping (on an
+        imported bridge, ``bridge.model``: docs/imported.md).
 
     Raises
     ------
     ValueError
-        If ``part`` is not one of the three or ``rail_subdivisions`` < 1.
-    """
+        If ``part`` is not one of the three or ``rail_subdivisions`` < 1 (CaseError: a bad
+        imported model)."""
     if rail_subdivisions is None:
         rail_subdivisions = case.track.rail_elements_per_spacing
+    if case.bridge.model != "native" and part in ("structure", "bridge"):  # the user's model
+        return _imported(case, part, rail_subdivisions)
     t0 = time.perf_counter()
     n_spans = case.bridge.span_count
     stage.info("mesh: %d span(s) and the approaches: assembling the structure", n_spans)
@@ -83,10 +85,7 @@ def build_structure(
     n_free = free_raw.size
     K, K_fg, K_gg = partition(raw.k, P, n_free)
     M, M_fg, M_gg = partition(raw.m, P, n_free)
-    if part == "bridge":
-        a0, a1 = calibrate_rayleigh(K, M, case.bridge.damping_ratio)
-    else:
-        a0, a1 = _bridge_rayleigh(case, mesh, raw, P, free_raw)
+    a0, a1 = _bridge_rayleigh(case, mesh, raw, P, free_raw, (K, M) if part == "bridge" else None)
     c_raw = damping_matrix(a0, a1, raw.m_bridge, raw.k_bridge, raw.c_discrete)
     C, C_fg, C_gg = partition(c_raw, P, n_free)
     st = Structure(
@@ -124,6 +123,15 @@ def build_structure(
     )
     _log_sizes(st, t0)
     return st
+
+
+def _imported(case: Case, part: Part, rail_subdivisions: int) -> Structure:
+    """The structure on an imported bridge (:mod:`vbipem.structure.imported`)."""
+    from vbipem.config.imported import check_imported
+    from vbipem.structure.imported import build_imported_structure
+
+    check_imported(case.bridge.model, case.bridge.imported)
+    return build_imported_structure(case, part, rail_subdivisions)
 
 
 def _bridge_layout(mesh: Mesh, case: Case) -> dict[str, Any]:
@@ -196,11 +204,19 @@ def _sum(blocks: list[sp.csr_matrix], n: int) -> sp.csr_matrix:
 
 
 def _bridge_rayleigh(
-    case: Case, mesh: Mesh, raw: _RawMatrices, P: sp.csr_matrix, free_raw: IntArray
+    case: Case,
+    mesh: Mesh,
+    raw: _RawMatrices,
+    P: sp.csr_matrix,
+    free_raw: IntArray,
+    bridge: tuple[sp.csr_matrix, sp.csr_matrix] | None = None,
 ) -> tuple[float, float]:
     """Rayleigh coefficients calibrated on the bridge alone (girders, piers, bearings on
     fixed supports): its K and M are the bridge elements' on the free bridge DOFs, the
-    rows and columns of the rails left out (0, 0 without a bridge)."""
+    rows and columns of the rails left out (0, 0 without a bridge); ``bridge``: those K, M
+    where the structure is the bridge alone."""
+    if bridge is not None:
+        return calibrate_rayleigh(bridge[0], bridge[1], case.bridge.damping_ratio)
     if not mesh.with_bridge:
         return 0.0, 0.0
     n_free = free_raw.size
