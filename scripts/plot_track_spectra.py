@@ -1,5 +1,5 @@
 """Compare the registered track spectra: FRA grade 6 (the paper's), German low/high
-disturbance, Chinese ballastless (TB/T 3352-2014); docs/decisions.md TS-1 … TS-9.
+disturbance, Chinese ballastless (TB/T 3352-2014); docs/decisions.md D-300 … D-308.
 
     python scripts/plot_track_spectra.py [--out docs/figures/track_spectra]
 

@@ -22,7 +22,7 @@ coupling    Eq. 32's operator: M, C, K, F and the contact forces of the coupled 
             integrator coefficients
 response    what is computed about the response: the output definitions and their stacked
             layout, and the first-passage statistics of PEM's spectral moments (``run_pem``
-            applies them to its result, decisions.md FP-12)
+            applies them to its result, decisions.md D-331)
 solvers     the time step (``solvers.step``: operator constants, state, update), the engine,
             the PEM and MCM drivers, the result datasets
 studies     sweeps and source combinations over many runs

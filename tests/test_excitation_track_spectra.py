@@ -2,8 +2,8 @@
 ballastless-track spectrum TB/T 3352-2014.
 
 Sources: the German spectra's constants and formulas and the Chinese standard's power laws as
-decisions.md TS-1 to TS-5 state them (one-sided spatial PSD in m²/(rad/m), D-2; cross-level is
-the elevation difference between the rails, TS-3); reference RMS values: the German spectra's
+decisions.md D-300 to D-304 state them (one-sided spatial PSD in m²/(rad/m), D-2; cross-level is
+the elevation difference between the rails, D-302); reference RMS values: the German spectra's
 usual magnitude check and the Chinese values of a public implementation's own test,
 reproduced here independently (docs/results.md).
 """

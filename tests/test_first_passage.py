@@ -1,4 +1,4 @@
-"""First-passage running safety (docs/decisions.md FP-1 … FP-12).
+"""First-passage running safety (docs/decisions.md D-320 … D-331).
 
 (a) The formulas of ``vbipem.response.first_passage`` against closed forms (Rice 1944; Lin
 1967; Vanmarcke 1975) and their limits; a stationary Gaussian process synthesised here
@@ -82,7 +82,7 @@ def test_rice_nonstationary_equals_rice_integral(sdot, bdot):
 def test_poisson_two_sided_and_mean_shift():
     """Two-sided Poisson rate = ν⁺(L − m) + ν⁺(L + m); for m = 0 the reference's
     α_P = (1/π)√(λ2/λ0) exp(−b²/2λ0) (docs/conventions.md, "Running safety by first
-    passage"; docs/decisions.md FP-4)."""
+    passage"; docs/decisions.md D-323)."""
     lam0, lam1, lam2, L = 4.0, 9.0, 50.0, 5.0
     a0 = float(crossing_rate(lam0, lam1, lam2, L, L, "poisson"))
     assert a0 == pytest.approx(math.sqrt(lam2 / lam0) / math.pi * math.exp(-(L**2) / (2 * lam0)))
@@ -369,7 +369,7 @@ def test_stationary_rate_misses_slow_wheel_loads(fp_runs):
     while their variance grows and the self-weight mean moves, over a 1.2 s crossing; the
     stationary formulas (docs/conventions.md, "Running safety by first passage") then
     underestimate the per-wheel offload probability, the non-stationary ones do not; for the
-    ≈ 8 Hz lateral force both agree (docs/decisions.md FP-2)."""
+    ≈ 8 Hz lateral force both agree (docs/decisions.md D-321)."""
     case, _, pem, mcm = fp_runs
     fails = _mcm_fails(case, pem, mcm)
     ns = _pem_probabilities(case, pem)

@@ -8,7 +8,7 @@ track–bridge structure (one span, or two spans on a pier; rails on fasteners, 
   the analysis' 5 ms, integrated by the four-point rule and baseline-corrected
   (decisions.md D-140), then the modal decomposition u = R u_g + Φ q through the engine;
 * OpenSees (:mod:`tests.crosscheck.opensees_model`, the full-DOF model of the multi-support
-  cross-checks, docs/decisions.md O-1 … O-9): the record parsed here by numpy, each
+  cross-checks, docs/decisions.md D-340 … D-348): the record parsed here by numpy, each
   support's acceleration linearly interpolated at t − x_j / V_app, integrated by the
   trapezoidal rule with its own baseline correction (constant + linear over the record), the
   triple imposed at every support in a ``MultipleSupport`` pattern.
@@ -44,7 +44,7 @@ OVERRIDES = {
     "analysis.sources": ["seismic"],
     "seismic.v_app_m_s": V_APP,
     "bridge.n_spans": 2,
-    "bridge.elements_per_span": 80,  # a girder node under every fastener (decisions.md O-3)
+    "bridge.elements_per_span": 80,  # a girder node under every fastener (decisions.md D-342)
     "track.rail_elements_per_spacing": 1,
     "analysis.bridge_acceleration_cutoff_hz": "none",
     "analysis.seismic_damping_term": True,

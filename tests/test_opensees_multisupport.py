@@ -16,7 +16,7 @@ tests.crosscheck.regenerate``): they need no OpenSees. The cases are
 :data:`tests.crosscheck.reference.MULTISUPPORT_CASES`. The live tests at the end run
 OpenSees on the stored ground motion and check that it still gives the stored response.
 
-Why the tolerances (the model choices are docs/decisions.md O-1 to O-9; the observed values
+Why the tolerances (the model choices are docs/decisions.md D-340 to D-348; the observed values
 are those of the stored data). Every tolerance against the stored output is derived from
 what limits the compared quantity; the observed values are quoted to show the margin:
 

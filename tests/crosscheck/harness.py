@@ -4,7 +4,7 @@
   (:func:`vbipem.solvers.mcm.seismic_histories`, wave-passage lags and modulation), made a
   *Newmark-consistent* triple (u, u̇, ü) so that the absolute formulation (OpenSees) and the
   quasi-static decomposition (vbipem, Eqs. 34–46) solve the same discrete problem
-  (docs/decisions.md O-1).
+  (docs/decisions.md D-340).
 * :func:`vbipem_system` / :func:`run_vbipem`: the train-less coupled system (``part =
   "structure"``: rails + fasteners + bridge, or ``"bridge"``) through
   :func:`vbipem.solvers.deterministic.simulate`, i.e. the engine and integrator PEM uses.

@@ -63,7 +63,7 @@ class SeismicParams(_Model):
         description="Strong-motion duration t_c − t_b of the modulation; when set, "
         "tc_s = tb_s + duration_s.",
     )
-    # ground-motion components (docs/decisions.md K-1): "lateral" (the
+    # ground-motion components (docs/decisions.md D-335): "lateral" (the
     # paper), "vertical", or both ("lateral+vertical"), each on its own Clough–Penzien PSD
     direction: Literal["lateral", "vertical", "lateral+vertical"] = Field(
         default="lateral",
@@ -519,7 +519,7 @@ class AnalysisParams(_Model):
 
 class SafetyParams(_Model):
     """Running-safety limits and the first-passage method (PEM results; docs/conventions.md
-    "Running safety by first passage", docs/decisions.md FP-n).
+    "Running safety by first passage", docs/decisions.md D-320 … D-331).
 
     ``offload_limit``: ΔP/P̄ of a wheel (one-sided); ``derailment_limit``: |Q/P| (two-sided);
     wheelset lateral force |H| ≤ ``lateral_force_a_kn`` + ``lateral_force_b`` · P0/kN (kN, P0

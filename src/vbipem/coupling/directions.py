@@ -1,4 +1,4 @@
-"""The seismic components of a case and the ground directions they drive (decisions.md K-5:
+"""The seismic components of a case and the ground directions they drive (decisions.md D-339:
 y = 1, z = 2 within a support's three DOFs)."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from vbipem.config import Case
 
 DIRECTIONS = {"x": 0, "y": 1, "z": 2}
 
-#: ground direction of each seismic component (decisions.md K-5: y = 1, z = 2)
+#: ground direction of each seismic component (decisions.md D-339: y = 1, z = 2)
 COMPONENT_DIRECTION = {"lateral": "y", "vertical": "z"}
 
 

@@ -16,7 +16,7 @@ twice the record, so that no sample repeats within it (:func:`series_grid`, D-6)
 
 * :func:`support_histories` — ground motions at the supports (Eqs. 1–4) from the coherency
   model's pseudo vectors (S = P* Pᵀ, Eq. 15; the spectral representation of Deodatis 1996,
-  decisions.md C-8), for one seismic component or several correlated ones. By default
+  decisions.md D-317), for one seismic component or several correlated ones. By default
   (``ground_motion = "consistent"``, D-37) velocity and displacement are the numerical
   integrals of the modulated acceleration over the whole motion, baseline-corrected from the
   sample itself so that they end at rest: the MCM counterpart, computed independently, of

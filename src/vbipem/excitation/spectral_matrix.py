@@ -60,7 +60,7 @@ DEFAULT_EIGEN_TOLERANCE: Final[float] = 1e-6
 
 Any ε in [1e-12, 1) keeps exactly one vector for pure wave passage (rank one; the other
 eigenvalues are round-off, ~1e-16 · tr S); 1e-6 keeps every pair that carries more than a
-millionth of the variance (decisions.md C-7)."""
+millionth of the variance (decisions.md D-316)."""
 
 
 def retained_eigenpairs(eigenvalues: ArrayLike, tol: float) -> NDArray[np.int64]:

@@ -1,7 +1,7 @@
 r"""Track-irregularity spectra (paper §2.2, Eqs. 17–23, and spectra beyond the paper).
 
 Every spectrum here is a **one-sided spatial** PSD S(Ω) in m²/(rad/m), Ω in rad/m, with
-variance :math:`\sigma^2=\int_0^\infty S(\Omega)\,d\Omega` (decisions.md D-2, TS-2). The
+variance :math:`\sigma^2=\int_0^\infty S(\Omega)\,d\Omega` (decisions.md D-2, D-301). The
 time-domain PSD seen at speed V is :func:`time_psd`, S(ω) = S(Ω = ω/V)/V (Eq. 19), one-sided
 in ω (m² s), with the same variance.
 
@@ -322,7 +322,7 @@ GERMAN_LEVELS: Final[dict[str, GermanLevel]] = {
     "low": GermanLevel(4.032e-7, 2.119e-7, 5.32e-8),
     "high": GermanLevel(1.080e-6, 6.125e-7, 1.032e-7),
 }
-"""German low- and high-disturbance roughness constants, m² rad/m (decisions.md TS-1)."""
+"""German low- and high-disturbance roughness constants, m² rad/m (decisions.md D-300)."""
 
 GERMAN_OMEGA_C: Final[float] = 0.8246
 """Cut-off frequency Ω_c of the German spectra, rad/m."""
@@ -336,7 +336,7 @@ GERMAN_HALF_CONTACT_DISTANCE_M: Final[float] = 0.75
 
 @dataclass(frozen=True)
 class GermanSpectrum(_TabulatedSpectrum):
-    r"""German low/high-disturbance track spectra (decisions.md TS-1 to TS-3).
+    r"""German low/high-disturbance track spectra (decisions.md D-300 to D-302).
 
     One-sided, spatial, Ω in rad/m, A in m² rad/m (:data:`GERMAN_LEVELS`):
 
@@ -441,7 +441,7 @@ CHINA_BALLASTLESS_SEGMENTS: Final[dict[str, PowerLawSegments]] = {
     ),
 }
 """TB/T 3352-2014 ballastless-track spectrum: S(f) = A/fⁿ, f in 1/m, S in mm²/(1/m),
-one-sided, as the standard states it (decisions.md TS-4, TS-5)."""
+one-sided, as the standard states it (decisions.md D-303, D-304)."""
 
 _MM2_PER_CYCLE_TO_M2_PER_RAD: Final[float] = 1e-6 / (2.0 * math.pi)
 """S(Ω) [m²/(rad/m)] = S(f) [mm²/(1/m)] × 1e-6 / (2π), with f = Ω/(2π)."""

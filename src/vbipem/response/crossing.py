@@ -1,6 +1,6 @@
 """Rates of out-crossing of a Gaussian process from its spectral moments, and the
 first-passage probability (the formulas behind :mod:`vbipem.response.first_passage`;
-docs/conventions.md "Running safety by first passage"; decisions.md FP-1 … FP-12).
+docs/conventions.md "Running safety by first passage"; decisions.md D-320 … D-331).
 
 - the bandwidth q = √(1 − λ1²/(λ0 λ2)) (Vanmarcke 1972);
 - the (Rice) rate of up-crossings of a level b above the mean,
@@ -174,7 +174,7 @@ def crossing_rate(
         (n_t,) time grid of axis 0, s. Given, the barrier crossing rates ν⁺ are Rice's
         non-stationary ones with σ̇ = (dλ0/dt)/(2σ) and the barriers' own motion db/dt
         (central differences; :func:`upcrossing_rate`); Vanmarcke's clump factor stays the
-        stationary one (FP-2). ``None``: the stationary formulas.
+        stationary one (D-321). ``None``: the stationary formulas.
 
     Returns
     -------

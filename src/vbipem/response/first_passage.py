@@ -1,5 +1,5 @@
 """First-passage running safety from PEM spectral moments (docs/conventions.md "Running safety
-by first passage"; decisions.md FP-1 … FP-12).
+by first passage"; decisions.md D-320 … D-331).
 
 For an output y(t) = m(t) + x(t) with deterministic mean m (the response to the train's
 self-weight) and a zero-mean Gaussian part x whose time-dependent spectral moments
@@ -13,7 +13,7 @@ self-weight) and a zero-mean Gaussian part x whose time-dependent spectral momen
 
 (these formulas are in :mod:`vbipem.response.crossing`, imported here);
 
-and, on top, the running-safety checks (FP-6 … FP-9): offload factor (one-sided, per wheel),
+and, on top, the running-safety checks (D-325 … D-328): offload factor (one-sided, per wheel),
 derailment coefficient Q/P (linearised, two-sided) and wheelset lateral force H ≤ a + b·P0
 (two-sided), written into a PEM result by :func:`add_safety`.
 
@@ -21,8 +21,8 @@ Approximation of the moments: vbipem's λ1 and λ2 weight |ỹ(ω, t)|² by ω a
 (stationary-style moments), not the pseudo-velocity forms λ1 = Σ Im(ỹ* dỹ/dt) and
 λ2 = Σ |dỹ/dt|². The two agree where ỹ ≈ H(ω, t) e^{iωt} with slowly varying H (slow
 modulation of the ground motion, slowly moving train); the terms dropped are of the order of
-the relative rate of change of |ỹ| per radian of oscillation (FP-1). decisions.md FP-1 …
-FP-12 list every modelling choice; docs/results.md the Monte-Carlo verification.
+the relative rate of change of |ỹ| per radian of oscillation (D-320). decisions.md D-320 …
+D-331 list every modelling choice; docs/results.md the Monte-Carlo verification.
 
 References
 ----------
@@ -162,7 +162,7 @@ def lateral_force_limit(static_wheel_load: ArrayLike, a_kn: float, b: float) -> 
         P̄ per wheelset, N.
     a_kn, b
         The constants of H ≤ a + b P0 (a in kN, b dimensionless; 10 and 1/3 in Chinese
-        practice, FP-9).
+        practice, D-328).
 
     Returns
     -------

@@ -190,7 +190,7 @@ def self_weight_block(case: Case, system: CoupledSystem) -> SelfWeight | None:
     ``None`` when ``case.safety.self_weight_mean`` is off or the case has no train. The column
     gives the deterministic mean of every output (static contact loads included, as
     :func:`simulate` with ``self_weight=True``) at the cost of one column more in the PEM
-    block (the operator and its factorisation are shared; decisions.md FP-5).
+    block (the operator and its factorisation are shared; decisions.md D-324).
     """
     if not case.safety.self_weight_mean or not system.n_wheelsets:
         return None
