@@ -1,8 +1,12 @@
-"""The command line as a user meets it: every test runs the real ``vbipem`` program in a
-subprocess with the test extras installed (this interpreter); the tests that take ``py_any``
-run it also with the interpreter that the environment variable ``VBIPEM_BARE_PYTHON`` names,
-one that has only ``pip install -e .`` (no click, no Dask: ``.ci/run`` makes it): help, usage
-errors, a run that writes its file, and the schedulers that need Dask."""
+"""The command line as a user meets it. Arguments, exit codes, messages and the files a
+command writes are tested in this process (:func:`tests._cli.cli`: the program's
+:func:`vbipem.cli.main` under typer's ``CliRunner``), on the tiny case in one process
+(:data:`ONE`). What only a separate process shows runs the real ``vbipem`` program in a
+subprocess: Ctrl-C and SIGTERM, a killed pool sweep, and the tests that take ``py_any``,
+which run it with this interpreter (the test extras) and with the one that the environment
+variable ``VBIPEM_BARE_PYTHON`` names, which has only ``pip install -e .`` (no click, no
+Dask: ``.ci/run`` makes it): help, usage errors, a run that writes its file, and the
+schedulers that need Dask."""
 
 from __future__ import annotations
 
@@ -14,6 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
+from tests._cli import cli
 
 from vbipem.io import read_dataset
 
@@ -45,6 +50,10 @@ TINY = [
 ]
 
 
+#: TINY in one process (no forked workers): the in-process tests' case
+ONE = [*TINY, "--set", "analysis.workers=1"]
+
+
 def tiny(*items: str) -> list[str]:
     """TINY with each ``key=value`` of ``items`` in place of TINY's ``--set`` of that key, or
     added: the command line takes one value per key."""
@@ -59,12 +68,6 @@ def tiny(*items: str) -> list[str]:
 def py_any(request):
     """Each interpreter: with the test extras, and the bare install where CI makes one."""
     return request.param
-
-
-@pytest.fixture
-def py():
-    """The interpreter with the test extras."""
-    return sys.executable
 
 
 def vbipem(py: str, *args: str, cwd: Path | None = None, timeout: float = 300):
@@ -135,20 +138,20 @@ def test_help_names_logging_and_exit_codes(py_any):
         (["--set", "bridge.span_m=1e5"], ["bridge.span_m"]),
     ],
 )
-def test_impossible_values_exit_2(py, args, needles, tmp_path):
-    r = vbipem(py, "run", *args, "--out", str(tmp_path / "r.nc"), "-q")
+def test_impossible_values_exit_2(args, needles, tmp_path):
+    r = cli("run", *args, "--out", str(tmp_path / "r.nc"), "-q")
     assert_usage_error(r, *needles)
     assert not list(tmp_path.iterdir())
 
 
-def test_case_file_not_utf8(py, tmp_path):
+def test_case_file_not_utf8(tmp_path):
     f = tmp_path / "latin1.toml"
     f.write_bytes('name = "caf\xe9"\n'.encode("latin-1"))
-    assert_usage_error(vbipem(py, "case", "show", str(f)), "UTF-8")
+    assert_usage_error(cli("case", "show", str(f)), "UTF-8")
 
 
 @pytest.mark.parametrize("kind", ["parent_is_file", "out_is_dir", "exists"])
-def test_unwritable_output_refused_before_computing(py, tmp_path, kind):
+def test_unwritable_output_refused_before_computing(tmp_path, kind):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     if kind == "parent_is_file":
@@ -159,7 +162,7 @@ def test_unwritable_output_refused_before_computing(py, tmp_path, kind):
     else:
         out, extra = blocker, []
     t0 = time.monotonic()
-    r = vbipem(py, "run", *TINY, "--out", str(out), *extra)
+    r = cli("run", *ONE, "--out", str(out), *extra)
     assert_usage_error(r, "out")
     assert "steps" not in r.stderr  # refused before the first time step
     assert time.monotonic() - t0 < 60
@@ -191,8 +194,8 @@ def test_run_writes_a_readable_file_with_progress_lines(py_any, tmp_path):
     assert ds.attrs["speed_kmh"] == 250
 
 
-def test_quiet_and_verbose(py, tmp_path):
-    q = vbipem(py, "run", *TINY, "-q", "--out", str(tmp_path / "q.nc"))
+def test_quiet_and_verbose(tmp_path):
+    q = cli("run", *ONE, "-q", "--out", str(tmp_path / "q.nc"))
     # nothing but the warnings (TINY's 6 frequencies are below the grid rule's, D-63)
     assert q.returncode == 0, q.stderr
     assert all(ln.startswith("WARNING ") for ln in q.stderr.splitlines()), q.stderr
@@ -201,18 +204,17 @@ def test_quiet_and_verbose(py, tmp_path):
     said = "analysis.n_frequencies=6 is below the "
     assert said in q.stderr and "frequencies the grid rule asks for" in q.stderr, q.stderr
     assert said in read_dataset(tmp_path / "q.nc").attrs["warnings"]
-    v = vbipem(py, "-v", "run", *TINY, "-q", "--out", str(tmp_path / "v.nc"))
+    v = cli("-v", "run", *ONE, "-q", "--out", str(tmp_path / "v.nc"))
     assert v.returncode == 0 and "INFO vbipem" in v.stderr
-    v2 = vbipem(py, "run", *TINY, "-v", "--out", str(tmp_path / "v2.nc"))
+    v2 = cli("run", *ONE, "-v", "--out", str(tmp_path / "v2.nc"))
     assert "INFO vbipem" in v2.stderr
 
 
-def test_warnings_for_values_that_defeat_the_model(py, tmp_path):
+def test_warnings_for_values_that_defeat_the_model(tmp_path):
     out = tmp_path / "w.nc"
-    r = vbipem(
-        py,
+    r = cli(
         "run",
-        *tiny("analysis.dt_s=0.02", "train.cars=[]", "bridge.n_spans=2"),
+        *tiny("analysis.dt_s=0.02", "train.cars=[]", "bridge.n_spans=2", "analysis.workers=1"),
         "-q",
         "--out",
         str(out),
@@ -224,16 +226,16 @@ def test_warnings_for_values_that_defeat_the_model(py, tmp_path):
     assert ds.attrs["sources"] == "seismic"  # the track source had nothing to excite
 
 
-def test_a_bridge_basis_stopping_at_the_rail_modes_is_no_warning(py, tmp_path):
+def test_a_bridge_basis_stopping_at_the_rail_modes_is_no_warning(tmp_path):
     """A reduced case on the residual rail keeps fewer bridge modes than it asks for (one
     span: 11 of 20, as every reduced case of the preset's 250): the basis stops at the
     lowest rail mode by design (D-49, D-62), so this is said at INFO (with -v), not warned
     about, and the count kept is the result's n_modes attribute."""
     out = tmp_path / "r.nc"
-    i = TINY.index('analysis.rail_model="modal"')
-    residual = [*TINY[: i - 1], *TINY[i + 1 :]]  # the default rail model
-    r = vbipem(
-        py, "-v", "run", *residual, "--set", "analysis.t_end_s=0.5", "-q",
+    i = ONE.index('analysis.rail_model="modal"')
+    residual = [*ONE[: i - 1], *ONE[i + 1 :]]  # the default rail model
+    r = cli(
+        "-v", "run", *residual, "--set", "analysis.t_end_s=0.5", "-q",
         "--out", str(out),
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
@@ -329,7 +331,8 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_killed_pool_sweep_takes_its_workers_along(tmp_path):
     case = tmp_path / "slow.toml"
-    r = vbipem(sys.executable, "case", "show", *SLOW)
+    r = cli("case", "show", *SLOW)
+    assert r.returncode == 0, r.stderr
     case.write_text(r.stdout)
     args = ["sweep", "--case", str(case), "--vary", "train.speed_kmh=150,175,200,225"]
     proc = _start(sys.executable, [*args, "--scheduler", "pool:2", "--out", "s"], tmp_path)
@@ -350,11 +353,14 @@ def test_killed_pool_sweep_takes_its_workers_along(tmp_path):
 
 # ---- sweeps ----------------------------------------------------------------------------------
 
+#: ONE over half a second: the sweep tests check options, files and folders, not responses
+SHORT = [*ONE, "--set", "analysis.t_end_s=0.5"]
 
-def test_sweep_takes_the_run_options_and_guards_its_folder(py, tmp_path):
+
+def test_sweep_takes_the_run_options_and_guards_its_folder(tmp_path):
     out = tmp_path / "s"
-    base = ["sweep", *TINY, "--vary", "train.speed_kmh=150,200", "--out", str(out), "-q"]
-    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "VII")
+    base = ["sweep", *SHORT, "--vary", "train.speed_kmh=150,200", "--out", str(out), "-q"]
+    r = cli(*base, "--sources", "seismic", "--intensity", "VII")
     assert r.returncode == 0, r.stderr
     files = sorted(out.glob("*.nc"))
     assert [f.name for f in files] == ["speed_kmh=150.nc", "speed_kmh=200.nc", "sweep.nc"]
@@ -362,50 +368,50 @@ def test_sweep_takes_the_run_options_and_guards_its_folder(py, tmp_path):
     assert ds.attrs["sources"] == "seismic" and ds.attrs["intensity"] == "VII"
     mtimes = {f: f.stat().st_mtime_ns for f in files[:2]}
     # an existing folder is not overwritten without being told
-    assert_usage_error(vbipem(py, *base, "--sources", "seismic", "--intensity", "VII"), "--resume")
+    assert_usage_error(cli(*base, "--sources", "seismic", "--intensity", "VII"), "--resume")
     # --resume with another case is refused, naming the way out; nothing recomputed
-    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "IX", "--resume")
+    r = cli(*base, "--sources", "seismic", "--intensity", "IX", "--resume")
     assert_usage_error(r, "--recompute", "different case")
     assert {f: f.stat().st_mtime_ns for f in files[:2]} == mtimes
     # --resume with the same case keeps both points
-    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "VII", "--resume")
+    r = cli(*base, "--sources", "seismic", "--intensity", "VII", "--resume")
     assert r.returncode == 0, r.stderr
     assert {f: f.stat().st_mtime_ns for f in files[:2]} == mtimes
     # --recompute does what it says
-    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "IX", "--resume", "--recompute")
+    r = cli(*base, "--sources", "seismic", "--intensity", "IX", "--resume", "--recompute")
     assert r.returncode == 0, r.stderr
     assert read_dataset(files[0]).attrs["intensity"] == "IX"
     # --overwrite recomputes every point
-    r = vbipem(py, *base, "--sources", "seismic", "--intensity", "VII", "--overwrite")
+    r = cli(*base, "--sources", "seismic", "--intensity", "VII", "--overwrite")
     assert r.returncode == 0, r.stderr
     assert read_dataset(files[1]).attrs["intensity"] == "VII"
 
 
-def test_second_sweep_into_a_locked_folder_is_refused(py, tmp_path):
+def test_second_sweep_into_a_locked_folder_is_refused(tmp_path):
     from vbipem.studies.sweep import SweepLock
 
     out = tmp_path / "s"
     out.mkdir()
     with SweepLock(out):
-        r = vbipem(py, "sweep", *TINY, "--vary", "train.speed_kmh=150", "--out", str(out))
+        r = cli("sweep", *ONE, "--vary", "train.speed_kmh=150", "--out", str(out))
     assert_usage_error(r, "another sweep", str(os.getpid()))
     assert not list(out.glob("*.nc"))
 
 
 @pytest.mark.parametrize("spec", ["pool:0", "pool:x", "dask", "tcp://host"])
-def test_bad_scheduler_exit_2(py, spec, tmp_path):
-    r = vbipem(
-        py, "sweep", *TINY, "--vary", "train.speed_kmh=150", "--scheduler", spec,
+def test_bad_scheduler_exit_2(spec, tmp_path):
+    r = cli(
+        "sweep", *ONE, "--vary", "train.speed_kmh=150", "--scheduler", spec,
         "--out", str(tmp_path / "s"),
     )  # fmt: skip
     assert_usage_error(r, "--scheduler")
     assert not (tmp_path / "s").exists()
 
 
-def test_sweep_of_lists_and_close_values(py, tmp_path):
+def test_sweep_of_lists_and_close_values(tmp_path):
     out = tmp_path / "s"
-    r = vbipem(
-        py, "sweep", *TINY, "--set", "train.speed_kmh=200",
+    r = cli(
+        "sweep", *SHORT, "--set", "train.speed_kmh=200",
         "--vary", 'train.cars=["motor"],["trailer"]',
         "--vary", "seismic.v_app_m_s=500.0000001,500.0000002",
         "--sources", "seismic", "--out", str(out), "-q",
@@ -436,26 +442,21 @@ def test_local_dask_is_quiet_under_q(py_any, tmp_path):
 def two_models(tmp_path_factory):
     d = tmp_path_factory.mktemp("models")
     for n in (1, 2):
-        r = vbipem(
-            sys.executable, "run", *tiny(f"bridge.n_spans={n}"), "-q",
-            "--out", str(d / f"n{n}.nc"),
-        )  # fmt: skip
+        r = cli("run", *tiny(f"bridge.n_spans={n}", "analysis.workers=1"), "-q",
+                "--out", str(d / f"n{n}.nc"))  # fmt: skip
         assert r.returncode == 0, r.stderr
-    r = vbipem(
-        sys.executable, "sweep", *TINY, "--vary", "train.speed_kmh=150,200", "-q",
-        "--out", str(d / "s"),
-    )  # fmt: skip
+    r = cli("sweep", *SHORT, "--vary", "train.speed_kmh=150,200", "-q", "--out", str(d / "s"))
     assert r.returncode == 0, r.stderr
     return d
 
 
-def test_compare_refuses_different_models_and_sweep_indexes(py, two_models):
+def test_compare_refuses_different_models_and_sweep_indexes(two_models):
     d = two_models
-    assert_usage_error(vbipem(py, "compare", str(d / "n1.nc"), str(d / "n2.nc")), "span")
-    r = vbipem(py, "compare", str(d / "s" / "sweep.nc"), str(d / "n1.nc"))
+    assert_usage_error(cli("compare", str(d / "n1.nc"), str(d / "n2.nc")), "span")
+    r = cli("compare", str(d / "s" / "sweep.nc"), str(d / "n1.nc"))
     assert_usage_error(r, "sweep index")
-    assert_usage_error(vbipem(py, "plot", str(d / "s" / "sweep.nc")), "sweep index")
-    ok = vbipem(py, "compare", str(d / "n1.nc"), str(d / "n1.nc"))
+    assert_usage_error(cli("plot", str(d / "s" / "sweep.nc")), "sweep index")
+    ok = cli("compare", str(d / "n1.nc"), str(d / "n1.nc"))
     assert ok.returncode == 0, ok.stderr
 
 
@@ -472,26 +473,26 @@ def _leaves(d: dict, prefix: str = "") -> set[str]:
     return out
 
 
-def test_case_keys_lists_every_key_of_the_case(py):
+def test_case_keys_lists_every_key_of_the_case():
     import json
 
     from vbipem.config import load_case
 
-    r = vbipem(py, "case", "keys", "--format", "json")
+    r = cli("case", "keys", "--format", "json")
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)
     listed = {row["key"] for row in rows}
     expected = _leaves(load_case("paper").model_dump(mode="json"))
     assert expected <= listed, sorted(expected - listed)
     assert all(row["unit"] and row["meaning"] for row in rows)
-    text = vbipem(py, "case", "keys")
+    text = cli("case", "keys")
     assert text.returncode == 0 and "bridge.span_m" in text.stdout and " m " in text.stdout
 
 
-def test_plot_element_choice(py, two_models, tmp_path):
+def test_plot_element_choice(two_models, tmp_path):
     f = str(two_models / "n2.nc")
-    ok = vbipem(py, "plot", f, "--element", "span=2", "--out", str(tmp_path / "a"))
+    ok = cli("plot", f, "--element", "span=2", "--out", str(tmp_path / "a"))
     assert ok.returncode == 0, ok.stderr
     assert list((tmp_path / "a").glob("*.png"))
-    assert_usage_error(vbipem(py, "plot", f, "--element", "span=9"), "element")
-    assert_usage_error(vbipem(py, "plot", f, "--element", "pier=1"), "element")
+    assert_usage_error(cli("plot", f, "--element", "span=9"), "element")
+    assert_usage_error(cli("plot", f, "--element", "pier=1"), "element")

@@ -1,6 +1,8 @@
 """Results are never lost or replaced unasked: concurrent writers of one file, a full disk,
 output names that are not result files, and a Dask scheduler that cannot be reached. Every
-test runs the real program (a subprocess, or :func:`vbipem.cli.main`)."""
+test runs the real program: :func:`vbipem.cli.main` in this process (:func:`tests._cli.cli`),
+or a subprocess where a second process is the point (a concurrent writer) or where the
+exit code must be the process's own (an unreachable scheduler)."""
 
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from tests._cli import Ran, cli
 from tests.test_cli import TINY, assert_usage_error, vbipem
 from tests.test_io import dead_pid
 
@@ -48,7 +51,8 @@ def test_two_runs_to_the_same_file_one_wins_the_other_is_refused(tmp_path):
     """The second run is refused at once (not after computing), naming the file; the first
     run's result is the one in the file."""
     out = tmp_path / "same" / "r.nc"
-    slow = with_set(QUICK, "analysis.dt_s", "0.0005")  # some 15 s of time steps
+    # some 4 s of time steps: the second run, in this process, is refused within 0.1 s
+    slow = with_set(QUICK, "analysis.dt_s", "0.002")
     env = {k: v for k, v in os.environ.items() if k != "VBIPEM_LOG"}
     first = subprocess.Popen(
         [PY, "-m", "vbipem", "run", *slow, "--speed", "200", "--out", str(out)],
@@ -61,7 +65,7 @@ def test_two_runs_to_the_same_file_one_wins_the_other_is_refused(tmp_path):
     t0 = time.monotonic()
     while "vbipem: PEM" not in first.stderr.readline():  # the first run is computing
         assert first.poll() is None and time.monotonic() - t0 < 120, "first run did not start"
-    second = vbipem(PY, "run", *QUICK, "--speed", "300", "--out", str(out), "-q")
+    second = cli("run", *QUICK, "--speed", "300", "--out", str(out), "-q")
     still_running = first.poll() is None
     _, err = first.communicate(timeout=300)
     assert first.returncode == 0, err
@@ -73,11 +77,11 @@ def test_two_runs_to_the_same_file_one_wins_the_other_is_refused(tmp_path):
 
 def test_a_run_after_a_finished_one_is_refused_and_keeps_the_file(tmp_path):
     out = tmp_path / "r.nc"
-    assert vbipem(PY, "run", *QUICK, "--speed", "200", "--out", str(out), "-q").returncode == 0
-    r = vbipem(PY, "run", *QUICK, "--speed", "300", "--out", str(out), "-q")
+    assert cli("run", *QUICK, "--speed", "200", "--out", str(out), "-q").returncode == 0
+    r = cli("run", *QUICK, "--speed", "300", "--out", str(out), "-q")
     assert_usage_error(r, str(out), "exists", "--overwrite")
     assert read_dataset(out).attrs["speed_kmh"] == 200
-    r = vbipem(PY, "run", *QUICK, "--speed", "300", "--out", str(out), "-q", "--overwrite")
+    r = cli("run", *QUICK, "--speed", "300", "--out", str(out), "-q", "--overwrite")
     assert r.returncode == 0, r.stderr
     assert read_dataset(out).attrs["speed_kmh"] == 300
     assert files(tmp_path) == ["r.nc"]
@@ -86,14 +90,12 @@ def test_a_run_after_a_finished_one_is_refused_and_keeps_the_file(tmp_path):
 def test_reservation_of_a_live_writer_refuses_a_run_and_a_sweep_point(tmp_path):
     out = tmp_path / "r.nc"
     with Reservation(out):  # this test process is the live writer
-        r = vbipem(PY, "run", *QUICK, "--out", str(out), "-q")
+        r = cli("run", *QUICK, "--out", str(out), "-q")
         assert_usage_error(r, str(out), f"process {os.getpid()}")
         sweep = tmp_path / "s"
         point = sweep / "speed_kmh=150.nc"
         with Reservation(point):
-            r = vbipem(
-                PY, "sweep", *QUICK, "--vary", "train.speed_kmh=150", "--out", str(sweep), "-q"
-            )
+            r = cli("sweep", *QUICK, "--vary", "train.speed_kmh=150", "--out", str(sweep), "-q")
             assert_usage_error(r, str(point), "being written by")
     assert not out.exists() and not point.exists()
     assert not reservation_path(out).exists() and not reservation_path(point).exists()
@@ -103,12 +105,12 @@ def test_stale_reservations_are_removed_and_other_hosts_kept(tmp_path):
     out = tmp_path / "r.nc"
     lock = reservation_path(out)
     lock.write_text(f"{io._host()} {dead_pid()} -\n")  # a writer killed with SIGKILL
-    r = vbipem(PY, "run", *QUICK, "--out", str(out), "-q")
+    r = cli("run", *QUICK, "--out", str(out), "-q")
     assert r.returncode == 0, r.stderr
     assert files(tmp_path) == ["r.nc"]
     other = tmp_path / "o.nc"
     reservation_path(other).write_text("elsewhere-7 1234 -\n")
-    r = vbipem(PY, "run", *QUICK, "--out", str(other), "-q")
+    r = cli("run", *QUICK, "--out", str(other), "-q")
     assert_usage_error(r, "process 1234 on host elsewhere-7", str(reservation_path(other)))
     assert reservation_path(other).exists() and not other.exists()
 
@@ -165,7 +167,7 @@ def small_tmpfs(folder: Path, size: str) -> Iterator[Path]:
         subprocess.run(["umount", "-l", str(folder)], check=False)
 
 
-def assert_disk_full(r: subprocess.CompletedProcess[str], path: Path) -> None:
+def assert_disk_full(r: Ran, path: Path) -> None:
     """Exit 1, one error line ``no space left on device writing PATH`` (a hint may follow
     after a semicolon), no traceback."""
     assert r.returncode == 1, (r.returncode, r.stderr[-2000:])
@@ -178,7 +180,7 @@ def assert_disk_full(r: subprocess.CompletedProcess[str], path: Path) -> None:
 def test_run_on_a_full_disk_exits_1_with_one_line_and_leaves_nothing(tmp_path):
     with small_tmpfs(tmp_path / "FULL", "200k") as full:  # a result is about 270 kB
         out = full / "x.nc"
-        r = vbipem(PY, "run", *QUICK, "--out", str(out), "-q")
+        r = cli("run", *QUICK, "--out", str(out), "-q")
         assert_disk_full(r, out)
         assert files(full) == []
 
@@ -189,14 +191,14 @@ def test_sweep_on_a_full_disk_keeps_the_points_written_and_resumes(tmp_path):
     with small_tmpfs(tmp_path / "FULL", "300k") as full:
         out = full / "s"
         base = ["sweep", *QUICK, "--vary", "train.speed_kmh=300,150", "--out", str(out), "-q"]
-        r = vbipem(PY, *base)
+        r = cli(*base)
         assert_disk_full(r, out / "speed_kmh=150.nc")
         assert "--resume" in error_lines(r.stderr)[0]
         assert files(out) == [".sweep.lock", "speed_kmh=300.nc"]
         kept = (out / "speed_kmh=300.nc").stat().st_mtime_ns
         assert read_dataset(out / "speed_kmh=300.nc").attrs["speed_kmh"] == 300
         subprocess.run(["mount", "-o", "remount,size=4m", str(full)], check=True)
-        r = vbipem(PY, *base, "--resume")
+        r = cli(*base, "--resume")
         assert r.returncode == 0, r.stderr
         assert (out / "speed_kmh=300.nc").stat().st_mtime_ns == kept
         assert read_dataset(out / "sweep.nc").sizes["point"] == 2
@@ -252,14 +254,14 @@ def test_out_naming_a_folder_is_refused(tmp_path, kind):
     if kind == "existing_folder":
         (tmp_path / "newdir").mkdir()
     text = str(tmp_path / "newdir") + (os.sep if kind == "trailing_separator" else "")
-    r = vbipem(PY, "run", *QUICK, "--out", text, "-q", "--overwrite")
+    r = cli("run", *QUICK, "--out", text, "-q", "--overwrite")
     assert_usage_error(r, "--out", text, "is a folder", ".nc")
     assert files(tmp_path) == (["newdir"] if kind == "existing_folder" else [])
 
 
 @pytest.mark.parametrize("name", ["x.txt", "x", "x.nc4", "x.nc.bak"])
 def test_out_without_the_nc_suffix_is_refused(tmp_path, name):
-    r = vbipem(PY, "run", *QUICK, "--out", str(tmp_path / name), "-q")
+    r = cli("run", *QUICK, "--out", str(tmp_path / name), "-q")
     assert_usage_error(r, "--out", name, ".nc")
     assert files(tmp_path) == []
 
