@@ -5,11 +5,10 @@ bridge (solvers.approach, kinematics.analysis_start, decisions.md D-36)."""
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from tests._cli import cli
 
 import vbipem
 from vbipem.config import load_case
@@ -192,23 +191,8 @@ def test_pem_and_mcm_agree_on_the_travelling_approach(doppler_case):
 
 
 def test_a_wave_slower_than_the_train_with_it_is_refused(tmp_path):
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "vbipem",
-            "case",
-            "show",
-            "--set",
-            "seismic.v_app_m_s=50",
-            "--set",
-            "train.speed_kmh=300",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    sets = ["--set", "seismic.v_app_m_s=50", "--set", "train.speed_kmh=300"]
+    r = cli("case", "show", *sets, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert "seismic.v_app_m_s" in r.stderr and "Traceback" not in r.stderr
     ok = load_case("paper").with_overrides(
@@ -233,20 +217,13 @@ def test_direction_is_a_sweep_key_and_a_wrong_one_is_refused(tmp_path):
         "--set", 'train.cars=["motor"]', "--set", "analysis.n_modes=10",
         "--set", "analysis.n_frequencies=4", "--set", "analysis.dt_s=0.005",
         "--set", "analysis.run_in_s=0", "--set", 'analysis.sources=["seismic"]',
-        "--set", "seismic.v_app_m_s=500",
+        "--set", "seismic.v_app_m_s=500", "--set", "analysis.workers=1",
     ]  # fmt: skip
-    base = [sys.executable, "-m", "vbipem"]
-    bad = subprocess.run(
-        [*base, "case", "show", "--set", 'seismic.propagation="sideways"'],
-        capture_output=True, text=True, cwd=tmp_path, timeout=120,
-    )  # fmt: skip
+    bad = cli("case", "show", "--set", 'seismic.propagation="sideways"', cwd=tmp_path)
     assert bad.returncode == 2 and "seismic.propagation" in bad.stderr, bad.stderr
     out = tmp_path / "s"
-    r = subprocess.run(
-        [*base, "sweep", *tiny, "--vary", "seismic.propagation=with_train,against_train",
-         "--out", str(out), "-q"],
-        capture_output=True, text=True, cwd=tmp_path, timeout=600,
-    )  # fmt: skip
+    vary = ["--vary", "seismic.propagation=with_train,against_train"]
+    r = cli("sweep", *tiny, *vary, "--out", str(out), "-q", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     files = sorted(out.glob("propagation=*.nc"))
     assert len(files) == 2

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from tests._cli import cli
 
 import vbipem
 from vbipem.solvers import auto_frequencies as af
@@ -339,18 +340,8 @@ def test_pem_auto_matches_a_four_times_finer_fixed_grid_and_reports_what_it_did(
 )
 def test_bad_frequency_and_worker_settings_are_refused(tmp_path, sets, key):
     """Exit 2, the key named, no traceback, nothing written."""
-    import subprocess
-    import sys
-
     args = [a for s in sets for a in ("--set", s)]
-    out = tmp_path / "r.nc"
-    r = subprocess.run(
-        [sys.executable, "-m", "vbipem", "run", *args, "--out", str(out)],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    r = cli("run", *args, "--out", str(tmp_path / "r.nc"), cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert key in r.stderr and "Traceback" not in r.stderr
     assert list(tmp_path.iterdir()) == []

@@ -10,6 +10,7 @@ schedulers that need Dask."""
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import subprocess
@@ -52,6 +53,8 @@ TINY = [
 
 #: TINY in one process (no forked workers): the in-process tests' case
 ONE = [*TINY, "--set", "analysis.workers=1"]
+#: ONE over half a second, for the tests of options, files and folders, not of responses
+SHORT = [*ONE, "--set", "analysis.t_end_s=0.5"]
 
 
 def tiny(*items: str) -> list[str]:
@@ -204,9 +207,9 @@ def test_quiet_and_verbose(tmp_path):
     said = "analysis.n_frequencies=6 is below the "
     assert said in q.stderr and "frequencies the grid rule asks for" in q.stderr, q.stderr
     assert said in read_dataset(tmp_path / "q.nc").attrs["warnings"]
-    v = cli("-v", "run", *ONE, "-q", "--out", str(tmp_path / "v.nc"))
+    v = cli("-v", "run", *SHORT, "-q", "--out", str(tmp_path / "v.nc"))
     assert v.returncode == 0 and "INFO vbipem" in v.stderr
-    v2 = cli("run", *ONE, "-v", "--out", str(tmp_path / "v2.nc"))
+    v2 = cli("run", *SHORT, "-v", "--out", str(tmp_path / "v2.nc"))
     assert "INFO vbipem" in v2.stderr
 
 
@@ -246,6 +249,23 @@ def test_a_bridge_basis_stopping_at_the_rail_modes_is_no_warning(tmp_path):
     ds = read_dataset(out)
     assert f": {ds.attrs['n_modes']} bridge modes lie below" in stop[0]
     assert "residual" not in ds.attrs.get("warnings", "")
+
+
+def test_a_command_in_this_process_leaves_the_process_as_it_found_it(tmp_path, monkeypatch):
+    """What :func:`tests._cli.cli` promises, so that in-process tests cannot change each
+    other: ``VBIPEM_LOG`` unset for the command and set again after it, the working folder,
+    the root logger's level and handlers, and the signal handlers as they were."""
+    monkeypatch.setenv("VBIPEM_LOG", "DEBUG")
+    root = logging.getLogger()
+    before = (os.getcwd(), root.level, list(root.handlers))
+    handlers = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+    r = cli("-v", "run", *SHORT, "-q", "--out", "r.nc", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "INFO vbipem" in r.stderr and "DEBUG " not in r.stderr  # -v, VBIPEM_LOG unset
+    assert (tmp_path / "r.nc").is_file() and r.stdout == "wrote r.nc\n"
+    assert os.environ["VBIPEM_LOG"] == "DEBUG"
+    assert (os.getcwd(), root.level, list(root.handlers)) == before
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers
 
 
 # ---- interruption ----------------------------------------------------------------------------
@@ -352,9 +372,6 @@ def test_killed_pool_sweep_takes_its_workers_along(tmp_path):
 
 
 # ---- sweeps ----------------------------------------------------------------------------------
-
-#: ONE over half a second: the sweep tests check options, files and folders, not responses
-SHORT = [*ONE, "--set", "analysis.t_end_s=0.5"]
 
 
 def test_sweep_takes_the_run_options_and_guards_its_folder(tmp_path):

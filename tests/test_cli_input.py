@@ -2,20 +2,19 @@
 a key given twice with two values refused, options that do not apply refused; a result of a
 preset with overrides says so in its name, title, attributes and file name; and the help
 tells the truth (exit codes, version, examples that run). Every test runs the real program
-(:func:`vbipem.cli.main`, or a subprocess)."""
+(:func:`vbipem.cli.main`, in this process)."""
 
 from __future__ import annotations
 
 import json
 import re
 import shlex
-import subprocess
-import sys
 import tomllib
 from importlib import metadata, resources
 from pathlib import Path
 
 import pytest
+from tests._cli import cli
 from tests.test_cli import TINY
 
 from vbipem.cli import main
@@ -264,9 +263,7 @@ def test_top_help_names_every_exit_code_and_version(capsys):
     for code in ("0 ok", "2 bad input", "1 internal failure", "130 interrupted", "143"):
         assert code in text, code
     assert "SIGTERM" in text and help_of(capsys, "-h") == text
-    version = subprocess.run(
-        [sys.executable, "-m", "vbipem", "--version"], capture_output=True, text=True, check=False
-    )
+    version = cli("--version")
     assert version.returncode == 0, version.stderr
     assert version.stdout == f"vbipem {metadata.version('vbipem')}\n"
 

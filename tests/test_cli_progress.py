@@ -1,5 +1,6 @@
-"""What the program says while it works, as a user sees it: the real ``vbipem`` program (a
-subprocess with stderr to a pipe, or :func:`vbipem.cli.main` on a forced terminal).
+"""What the program says while it works, as a user sees it: the program's
+:func:`vbipem.cli.main` in this process, with stderr a pipe (:func:`tests._cli.cli`) or a
+forced terminal.
 
 Batch (stderr not a terminal): a line per stage of the model build before the first time
 step, and progress lines at every tenth of the work (MCM in samples). Terminal: the live
@@ -9,19 +10,17 @@ line of its own. A sweep of an absurd point count is refused at once."""
 from __future__ import annotations
 
 import re
-import sys
 import time
 
 import pytest
+from tests._cli import cli
 from tests.test_cli import TINY
-from tests.test_cli import vbipem as run_program
 from tests.test_progress import terminal_lines
 
 import vbipem
 from vbipem import progress
 from vbipem.cli import main
 
-PY = sys.executable
 ONE = ["--set", "analysis.workers=1"]
 
 
@@ -39,7 +38,7 @@ def test_batch_run_reports_the_stages_of_the_model_build(tmp_path):
     a line labelled with the case (its start and its end with the time taken), all before
     the first time step."""
     case = _without(TINY, "analysis.rail_model")
-    r = run_program(PY, "run", *case, *ONE, "--out", str(tmp_path / "r.nc"))
+    r = cli("run", *case, *ONE, "--out", str(tmp_path / "r.nc"))
     assert r.returncode == 0, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.startswith("vbipem: PEM ")]
     first_step = next(i for i, ln in enumerate(lines) if re.search(r"\d+/\d+ steps \(", ln))
@@ -60,10 +59,9 @@ def test_batch_run_reports_the_stages_of_the_model_build(tmp_path):
 def test_mcm_progress_counts_samples_at_every_tenth_within_one_block(tmp_path):
     """20 samples are one block (of up to 100) in one process: the count still moves with
     the block's time steps, labelled in samples, through every tenth."""
-    r = run_program(
-        PY, "run", *TINY, *ONE, "--method", "mcm", "--samples", "20",
-        "--out", str(tmp_path / "m.nc"),
-    )  # fmt: skip
+    r = cli(
+        "run", *TINY, *ONE, "--method", "mcm", "--samples", "20", "--out", str(tmp_path / "m.nc")
+    )
     assert r.returncode == 0, r.stderr
     counts = re.findall(r"^vbipem: MCM .*: (\d+)/20 (\w+) \((\d+) %", r.stderr, re.M)
     assert counts and {unit for _, unit, _ in counts} == {"samples"}, r.stderr
@@ -112,16 +110,14 @@ def test_live_bar_shows_the_stages_no_none_and_warnings_on_their_own_lines(
 def test_sweep_of_a_million_points_is_refused_at_once(tmp_path):
     out = tmp_path / "huge"
     t0 = time.monotonic()
-    r = run_program(
-        PY, "sweep", "--vary", "train.speed_kmh=1:1000:0.001", "--out", str(out), timeout=60
-    )
+    r = cli("sweep", "--vary", "train.speed_kmh=1:1000:0.001", "--out", str(out))
     assert time.monotonic() - t0 < 20
     assert r.returncode == 2, r.stderr
     assert "--vary" in r.stderr and "999001" in r.stderr and "1000" in r.stderr
     assert "Traceback" not in r.stderr and not out.exists()
     # the product of several keys is bounded too
-    r = run_program(
-        PY, "sweep", "--vary", "train.speed_kmh=100:500:1", "--vary",
+    r = cli(
+        "sweep", "--vary", "train.speed_kmh=100:500:1", "--vary",
         "seismic.v_app_m_s=500,1000,inf", "--out", str(out),
     )  # fmt: skip
     assert r.returncode == 2 and "401 x 3 = 1203 points" in r.stderr, r.stderr

@@ -4,12 +4,11 @@ motion in the coupled system (decisions.md D-205, D-206), its inputs and its val
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import scipy.linalg
+from tests._cli import cli
 
 from vbipem.coupling.system import build_system
 from vbipem.errors import CaseError
@@ -159,23 +158,8 @@ def test_bad_creep_input_is_refused(paper_case, overrides, key):
 
 
 def test_creep_on_the_modal_rail_exits_2(tmp_path):
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "vbipem",
-            "case",
-            "show",
-            "--set",
-            "analysis.contact=creep",
-            "--set",
-            "analysis.rail_model=modal",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    sets = ["--set", "analysis.contact=creep", "--set", "analysis.rail_model=modal"]
+    r = cli("case", "show", *sets, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert "analysis.contact" in r.stderr and "Traceback" not in r.stderr
     assert not any(tmp_path.iterdir())

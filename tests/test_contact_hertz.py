@@ -4,12 +4,10 @@ the static correction."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 import scipy.linalg
+from tests._cli import cli
 
 import vbipem
 from vbipem.coupling.system import build_system, hertz_stiffness
@@ -146,31 +144,10 @@ def test_elastic_contact_runs_and_softens_nothing_it_should_not(small_case):
 
 
 def test_a_hertz_constant_without_elastic_contact_is_refused(tmp_path):
-    r = subprocess.run(
-        [sys.executable, "-m", "vbipem", "case", "show", "--set", "analysis.hertz_constant=6e-8"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    r = cli("case", "show", "--set", "analysis.hertz_constant=6e-8", cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert "analysis.hertz_constant" in r.stderr and "Traceback" not in r.stderr
-    ok = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "vbipem",
-            "case",
-            "show",
-            "--set",
-            'analysis.contact="hertz_linear"',
-            "--set",
-            "analysis.hertz_constant=6e-8",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    hertz = ['analysis.contact="hertz_linear"', "analysis.hertz_constant=6e-8"]
+    ok = cli("case", "show", "--set", hertz[0], "--set", hertz[1], cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     assert "hertz_constant = 6e-08" in ok.stdout

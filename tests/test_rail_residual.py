@@ -9,6 +9,7 @@ from functools import partial
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spl
+from tests._cli import cli
 
 import vbipem
 from vbipem.errors import CaseError
@@ -353,18 +354,8 @@ def test_a_residual_order_that_does_not_apply_is_refused(tmp_path, sets):
     """A second residual vector on the modal rail (the paper's contact, or rail_model modal),
     or an order that is not 1, 2 or "auto": exit 2, the key named, no traceback, nothing
     written."""
-    import subprocess
-    import sys
-
     args = [a for s in sets for a in ("--set", s)]
-    out = tmp_path / "r.nc"
-    r = subprocess.run(
-        [sys.executable, "-m", "vbipem", "run", *args, "--out", str(out)],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    r = cli("run", *args, "--out", str(tmp_path / "r.nc"), cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert "analysis.residual_order" in r.stderr and "Traceback" not in r.stderr
     assert list(tmp_path.iterdir()) == []

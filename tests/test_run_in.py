@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests._cli import cli
 
 from vbipem.coupling.system import build_system
 from vbipem.solvers.excitation_blocks import run_in_taper
@@ -252,35 +253,14 @@ def test_mcm_runs_the_same_run_in_as_pem(approach_case, monkeypatch):
 
 @pytest.mark.parametrize("value", ["-1", "nan", "inf", "fast"])
 def test_bad_run_in_is_refused_naming_the_key(value, tmp_path):
-    import subprocess
-    import sys
-
-    r = subprocess.run(
-        [
-            *(sys.executable, "-m", "vbipem", "run", "--out", str(tmp_path / "x.nc")),
-            *("--set", f"analysis.run_in_s={value}"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    r = cli("run", "--out", str(tmp_path / "x.nc"), "--set", f"analysis.run_in_s={value}")
     assert r.returncode == 2, r.stderr
     assert "analysis.run_in_s" in r.stderr and "Traceback" not in r.stderr
     assert not list(tmp_path.iterdir())
 
 
 def test_case_keys_show_the_auto_default():
-    import subprocess
-    import sys
-
-    r = subprocess.run(
-        [sys.executable, "-m", "vbipem", "case", "keys"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    r = cli("case", "keys")
     assert r.returncode == 0, r.stderr
     line = next(ln for ln in r.stdout.splitlines() if ln.startswith("analysis.run_in_s "))
     assert '"auto"' in line and "auto" in line.split('"auto"', 1)[1]
