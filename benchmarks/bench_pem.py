@@ -89,7 +89,7 @@ def sd_difference(ds: Any, ref: Any) -> dict[str, float]:
 
 
 def grids(case: Any, settings: list[str], json_path: str) -> int:
-    """Wall time, columns and SDs of the case per frequency setting, one sitting."""
+    """Wall time, columns and SDs of the case per frequency setting, all in one process."""
     t0 = time.perf_counter()
     model = vbipem.build_model(case)
     res: dict[str, Any] = {"case": case.name, "build_s": time.perf_counter() - t0}

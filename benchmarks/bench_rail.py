@@ -1,6 +1,6 @@
 """The paper case by PEM on the default residual rail, and with two residual vectors per
 wheelset DOF, against the paper's method (modal rail, 500 modes, 8 girder elements per span),
-measured in one sitting: wall time and peak memory of each, one process per run, one after
+measured in one invocation: wall time and peak memory of each, one process per run, one after
 the other.
 
     python benchmarks/bench_rail.py [--workers 2] [--repeat 1] [--own-operator]

@@ -56,10 +56,16 @@ def test_pages_cite_only_files_of_the_repository(page: str) -> None:
         assert name not in text, f"{page} cites {name}"
 
 
-#: phrases that tell how the software was made rather than what it is: numbered work periods,
-#: issue numbers, increments, the notes folder, decision groups named by their issue's prefix
+#: phrases that tell how the software was made rather than what it is: work periods (numbered
+#: or not), issue numbers, increments, changes and the code before them, helpers, the notes
+#: folder, decision groups named by their issue's prefix
 HISTORY = (
     r"\bsessions?\b",
+    r"\bsittings?\b",
+    r"\b(?:before|after|since) (?:the|this|that) (?:change|refactor(?:ing)?)\b",
+    r"\b(?:earlier|older|previous|former) (?:code|version|sitting|session)s?\b",
+    r"\bthe code before\b",
+    r"\bhelpers?\b",
     r"\bissues?[ -]?#?\s*\d",
     r"\bincrements?\b",
     r"_pending",
@@ -98,7 +104,18 @@ def test_history_patterns_catch_what_they_should() -> None:
         "prefix FP",
     ]
     assert _history("the first increment") and _history("issue #12") and _history("issue-5")
+    assert _history("in the seventh sitting") == ["sitting"]
+    assert _history("measured before the change; earlier code") == [
+        "before the change",
+        "earlier code",
+    ]
+    assert _history("Sittings differ; the code before it; a helper") == [
+        "Sittings",
+        "the code before",
+        "helper",
+    ]
     assert not _history("first-passage running safety; the state increment y; an open issue")
+    assert not _history("a change of the case; before the first time step; the code path")
     assert not _history("the prefix of a name")
 
 
@@ -130,7 +147,12 @@ def test_code_cites_only_files_of_the_repository() -> None:
 
 
 def test_code_comments_name_no_sessions_or_issue_numbers() -> None:
-    pattern = re.compile(r"\b[Ss]ession [0-9]|\b[Ii]ssues? ?#?[0-9]|\b[Ii]ssue-[0-9]")
+    """Comments and docstrings: no numbered sessions, issue numbers, sittings, or "before the
+    change" (the code states what it does; a reader has no earlier code)."""
+    pattern = re.compile(
+        r"\b[Ss]ession [0-9]|\b[Ii]ssues? ?#?[0-9]|\b[Ii]ssue-[0-9]|\b[Ss]ittings?\b"
+        r"|\b(?:[Bb]efore|[Aa]fter) (?:the|this|that) change\b"
+    )
     bad = []
     for path in _code_files():
         for k, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
@@ -294,3 +316,22 @@ def test_a_drifted_snippet_fails_and_a_marked_one_is_skipped() -> None:
     run_blocks("p.md", [(1, "x = 1\n"), (5, "# not run: needs a cluster\nraise SystemError\n")])
     with pytest.raises(AssertionError, match=r"p\.md, the block at line 9: .*renamed"):
         run_blocks("p.md", [(1, "import vbipem\n"), (9, "vbipem.renamed()\n")])
+
+
+def test_decisions_have_one_numbering_and_every_citation_exists() -> None:
+    """docs/decisions.md: every entry is a list item led by a bold ``D-n`` (one numbering,
+    no other prefixes), each number once; every ``D-n`` cited by the pages, README and code
+    is an entry."""
+    text = (DOCS / "decisions.md").read_text(encoding="utf-8")
+    leads = re.findall(r"^\s*(?:[-*]\s+)?\*\*([A-Z]+)-(\d+)\b", text, flags=re.MULTILINE)
+    assert leads and {prefix for prefix, _ in leads} == {"D"}, sorted({p for p, _ in leads})
+    entries = re.findall(r"^- \*\*D-(\d+)\b", text, flags=re.MULTILINE)
+    assert len(entries) == len(leads), "an entry that is not a list item"
+    assert len(entries) == len(set(entries)), "a D-number used twice"
+    cited = re.compile(r"(?<![\w-])D-(\d+)\b")
+    bad = []
+    for path in [*_pages_and_readme(), *_code_files()]:
+        rel = path.relative_to(ROOT).as_posix()
+        found = cited.finditer(path.read_text(encoding="utf-8"))
+        bad += [f"{rel}: D-{m.group(1)}" for m in found if m.group(1) not in entries]
+    assert not bad, "citations of decisions that do not exist:\n" + "\n".join(bad)
