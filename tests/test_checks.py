@@ -286,11 +286,14 @@ def test_check_refuses_results_without_what_it_needs(small_case, tmp_path, capsy
     err = capsys.readouterr().err
     assert "check deck_acceleration needs the spectral moments" in err and "MCM" in err
     assert not (tmp_path / "x").exists()
+    # without a train the seismic window lasts until the modulation decays (some 16 s); the
+    # first half second is enough for which checks apply
     ds = run_pem(
         small_case.with_overrides(
-            {"train.cars": [], "analysis.n_frequencies": 6, "analysis.n_modes": 10}
+            {"train.cars": [], "analysis.n_frequencies": 6, "analysis.n_modes": 10,
+             "analysis.t_end_s": 0.5}
         )
-    )
+    )  # fmt: skip
     with pytest.raises(CaseError, match="comfort_vertical needs the car outputs"):
         run_checks(ds, small_case, ["deck_acceleration", "comfort_vertical"])
     assert run_checks(ds, small_case, ["deck_acceleration"])[0].passed

@@ -450,9 +450,12 @@ def test_result_variables_and_options(small_case):
 
 
 def test_no_train_no_safety(small_case):
+    # half a second of the seismic window (without a train it runs until the modulation
+    # has decayed, some 16 s): whether the safety variables exist does not depend on it
     case = small_case.with_overrides(
-        {"train.cars": [], "analysis.n_frequencies": 6, "analysis.n_modes": 10}
-    )
+        {"train.cars": [], "analysis.n_frequencies": 6, "analysis.n_modes": 10,
+         "analysis.t_end_s": 0.5}
+    )  # fmt: skip
     ds = run_pem(case)
     assert "offload_exceedance_probability" not in ds
 
