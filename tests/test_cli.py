@@ -442,7 +442,7 @@ def test_sweep_of_lists_and_close_values(tmp_path):
 
 def test_local_dask_is_quiet_under_q(py_any, tmp_path):
     r = vbipem(
-        py_any, "sweep", *TINY, "--vary", "train.speed_kmh=150,200", "--scheduler", "local:2",
+        py_any, "sweep", *SHORT, "--vary", "train.speed_kmh=150,200", "--scheduler", "local:2",
         "-q", "--out", str(tmp_path / "s"),
     )  # fmt: skip
     if py_any == BARE:  # no Dask without the extras: a clear error, exit 2
