@@ -321,7 +321,7 @@ def test_a_drifted_snippet_fails_and_a_marked_one_is_skipped() -> None:
 def test_decisions_have_one_numbering_and_every_citation_exists() -> None:
     """docs/decisions.md: every entry is a list item led by a bold ``D-n`` (one numbering,
     no other prefixes), each number once; every ``D-n`` cited by the pages, README and code
-    is an entry."""
+    is an entry, and none cites a decision by another prefix."""
     text = (DOCS / "decisions.md").read_text(encoding="utf-8")
     leads = re.findall(r"^\s*(?:[-*]\s+)?\*\*([A-Z]+)-(\d+)\b", text, flags=re.MULTILINE)
     assert leads and {prefix for prefix, _ in leads} == {"D"}, sorted({p for p, _ in leads})
@@ -329,9 +329,12 @@ def test_decisions_have_one_numbering_and_every_citation_exists() -> None:
     assert len(entries) == len(leads), "an entry that is not a list item"
     assert len(entries) == len(set(entries)), "a D-number used twice"
     cited = re.compile(r"(?<![\w-])D-(\d+)\b")
+    #: decision numbers with a prefix other than D (one numbering only)
+    other = re.compile(r"(?<![\w-])(?:TS|C|FP|K|O)-\d+\b")
     bad = []
     for path in [*_pages_and_readme(), *_code_files()]:
         rel = path.relative_to(ROOT).as_posix()
-        found = cited.finditer(path.read_text(encoding="utf-8"))
-        bad += [f"{rel}: D-{m.group(1)}" for m in found if m.group(1) not in entries]
+        text = path.read_text(encoding="utf-8")
+        bad += [f"{rel}: D-{m.group(1)}" for m in cited.finditer(text) if m.group(1) not in entries]
+        bad += [f"{rel}: {m.group(0)}" for m in other.finditer(text)]
     assert not bad, "citations of decisions that do not exist:\n" + "\n".join(bad)
