@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 import scipy.linalg
+from tests._cli import cli
 
 import vbipem
 from vbipem.coupling.system import build_system
@@ -161,23 +160,8 @@ def test_bad_creep_input_is_refused(paper_case, overrides, key):
 
 
 def test_creep_on_the_modal_rail_exits_2(tmp_path):
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "vbipem",
-            "case",
-            "show",
-            "--set",
-            "analysis.contact=creep",
-            "--set",
-            "analysis.rail_model=modal",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=120,
-    )
+    sets = ["--set", "analysis.contact=creep", "--set", "analysis.rail_model=modal"]
+    r = cli("case", "show", *sets, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert "analysis.contact" in r.stderr and "Traceback" not in r.stderr
     assert not any(tmp_path.iterdir())
