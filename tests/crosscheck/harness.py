@@ -196,8 +196,8 @@ def vbipem_system(case: Case, part: str = "structure") -> CoupledSystem:
     st = build_structure(case, "bridge")
     modes = modal_basis(
         st,
-        min(case.analysis.n_modes, st.n_free),
-        max_frequency_hz=case.analysis.max_mode_frequency_hz,
+        case.analysis.mode_cap(st.n_free),
+        max_frequency_hz=case.analysis.mode_band_hz,
     )
     phi = modes.phi
     cq = np.asarray(phi.T @ (st.C @ phi))

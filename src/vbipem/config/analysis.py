@@ -255,6 +255,12 @@ CREEP_KEYS = (
 )
 
 
+#: Hz: the band ``analysis.n_modes = "auto"`` keeps where ``max_mode_frequency_hz`` is
+#: unset: the band of the paper case's 250 bridge modes (123.97 Hz; the 251st is at
+#: 124.02 Hz), where doubling the modes moves no output by 0.01 % (docs/decisions.md D-260)
+DEFAULT_MODE_BAND_HZ = 124.0
+
+
 class AnalysisParams(_Model):
     method: Literal["pem", "mcm"] = Field(
         default="pem",
@@ -268,18 +274,23 @@ class AnalysisParams(_Model):
     dt_s: Annotated[Float, Field(ge=MIN_DT_S, le=0.1)] = Field(
         default=0.002, description="Time step of the average-acceleration Newmark integrator."
     )
-    n_modes: Annotated[Int, Field(ge=1, le=20000)] = Field(
-        default=250,
-        description="Modes kept: bridge modes under the residual rail (at most those below "
-        "the structure's lowest rail mode), modes of the whole structure under the modal rail "
-        "(paper: 500).",
+    #: "auto": every mode below mode_band_hz, however many the bridge has (D-260); a count:
+    #: the lowest n_modes, or with max_mode_frequency_hz at most n_modes below it (D-28)
+    n_modes: Annotated[Int, Field(ge=1, le=20000)] | Literal["auto"] = Field(
+        default="auto",
+        description="Modes kept: auto (every mode below max_mode_frequency_hz, or below "
+        f"{DEFAULT_MODE_BAND_HZ:g} Hz where that is unset, so that a longer bridge keeps the "
+        "same band) or a count (the lowest n_modes). Bridge modes under the residual rail (at "
+        "most those below the structure's lowest rail mode), modes of the whole structure "
+        "under the modal rail (paper: 500).",
     )
     #: Hz; if set, the structure keeps every mode below it (at most n_modes) instead of the
     #: lowest n_modes, so the basis does not change with the modelled approach length (D-28)
     max_mode_frequency_hz: PositiveFloat | None = Field(
         default=None,
-        description="If set, keep every mode below this frequency (at most n_modes) instead of "
-        "the lowest n_modes.",
+        description="If set, keep every mode below this frequency (at most n_modes, where "
+        f"that is a count); n_modes = auto with this unset keeps those below "
+        f"{DEFAULT_MODE_BAND_HZ:g} Hz.",
     )
     #: "auto": the selection to frequency_tolerance (D-46); "rule": a fixed grid per source
     #: of the count the grid rule asks for (the longest input lag, the lightest modal
@@ -414,6 +425,20 @@ class AnalysisParams(_Model):
     seed: Annotated[Int, Field(ge=0)] = Field(
         default=1, description="MCM: random seed, 0 <= seed < 2**63."
     )
+
+    @property
+    def mode_band_hz(self) -> float | None:
+        """The frequency below which every mode is kept, Hz, or None (the lowest n_modes):
+        max_mode_frequency_hz, or for n_modes = "auto" where it is unset
+        :data:`DEFAULT_MODE_BAND_HZ` (D-260)."""
+        if self.max_mode_frequency_hz is not None:
+            return float(self.max_mode_frequency_hz)
+        return DEFAULT_MODE_BAND_HZ if self.n_modes == "auto" else None
+
+    def mode_cap(self, n_free: int) -> int:
+        """The most modes kept on a structure of ``n_free`` DOFs: n_modes where it is a
+        count, else all of them (the band alone decides)."""
+        return n_free if self.n_modes == "auto" else min(int(self.n_modes), n_free)
 
     @property
     def effective_rail_model(self) -> str:

@@ -90,6 +90,27 @@ def _track_band(case: Case) -> tuple[float, float]:
     return 2.0 * math.pi * v / hi, 2.0 * math.pi * v / lo
 
 
+def band_modes_floor(case: Case) -> float:
+    """A floor of the modes ``analysis.n_modes = "auto"`` keeps, from the case alone: the
+    vertical and lateral bending modes below the band of each span as a simply supported
+    Euler–Bernoulli girder, f_n = (n π / L)² √(EI / m) / 2π (the piers, the torsion and the
+    rails add more: 60 against the 250 the paper case keeps). The size check's estimates are
+    lower bounds; ``vbipem run --dry-run`` counts the modes exactly (D-262)."""
+    band = case.analysis.mode_band_hz
+    if band is None:
+        return 1.0
+    omega = 2.0 * math.pi * band
+    br = case.bridge
+    total = 0.0
+    for i, length in enumerate(br.spans):
+        g = br.girder_of_span(i)
+        m = g.area_m2 * g.density_kg_m3
+        for inertia in (g.vertical_inertia_m4, g.lateral_inertia_m4):
+            k = (omega**2 * m / (g.elastic_modulus_pa * inertia)) ** 0.25
+            total += math.floor(min(length * k / math.pi, 1e9))  # inf: a vanishing EI
+    return max(total, 1.0)
+
+
 def analysis_size(case: Case) -> AnalysisSize:
     """Lower-bound estimates of the time steps, structure size and memory of a run of ``case``.
 
@@ -124,7 +145,7 @@ def analysis_size(case: Case) -> AnalysisSize:
 
     n_cars = len(case.train.cars)
     n_wheelsets = 4 * n_cars
-    n_modes = min(float(a.n_modes), dofs)
+    n_modes = min(float(a.n_modes) if a.n_modes != "auto" else band_modes_floor(case), dofs)
     n_sys = n_modes + 15.0 * n_cars + 3.0 * n_wheelsets  # modal + car DOFs + contact rows
     n_out = 4.0 * br.span_count + 2.0 * n_cars + 4.0 * n_wheelsets
     columns = 0.0

@@ -472,7 +472,7 @@ def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     # the residual rail corrects the rail under the wheels: without a train it is the modal one
     rail_model = an.effective_rail_model if case.train.cars else "modal"
     basis = bridge_modes if rail_model == "residual" else modal_basis
-    modes = basis(structure, an.n_modes, max_frequency_hz=an.max_mode_frequency_hz)
+    modes = basis(structure, an.mode_cap(structure.n_free), max_frequency_hz=an.mode_band_hz)
     kinematics = Kinematics.from_case(case, structure.x_supports)
     train = build_train(case, kinematics)
     phi = modes.phi
