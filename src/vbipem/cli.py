@@ -194,18 +194,43 @@ def run(
         ),
     ] = None,
     overwrite: OverwriteOpt = False,
+    dry_run: Annotated[
+        bool,
+        typer.Option(
+            "--dry-run", help="print the sizes and the estimated time and memory; compute nothing"
+        ),
+    ] = False,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            metavar="dask:ADDRESS",
+            help="run the case's PEM columns on a Dask cluster (analysis.scheduler)",
+        ),
+    ] = None,
     quiet: QuietOpt = False,
     verbose: VerboseOpt = 0,
 ) -> None:
     """Run one case (default: the paper case by PEM) and write a netCDF result file.
 
     The file is reserved before the run starts: a second run writing the same file is
-    refused at once, and an existing file is never replaced without --overwrite."""
+    refused at once, and an existing file is never replaced without --overwrite. A run
+    whose memory estimate exceeds the machine's available memory is refused (exit 2)."""
     configure_logging(verbose)
+    if scheduler is not None:
+        set_ = [f"analysis.scheduler={json.dumps(scheduler)}", *(set_ or [])]
     c = resolve_case(
         case, set_, run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
     check_mcm_options({c.analysis.method}, samples, seed)
+    from vbipem.solvers.sizing import check_fits, estimate_run
+
+    if dry_run:  # sizes and estimates only: nothing computed, nothing written
+        size = estimate_run(c)
+        for line in size.lines():
+            typer.echo(line)
+        check_fits(size)
+        return
+    check_fits(estimate_run(c, measure=False))
     target = out if out is not None else str(Path("results") / f"{case_file_stem(c)}.nc")
     from vbipem.io import Reservation, check_writable
 

@@ -163,6 +163,7 @@ RUN_EXAMPLES = (
     "vbipem run --speed 300 --intensity VII --vapp 500 --out results/v300.nc",
     "vbipem run --method mcm --samples 200 --seed 7 --out results/mcm.nc",
     "vbipem run --set bridge.n_spans=3 --set 'train.cars=[\"motor\"]'",
+    "vbipem run --set bridge.n_spans=30 --dry-run  # sizes, time and memory; nothing run",
 )
 
 SWEEP_EXAMPLES = (

@@ -255,9 +255,8 @@ CREEP_KEYS = (
 )
 
 
-#: Hz: the band ``analysis.n_modes = "auto"`` keeps where ``max_mode_frequency_hz`` is
-#: unset: the band of the paper case's 250 bridge modes (123.97 Hz; the 251st is at
-#: 124.02 Hz), where doubling the modes moves no output by 0.01 % (docs/decisions.md D-260)
+#: Hz: n_modes = "auto"'s band where max_mode_frequency_hz is unset: the paper case's 250
+#: modes (123.97 Hz; the 251st at 124.02 Hz), converged there (docs/decisions.md D-260)
 DEFAULT_MODE_BAND_HZ = 124.0
 
 
@@ -274,8 +273,7 @@ class AnalysisParams(_Model):
     dt_s: Annotated[Float, Field(ge=MIN_DT_S, le=0.1)] = Field(
         default=0.002, description="Time step of the average-acceleration Newmark integrator."
     )
-    #: "auto": every mode below mode_band_hz, however many the bridge has (D-260); a count:
-    #: the lowest n_modes, or with max_mode_frequency_hz at most n_modes below it (D-28)
+    #: "auto": every mode below mode_band_hz (D-260); a count: the lowest n_modes (D-28)
     n_modes: Annotated[Int, Field(ge=1, le=20000)] | Literal["auto"] = Field(
         default="auto",
         description="Modes kept: auto (every mode below max_mode_frequency_hz, or below "
@@ -326,6 +324,13 @@ class AnalysisParams(_Model):
         description="Processes one run splits its frequency columns (or samples) over: auto "
         "(one per core, at most 4; one per point inside a parallel sweep) or a count (1 = "
         "in-process).",
+    )
+    #: one PEM run's columns on a Dask cluster (D-266)
+    scheduler: str | None = Field(
+        default=None,
+        description="PEM: run the case's frequency columns on a Dask cluster, dask:ADDRESS "
+        "(dask:tcp://HOST:PORT, or dask:local:N for N worker processes on this machine); "
+        "unset = this machine's analysis.workers.",
     )
     #: seconds the train runs on the left approach before t = 0, from rest, with the track
     #: input tapered in over the first second (C² smootherstep; the weight acts from −T), so
@@ -436,8 +441,7 @@ class AnalysisParams(_Model):
         return DEFAULT_MODE_BAND_HZ if self.n_modes == "auto" else None
 
     def mode_cap(self, n_free: int) -> int:
-        """The most modes kept on a structure of ``n_free`` DOFs: n_modes where it is a
-        count, else all of them (the band alone decides)."""
+        """The most modes kept of ``n_free`` DOFs: n_modes, or for "auto" all of them."""
         return n_free if self.n_modes == "auto" else min(int(self.n_modes), n_free)
 
     @property
@@ -523,6 +527,18 @@ class AnalysisParams(_Model):
                     "negative (f11, f22 > 0)",
                     key="creep_coefficients",
                 )
+
+    @model_validator(mode="after")
+    def _scheduler(self) -> AnalysisParams:
+        """dask:ADDRESS, and only for PEM (D-266)."""
+        v = self.scheduler
+        if v is not None and (not v.startswith("dask:") or not v[5:].strip()):
+            msg = f"analysis.scheduler = {v!r}: expected dask:tcp://HOST:PORT or dask:local:N"
+            raise CaseError(msg, key="scheduler")
+        if v is not None and self.method != "pem":
+            msg = f"analysis.scheduler splits PEM's columns; the case has method = {self.method!r}"
+            raise CaseError(msg, key="scheduler")
+        return self
 
     @field_validator("seed")
     @classmethod

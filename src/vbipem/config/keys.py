@@ -105,6 +105,8 @@ UNIT_BY_NAME: dict[str, str] = {
     "creep_coefficients": "-",
     # parameters in the units of the chosen coherency model
     "coherency_params": "-",
+    # dask:ADDRESS
+    "scheduler": "-",
 }
 
 #: keys whose unit depends on more than the last dotted part: the limits of the code checks

@@ -171,6 +171,12 @@ def accumulate_split(
     once between them (:func:`_operator_ring`); elsewhere each worker repeats it, which is
     what limits the speed-up (docs/performance.md).
     """
+    if sys_.case.analysis.scheduler is not None:  # the columns on a Dask cluster (D-266)
+        from vbipem.solvers.cluster import accumulate_dask
+
+        return accumulate_dask(
+            accumulate_groups, sys_, blocks, groups, sw, times, n_out, progress, dtype
+        )
     workers = min(workers, sum(b.m for b in blocks))
     if workers <= 1 or not fork_available():
         if workers > 1:  # pragma: no cover - non-POSIX

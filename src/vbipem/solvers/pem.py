@@ -23,6 +23,7 @@ from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import case_layout
 from vbipem.solvers.accumulate import accumulate_split, moment_groups
 from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto, sources_of
+from vbipem.solvers.cluster import reach_cluster
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
@@ -79,6 +80,7 @@ def run_pem(
         per-source spectral moments.
     """
     t0 = _time.perf_counter()
+    reach_cluster(case)  # a scheduler's bad address fails before the build (D-266)
     if system is not None:  # the step's constants stay with the caller's system for reuse
         require_same_model(system, case)
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)
