@@ -37,6 +37,7 @@ nav:
   - Specifying the earthquake: earthquake.md
   - Recorded accelerograms: records.md
   - Any bridge: bridges.md
+  - Long viaducts: long-viaducts.md
   - Conventions: conventions.md
   - Decisions: decisions.md
   - Validation: validation.md
