@@ -100,24 +100,22 @@ def test_a_worker_killed_mid_run_has_its_block_run_again(case, cluster):
     client = distributed.Client(cluster)
     killed: list[int] = []
 
+    pids = client.run(os.getpid)  # worker address -> process id, before the run
+
     def kill_one() -> None:
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not killed:
-            busy = [w for w, tasks in client.processing().items() if tasks]
+            busy = [w for w, tasks in client.processing().items() if tasks and w in pids]
             if busy:
-                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
-                time.sleep(0.3)  # inside the block's integration
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-            time.sleep(0.05)
+                os.kill(pids[busy[0]], signal.SIGKILL)
+                killed.append(pids[busy[0]])
+            time.sleep(0.02)
 
     th = threading.Thread(target=kill_one, daemon=True)
     th.start()
     try:
         got = vbipem.run_pem(
-            case.with_overrides(
-                {"analysis.scheduler": f"dask:{cluster.scheduler_address}", "analysis.t_end_s": 0.4}
-            )
+            case.with_overrides({"analysis.scheduler": f"dask:{cluster.scheduler_address}"})
         )
     finally:
         th.join(timeout=5)

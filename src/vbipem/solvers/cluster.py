@@ -69,6 +69,11 @@ def connect(scheduler: str) -> Any:
             "analysis.scheduler needs dask.distributed: pip install 'vbipem[distributed]'",
             key="analysis.scheduler",
         ) from None
+    _quiet_dask()
+    if not _CLIENTS:
+        import atexit
+
+        atexit.register(close_all)  # before distributed's own exit handlers (LIFO)
     if address.startswith("local:"):
         n = address.removeprefix("local:")
         if not n.isdigit() or not 1 <= int(n) <= 256:
@@ -105,8 +110,21 @@ def connect(scheduler: str) -> Any:
     return client
 
 
+def _quiet_dask() -> None:
+    """Dask applies its own logging configuration (INFO) at import: keep its loggers at
+    WARNING unless vbipem's own level shows INFO."""
+    if logging.getLogger("vbipem").getEffectiveLevel() > logging.INFO:
+        for name in list(logging.root.manager.loggerDict):
+            if name.split(".")[0] in ("distributed", "dask", "tornado", "bokeh"):
+                logging.getLogger(name).setLevel(logging.WARNING)
+
+
 def close_all() -> None:
-    """Close the clients (and the local clusters) this process opened."""
+    """Close the clients (and the local clusters) this process opened; the shipped systems
+    are released first, so that no worker leaves holding the only copy of live data."""
+    for _, _, fut in _SHIPPED:
+        fut.release()
+    _SHIPPED.clear()
     for address, client in list(_CLIENTS.items()):
         cluster = client.cluster
         client.close()
@@ -127,6 +145,24 @@ def shippable(system: CoupledSystem) -> CoupledSystem:
     out = copy.copy(system)
     out.structure = dataclasses.replace(system.structure, _cache={})
     return out
+
+
+#: the system last shipped to each client: (client, a weak reference to the system, its
+#: future), so that the passes of n_frequencies = "auto" ship it once
+_SHIPPED: list[tuple[Any, Any, Any]] = []
+
+
+def _shipped(client: Any, system: CoupledSystem) -> Any:
+    """The future of ``system`` on every worker of ``client``: scattered once per system
+    (broadcast), reused while the same system object runs."""
+    import weakref
+
+    for c, ref, fut in _SHIPPED:
+        if c is client and ref() is system and fut.status == "finished":
+            return fut
+    [fut] = client.scatter([shippable(system)], broadcast=True, hash=False)
+    _SHIPPED[:] = [(client, weakref.ref(system), fut)]
+    return fut
 
 
 def _block(
@@ -188,7 +224,7 @@ def accumulate_dask(
     n_blocks = min(worker_threads(client), sum(b.m for b in blocks))
     parts_b, parts_g = split_columns(blocks, groups, n_blocks)
     t0 = time.perf_counter()
-    [shipped] = client.scatter([shippable(sys_)], broadcast=True, hash=False)
+    shipped = _shipped(client, sys_)
     t_ship = time.perf_counter() - t0
     log.info(
         "Dask: %d column blocks of %d columns on %s (system shipped in %.1f s)",

@@ -61,6 +61,8 @@ BAND_S_PER_NODE_DOF = 1.27e-6
 #: s per run whatever the sizes: the excitation blocks, the result dataset, the
 #: first-passage statistics
 RUN_FIXED_S = 0.5
+#: MCM samples integrated together by a worker (vbipem.solvers.mcm's block_size)
+MCM_BLOCK = 100
 #: bytes of the interpreter and the libraries before any array (numpy, scipy, xarray)
 BASE_BYTES = 180 * 2**20
 #: peak over the arrays a run holds: the eigen solver's and the band's workspaces, copies
@@ -72,6 +74,10 @@ MEMORY_FACTOR = 1.6
 class RunSize:
     """The sizes of a run and the estimates of its time (s) and memory (bytes)."""
 
+    method: str
+    samples: int
+    #: integrations of the whole time grid per worker (MCM: its blocks of samples; PEM: 1)
+    passes: int
     spans: int
     structure_dofs: int
     n_modes: int
@@ -97,7 +103,7 @@ class RunSize:
 
     @property
     def total_s(self) -> float:
-        return self.build_s + self.steps * self.step_s
+        return self.build_s + self.passes * self.steps * self.step_s
 
     def as_dict(self) -> dict[str, Any]:
         out = asdict(self)
@@ -114,7 +120,9 @@ class RunSize:
             f"modes: {self.n_modes} ({band}; counted, not solved)",
             f"operator: {self.operator_size} = {self.n_modes} modes + {self.vehicle_dofs} "
             f"vehicle DOFs + {self.residual_coordinates} residual coordinates",
-            f"columns: {self.n_columns} ({cols}){floor}",
+            f"columns: {self.n_columns} ({cols}){floor}"
+            if self.method == "pem"
+            else f"samples: {self.samples} (MCM, in blocks of {MCM_BLOCK} per worker)",
             f"steps: {self.steps:,} ({self.run_in_steps:,} of them the run-in), "
             f"{self.workers} worker(s)",
             f"time: about {_duration(self.total_s)} (build {_duration(self.build_s)}, "
@@ -272,11 +280,13 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
     window = size.window_s
     columns, floor = column_counts(case, structure, window)
     m = sum(columns.values()) + (1 if columns else 0)  # the self-weight column
+    if a.method == "mcm":  # a block of samples per worker at a time, real
+        m = MCM_BLOCK * max(1, min(resolve_workers(a.workers), a.samples)) // 2
     workers = max(1, min(resolve_workers(a.workers), max(m, 1)))
     steps = int(size.time_steps)
     track_on = "track" in a.sources and bool(case.train.cars)
     run_in = round(case.run_in_s / a.dt_s) if track_on else 0
-    real_cols = 2 * math.ceil(m / workers) if a.method == "pem" else a.samples // workers
+    real_cols = 2 * math.ceil(m / workers)
     if measure:
         t_inv, t_prod = kernel_times(n, real_cols)
     else:
@@ -293,6 +303,9 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         )
     memory = _memory_bytes(case, structure, n_modes, n, m, workers, steps, order, rail_dofs)
     return RunSize(
+        method=a.method,
+        samples=int(a.samples) if a.method == "mcm" else 0,
+        passes=math.ceil(a.samples / (MCM_BLOCK * workers)) if a.method == "mcm" else 1,
         spans=case.bridge.span_count,
         structure_dofs=int(structure.n_free),
         n_modes=int(n_modes),
