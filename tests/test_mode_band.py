@@ -111,8 +111,9 @@ def test_the_sds_converge_as_the_band_rises(reduced):
 
 @pytest.mark.slow
 def test_ten_and_thirty_spans_solved_reach_the_same_top_frequency(paper):
-    """The eigen solutions themselves (2–5 min on the two-core machine): under the preset's band the top mode of ten
-    and of thirty spans lie within 0.5 % of each other and below the band."""
+    """The eigen solutions themselves (2–5 min on the two-core machine): under the preset's
+    band the top mode of ten and of thirty spans lie within 0.5 % of each other and below
+    the band."""
     from vbipem.structure.residual import bridge_modes
 
     tops = []

@@ -151,7 +151,7 @@ NOTES: dict[str, str] = {
     "seismic.duration_s": "sets tc_s = tb_s + duration_s",
     "analysis.sources": "non-empty, no repeats",
     "analysis.dt_s": "(size limits)",
-    "analysis.n_modes": "or auto (every mode below the band); (size limits)",
+    "analysis.n_modes": "auto: every mode below the band; (size limits)",
     "analysis.n_frequencies": "or auto, rule; (size limits)",
     "analysis.frequency_tolerance": "used with n_frequencies = auto",
     "analysis.workers": "or auto (one per core, at most 4)",
