@@ -3,7 +3,7 @@
 Public entry points::
 
     st = build_structure(case, part="structure")   # sparse M, K, C on the free DOFs
-    modes = modal_basis(st, case.analysis.n_modes)  # Φ, ω (Eqs. 27-28)
+    modes = modal_basis(st, 250)                    # the lowest 250: Φ, ω (Eqs. 27-28)
     R = quasi_static_influence(st)                  # Eq. 36
     it = st.rail_interpolation(x)                   # Hermite N, N_x, N_xx (Eqs. 26, 30)
 
