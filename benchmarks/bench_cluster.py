@@ -1,6 +1,6 @@
 """One case's PEM columns on one process, on two forked workers (sharing the per-step
 operator) and on a local Dask cluster of two single-thread worker processes
-(``analysis.scheduler``, each worker its own per-step operators), in one sitting; and the
+(``analysis.scheduler``, each worker its own per-step operators), one after the other; and the
 cost of shipping the built system to a worker against building it there.
 
     python benchmarks/bench_cluster.py [--spans 10] [--json benchmarks/out/cluster.json]

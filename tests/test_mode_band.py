@@ -45,9 +45,9 @@ def test_a_count_keeps_its_meaning(paper):
 
 def test_ten_and_thirty_spans_reach_the_same_band_a_count_does_not(paper):
     """Thirty spans keep about three times the modes of ten below the band, and on both the
-    basis reaches within 1 % of it (a mode lies in [0.99 f_b, f_b]); the preset's former
-    fixed 250 modes reach below 50 Hz on thirty spans (more than 250 modes lie below 50 Hz),
-    the coarser basis that moved the bridge's vertical acceleration by 35 %."""
+    basis reaches within 1 % of it (a mode lies in [0.99 f_b, f_b]); a fixed count of
+    250 modes reaches below 50 Hz on thirty spans (more than 250 modes lie below 50 Hz),
+    a coarser basis, 35 % off in the bridge's vertical acceleration."""
     band = paper.analysis.mode_band_hz
     counts = {}
     for n in (10, 30):
