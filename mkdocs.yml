@@ -38,6 +38,7 @@ nav:
   - Recorded accelerograms: records.md
   - Any bridge: bridges.md
   - Your own bridge model: imported.md
+  - Long viaducts: long-viaducts.md
   - Conventions: conventions.md
   - Decisions: decisions.md
   - Validation: validation.md

@@ -255,6 +255,11 @@ CREEP_KEYS = (
 )
 
 
+#: Hz: n_modes = "auto"'s band where max_mode_frequency_hz is unset: the paper case's 250
+#: modes (123.97 Hz; the 251st at 124.02 Hz), converged there (docs/decisions.md D-260)
+DEFAULT_MODE_BAND_HZ = 124.0
+
+
 class AnalysisParams(_Model):
     method: Literal["pem", "mcm"] = Field(
         default="pem",
@@ -268,18 +273,22 @@ class AnalysisParams(_Model):
     dt_s: Annotated[Float, Field(ge=MIN_DT_S, le=0.1)] = Field(
         default=0.002, description="Time step of the average-acceleration Newmark integrator."
     )
-    n_modes: Annotated[Int, Field(ge=1, le=20000)] = Field(
-        default=250,
-        description="Modes kept: bridge modes under the residual rail (at most those below "
-        "the structure's lowest rail mode), modes of the whole structure under the modal rail "
-        "(paper: 500).",
+    #: "auto": every mode below mode_band_hz (D-260); a count: the lowest n_modes (D-28)
+    n_modes: Annotated[Int, Field(ge=1, le=20000)] | Literal["auto"] = Field(
+        default="auto",
+        description="Modes kept: auto (every mode below max_mode_frequency_hz, or below "
+        f"{DEFAULT_MODE_BAND_HZ:g} Hz where that is unset, so that a longer bridge keeps the "
+        "same band) or a count (the lowest n_modes). Bridge modes under the residual rail (at "
+        "most those below the structure's lowest rail mode), modes of the whole structure "
+        "under the modal rail (paper: 500).",
     )
     #: Hz; if set, the structure keeps every mode below it (at most n_modes) instead of the
     #: lowest n_modes, so the basis does not change with the modelled approach length (D-28)
     max_mode_frequency_hz: PositiveFloat | None = Field(
         default=None,
-        description="If set, keep every mode below this frequency (at most n_modes) instead of "
-        "the lowest n_modes.",
+        description="If set, keep every mode below this frequency (at most n_modes, where "
+        f"that is a count); n_modes = auto with this unset keeps those below "
+        f"{DEFAULT_MODE_BAND_HZ:g} Hz.",
     )
     #: "auto": the selection to frequency_tolerance (D-46); "rule": a fixed grid per source
     #: of the count the grid rule asks for (the longest input lag, the lightest modal
@@ -315,6 +324,13 @@ class AnalysisParams(_Model):
         description="Processes one run splits its frequency columns (or samples) over: auto "
         "(one per core, at most 4; one per point inside a parallel sweep) or a count (1 = "
         "in-process).",
+    )
+    #: one PEM run's columns on a Dask cluster (D-266)
+    scheduler: str | None = Field(
+        default=None,
+        description="PEM: run the case's frequency columns on a Dask cluster, dask:ADDRESS "
+        "(dask:tcp://HOST:PORT, or dask:local:N for N worker processes on this machine); "
+        "unset = this machine's analysis.workers.",
     )
     #: seconds the train runs on the left approach before t = 0, from rest, with the track
     #: input tapered in over the first second (C² smootherstep; the weight acts from −T), so
@@ -416,6 +432,19 @@ class AnalysisParams(_Model):
     )
 
     @property
+    def mode_band_hz(self) -> float | None:
+        """The frequency below which every mode is kept, Hz, or None (the lowest n_modes):
+        max_mode_frequency_hz, or for n_modes = "auto" where it is unset
+        :data:`DEFAULT_MODE_BAND_HZ` (D-260)."""
+        if self.max_mode_frequency_hz is not None:
+            return float(self.max_mode_frequency_hz)
+        return DEFAULT_MODE_BAND_HZ if self.n_modes == "auto" else None
+
+    def mode_cap(self, n_free: int) -> int:
+        """The most modes kept of ``n_free`` DOFs: n_modes, or for "auto" all of them."""
+        return n_free if self.n_modes == "auto" else min(int(self.n_modes), n_free)
+
+    @property
     def effective_rail_model(self) -> str:
         """The rail model that runs: ``"modal"`` under the paper's contact, else
         ``rail_model``."""
@@ -498,6 +527,18 @@ class AnalysisParams(_Model):
                     "negative (f11, f22 > 0)",
                     key="creep_coefficients",
                 )
+
+    @model_validator(mode="after")
+    def _scheduler(self) -> AnalysisParams:
+        """dask:ADDRESS, and only for PEM (D-266)."""
+        v = self.scheduler
+        if v is not None and (not v.startswith("dask:") or not v[5:].strip()):
+            msg = f"analysis.scheduler = {v!r}: expected dask:tcp://HOST:PORT or dask:local:N"
+            raise CaseError(msg, key="scheduler")
+        if v is not None and self.method != "pem":
+            msg = f"analysis.scheduler splits PEM's columns; the case has method = {self.method!r}"
+            raise CaseError(msg, key="scheduler")
+        return self
 
     @field_validator("seed")
     @classmethod

@@ -117,6 +117,8 @@ UNIT_BY_NAME: dict[str, str] = {
     "creep_coefficients": "-",
     # parameters in the units of the chosen coherency model
     "coherency_params": "-",
+    # dask:ADDRESS
+    "scheduler": "-",
 }
 
 #: keys whose unit depends on more than the last dotted part: the limits of the code checks
@@ -161,11 +163,11 @@ NOTES: dict[str, str] = {
     "seismic.duration_s": "sets tc_s = tb_s + duration_s",
     "analysis.sources": "non-empty, no repeats",
     "analysis.dt_s": "(size limits)",
-    "analysis.n_modes": "(size limits)",
+    "analysis.n_modes": "auto: every mode below the band; (size limits)",
     "analysis.n_frequencies": "or auto, rule; (size limits)",
     "analysis.frequency_tolerance": "used with n_frequencies = auto",
     "analysis.workers": "or auto (one per core, at most 4)",
-    "analysis.max_mode_frequency_hz": "at most n_modes modes below it",
+    "analysis.max_mode_frequency_hz": "at most n_modes modes below it; unset: auto's 124 Hz",
     "analysis.t_end_s": "(size limits)",
     "analysis.end_margin_s": "(size limits)",
     "analysis.run_in_s": "(size limits)",
