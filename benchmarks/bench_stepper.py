@@ -1,0 +1,130 @@
+"""The time stepper's per-step cost, measured against another checkout of the package in the
+same run: the two are run alternately, each in its own subprocess, so that both see the same
+machine load.
+
+    python benchmarks/bench_stepper.py --other cc0e90c [--rounds 3] [--set key=value ...]
+        [--json benchmarks/out/stepper.json]
+
+``--other`` is a commit (checked out as a temporary git worktree) or the path of a ``src``
+directory; the checkout this script belongs to is the other side. Every round runs the case on
+the modal rail and on the residual rail (``analysis.rail_model``) in each checkout, one
+process each; the cost per step is the wall time between the first and the last progress
+tick of the time window divided by the steps between them (the build, the blocks and the
+result dataset left out), and each side's best over the rounds is reported with the ratio
+(this checkout / the other). The case is the paper case reduced to four spans and two cars
+with a fixed grid of 100 frequencies per source, on one worker: paper-like operator sizes in
+a run of a minute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from _report import report
+
+HERE = Path(__file__).resolve().parents[1]
+
+#: the reduced paper-like case (overrides of the "paper" preset)
+CASE: dict[str, Any] = {
+    "bridge.n_spans": 4,
+    "train.cars": ["motor", "trailer"],
+    "analysis.n_frequencies": 100,
+    "analysis.run_in_s": 0.0,
+    "analysis.workers": 1,
+}
+RAILS = ("modal", "residual")
+
+#: what one subprocess runs: a PEM run of the case, timed by its progress ticks
+CHILD = r"""
+import json, sys, time, warnings
+warnings.simplefilter("ignore")
+from vbipem import api
+from vbipem.config import load_case
+over = json.loads(sys.argv[1])
+case = load_case("paper").with_overrides(over)
+ticks = []
+def progress(k, total):
+    ticks.append((time.perf_counter(), k))
+t0 = time.perf_counter()
+api.run_pem(case, progress=progress)
+wall = time.perf_counter() - t0
+(ta, ka), (tb, kb) = ticks[0], ticks[-1]
+print(json.dumps({"per_step_s": (tb - ta) / max(kb - ka, 1), "steps": kb, "wall_s": wall}))
+"""
+
+
+def _checkout(other: str, tmp: Path) -> Path:
+    """The ``src`` directory of ``other``: a path as it is, a commit as a worktree."""
+    if Path(other, "vbipem").is_dir():
+        return Path(other).resolve()
+    wt = tmp / "other"
+    subprocess.run(
+        ["git", "worktree", "add", "--detach", str(wt), other],
+        cwd=HERE,
+        check=True,
+        capture_output=True,
+    )
+    return wt / "src"
+
+
+def _run(src: Path, over: dict[str, Any]) -> dict[str, float]:
+    env = dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
+    for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        env[v] = "1"
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, json.dumps(over)],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return dict(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--other", required=True, help="a commit or the path of a src directory")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--set", action="append", default=[], help="key=json value")
+    ap.add_argument("--json", default="benchmarks/out/stepper.json")
+    args = ap.parse_args(argv)
+    over = dict(CASE)
+    for kv in args.set:
+        key, value = kv.split("=", 1)
+        over[key] = json.loads(value)
+    this = HERE / "src"
+    with tempfile.TemporaryDirectory() as tmp:
+        other = _checkout(args.other, Path(tmp))
+        best: dict[str, float] = {}
+        try:
+            for r in range(args.rounds):
+                for rail in RAILS:
+                    case = {**over, "analysis.rail_model": rail}
+                    for side, src in (("other", other), ("this", this)):
+                        res = _run(src, case)
+                        key = f"{rail}_{side}_per_step_s"
+                        best[key] = min(best.get(key, float("inf")), res["per_step_s"])
+                        best[f"{rail}_steps"] = res["steps"]
+                        print(f"round {r + 1} {rail:8s} {side:5s} {res['per_step_s']:.5f} s/step")
+        finally:
+            if other != Path(args.other).resolve():
+                subprocess.run(
+                    ["git", "worktree", "remove", "--force", str(other.parent)],
+                    cwd=HERE,
+                    capture_output=True,
+                )
+    res: dict[str, Any] = {"other": args.other, "case": over, **best}
+    for rail in RAILS:
+        res[f"{rail}_ratio"] = best[f"{rail}_this_per_step_s"] / best[f"{rail}_other_per_step_s"]
+    report(res, args.json)
+
+
+if __name__ == "__main__":
+    main()
