@@ -300,13 +300,14 @@ def test_the_joint_adds_no_pulse_above_the_bridges_own(paper_case):
 def _full_fe_seismic(case, model, own_seats: bool):
     """Direct time history (average-acceleration Newmark, sparse LU each step) of the train
     on the full finite-element structure (no modes, no residual vectors, no W matrices:
-    :mod:`vbipem.solvers.full_fe`'s contact and coupling) under the seismic
+    :mod:`tests.crosscheck.full_fe`'s contact and coupling) under the seismic
     pseudo-excitation of PEM's own columns, lateral, in absolute coordinates:
     M ü + C u̇ + K u = −(M_fg ü_g + C_fg u̇_g + K_fg u_g) + contact; with ``own_seats`` every
     approach fastener's seat moves at its own arrival time (k_f D_j + c_f Ḋ_j on the rail
     beyond the structure's tie to the abutment). Returns times and the wheelsets' lateral
     contact force SD (n_t, n_w), N."""
-    import vbipem.solvers.full_fe as full
+    import tests.crosscheck.full_fe as full
+
     from vbipem.solvers.engine import time_grid
     from vbipem.solvers.pem import pem_blocks
 

@@ -59,14 +59,14 @@ def test_fast_step_equals_plain_lu_newmark(system):
     a0, a1, a2 = 4 / dt**2, 2 / dt, 4 / dt
     ref_eng = Engine(sys_, [*wheel, *ground])
     c0 = ref_eng.inputs(0, 0.0)
-    x = np.zeros(c0["F"].shape, complex)
+    x = np.zeros(c0.F.shape, complex)
     v = np.zeros_like(x)
-    a = np.linalg.solve(c0["M"], c0["F"])
+    a = np.linalg.solve(c0.M, c0.F)
     ref = [ref_eng.outputs(0, 0.0, x, v, a)]
     for k in range(1, times.size):
         c = ref_eng.inputs(k, k * dt)
-        lu = sla.lu_factor(c["K"] + a0 * c["M"] + a1 * c["C"])
-        rhs = c["F"] + c["M"] @ (a0 * x + a2 * v + a) + c["C"] @ (a1 * x + v)
+        lu = sla.lu_factor(c.K + a0 * c.M + a1 * c.C)
+        rhs = c.F + c.M @ (a0 * x + a2 * v + a) + c.C @ (a1 * x + v)
         xn = sla.lu_solve(lu, rhs)
         an = a0 * (xn - x) - a2 * v - a
         v = v + 0.5 * dt * (a + an)

@@ -374,11 +374,12 @@ def test_a_residual_order_that_does_not_apply_is_refused(tmp_path, sets):
 def test_wheel_forces_match_the_full_finite_element_model(two_spans):
     """One motor car at 210 km/h over two spans, one irregularity sample, elastic contact:
     the residual model (40 bridge modes, dt = 1 ms) against the full finite-element model
-    in physical coordinates (:func:`vbipem.solvers.full_fe.simulate_full`, dt = 0.5 ms): the RMS
+    in physical coordinates (:func:`tests.crosscheck.full_fe.simulate_full`, dt = 0.5 ms): the RMS
     of the vertical wheel force within 2 %, of the car body's vertical acceleration within
     0.5 %. The paper's modal rail (500 modes) is more than 5 % off the same reference."""
+    from tests.crosscheck.full_fe import simulate_full
+
     from vbipem.solvers.engine import Engine, time_grid
-    from vbipem.solvers.full_fe import simulate_full
     from vbipem.solvers.mcm import sample_block
     from vbipem.solvers.step import build_system
 

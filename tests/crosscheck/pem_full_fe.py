@@ -1,6 +1,6 @@
 """PEM standard deviations of vbipem against the full finite-element model driven by the same
 pseudo-excitation columns (no modal truncation, sparse direct solves,
-:func:`vbipem.solvers.full_fe.simulate_full`).
+:func:`tests.crosscheck.full_fe.simulate_full`).
 
 One motor car over two spans, the track source (24 frequencies per component), elastic
 contact (Hertz vertically, decisions.md D-40), 0.5 s run-in and a 1 s window; the reference at
@@ -63,8 +63,9 @@ def base_case(speed_kmh: float = 210.0) -> Case:
 def reference_sds(base: Case) -> dict[str, float]:
     """Largest SD of every output of :data:`OUTPUTS` and of the offload factor through the
     full model (dt = 0.5 ms), Σ |ỹ|² over the PEM columns."""
+    from tests.crosscheck.full_fe import simulate_full
+
     from vbipem.response.low_pass import low_pass_sos
-    from vbipem.solvers.full_fe import simulate_full
     from vbipem.solvers.pem import pem_blocks
     from vbipem.solvers.step import build_system
 
@@ -96,8 +97,9 @@ def same_lateral_contact() -> Iterator[None]:
     """vbipem's Hertzian contact flexibility with the reference's lateral spring in series:
     2/k at each rail's lateral contact point, which Γ (lateral row (½, 0, ½, 0)) turns into
     1/k on the wheelset's lateral DOF."""
+    from tests.crosscheck.full_fe import LATERAL_CONTACT_N_M
+
     from vbipem.coupling.system import CoupledSystem
-    from vbipem.solvers.full_fe import LATERAL_CONTACT_N_M
 
     hertz = CoupledSystem.hertz_flexibility
 

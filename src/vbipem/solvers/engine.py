@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
 from vbipem.coupling.residual import has_structure_blocks, output_rows
@@ -28,8 +27,16 @@ from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import case_layout
 from vbipem.response.relative import relative_rows
 from vbipem.solvers.approach import ApproachGround
-from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
-from vbipem.solvers.step_residual import run_trapezoid_residual, uses_trapezoid_residual
+from vbipem.solvers.inputs import Excitation, StepInputs
+from vbipem.solvers.newmark import GeneralNewmark
+from vbipem.solvers.shared_operator import OperatorRing
+from vbipem.solvers.step import ModalTrapezoid, mc_apply, uses_trapezoid
+from vbipem.solvers.step_residual import (
+    ResidualOperator,
+    ResidualTrapezoid,
+    uses_trapezoid_residual,
+)
+from vbipem.solvers.stepper import SharedSteps, StepGrid, run_steps
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +95,8 @@ class Engine:
         #: on the structure, no raw state wanted); False forces the general Newmark path
         self.fast = fast
         #: (ring, worker) where forked workers share the per-step operator (accumulate)
-        self.operator_share: Any = None
+        self.operator_share: tuple[OperatorRing, int] | None = None
+        self.threads = 1  #: BLAS threads of the time stepping (vbipem.forked.blas_threads)
         self.sys = system
         self.blocks = list(blocks)
         self.m = sum(b.m for b in self.blocks)
@@ -159,7 +167,7 @@ class Engine:
         self.body_z = np.asarray(tr.body_vertical_v_index, dtype=int)
         self.layout = case_layout(case, system)
         self._cache_k = -1
-        self._cache: dict[str, Any] = {}
+        self._cache: StepInputs | None = None
         self._constant: tuple[Any, ...] | None = None
         self._ex_buf: tuple[Any, Any, Any] | None = None
 
@@ -239,7 +247,7 @@ class Engine:
         return ag
 
     # ---- per-step evaluation ---------------------------------------------------------------
-    def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]:
+    def excitation(self, t: float, reuse: bool = False) -> Excitation:
         """The blocks' inputs at time t: effective irregularities r_e, ṙ_e, r̈_e at the
         wheelsets (3 N_w × m: track input plus, in the decomposition, the quasi-static rail
         motion W_g u_g; also stacked as ``r3``, 3 × 3 N_w × m), support motions u_g, u̇_g, ü_g,
@@ -307,8 +315,8 @@ class Engine:
                 fg = rmatmul(self.Lk, g0) + rmatmul(self.Lc, g1) + rmatmul(self.Lm, g2)
             if fg.shape[1] == self.m:
                 fq = fg
-        out = dict(r=r, rd=rd, rdd=rdd, r3=r3, ug=ug, ugd=ugd, ugdd=ugdd, fq=fq, fg=fg)
-        return out | dict(loads=loads, rd_conv=None if rdm is None else rd - rdm)
+        rd_conv = None if rdm is None else rd - rdm
+        return Excitation(r, rd, rdd, r3, ug, ugd, ugdd, fq, fg, loads, rd_conv)
 
     def _approach_into(
         self, t: float, approach: Any, blocks: list[tuple[Any, slice]], r3: Any, ug3: Any, rdm: Any
@@ -322,8 +330,10 @@ class Engine:
             material = None if rdm is None else rdm[:, sl]
             self.approach.add_to(t, b, ground, wheel, approach, material=material)
 
-    def inputs(self, k: int, t: float) -> dict[str, Any]:
-        if k == self._cache_k:
+    def inputs(self, k: int, t: float) -> StepInputs:
+        """Eq. 32's matrices, contact rows and load at step k (time t), kept until another
+        step is asked (the general path asks for them more than once per step)."""
+        if k == self._cache_k and self._cache is not None:
             return self._cache
         sys_ = self.sys
         kres = sys_.residual_stiffness(t) if sys_.keeps_wheelsets and sys_.n_wheelsets else None
@@ -334,10 +344,10 @@ class Engine:
         else:
             M, C, K, (W, Wd, Wdd) = self._constant
         ex = self.excitation(t)
-        r, rd, rdd, fq, loads = ex["r"], ex["rd"], ex["rdd"], ex["fq"], ex["loads"]
-        if fq is None and ex["fg"] is not None:  # f_g on the seismic columns only
-            fq = np.zeros((ex["fg"].shape[0], self.m), dtype=np.result_type(ex["fg"], r))
-            fq[:, self.seismic_idx] = ex["fg"]
+        r, rd, rdd, fq, loads = ex.r, ex.rd, ex.rdd, ex.fq, ex.loads
+        if fq is None and ex.fg is not None:  # f_g on the seismic columns only
+            fq = np.zeros((ex.fg.shape[0], self.m), dtype=np.result_type(ex.fg, r))
+            fq[:, self.seismic_idx] = ex.fg
         dtype = complex if self.complex else float
         static_corr = sys_.keeps_wheelsets
         if loads is not None and not static_corr:
@@ -349,12 +359,12 @@ class Engine:
             if fq is not None:  # f_q on the modal rows of the structure coordinates
                 fl[fl.shape[0] - fq.shape[0] :] += fq
             fq = fl
-        F = sys_.forcing_from(W, r, rd, rdd, fq, kres, rd_conv=ex.get("rd_conv"))
+        F = sys_.forcing_from(W, r, rd, rdd, fq, kres, rd_conv=ex.rd_conv)
         if loads is not None and static_corr:
             # the static contact loads push the wheelsets onto the rails' residual springs
             F[sys_.n_v : sys_.s_offset] -= loads
         self._cache_k = k
-        self._cache = dict(ex, M=M, C=C, K=K, W=W, Wd=Wd, Wdd=Wdd, F=F, kres=kres)
+        self._cache = StepInputs(ex, M, C, K, W, Wd, Wdd, F, kres)
         return self._cache
 
     def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any:
@@ -371,13 +381,14 @@ class Engine:
             a_yz = a_yz + rmatmul(P, zdd) + rmatmul(2.0 * Pd, zd) + rmatmul(Pdd, z)
         Fc = None
         if sys_.n_wheelsets:
+            ex = c.ex
             Fc = sys_.contact_force(
-                *(c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"], c["kres"]),
-                rd_conv=c.get("rd_conv"),
+                *(c.W, c.Wd, c.Wdd, x, v, a, ex.r, ex.rd, ex.rdd, c.kres),
+                rd_conv=ex.rd_conv,
             )
-            if c["loads"] is not None and sys_.contact == "perfect":
-                Fc = Fc + c["loads"]  # under the static correction Fc already is the total
-        return self.stack(c, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+            if ex.loads is not None and sys_.contact == "perfect":
+                Fc = Fc + ex.loads  # under the static correction Fc already is the total
+        return self.stack(c.ex, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
 
     @property
     def residual_outputs(self) -> bool:
@@ -403,9 +414,7 @@ class Engine:
 
         return rows(P), rows(Pd), rows(Pdd)
 
-    def stack(
-        self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
-    ) -> Any:
+    def stack(self, c: Excitation, d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any) -> Any:
         """The output block from the bridge rows Oyz q, Oyz q̈ (modal part; the relative
         displacements' rows last, their accelerations unused), the car-body
         accelerations and the total contact forces (3 N_w × m); adds the quasi-static
@@ -418,10 +427,10 @@ class Engine:
         ay, az = a_yz[:ny], a_yz[ny:nyz]
         if self.has_ground:  # the ground's part of the relative rows
             gi = self.seismic_idx
-            drel[:, gi] += rmatmul(self.Orel_g, c["ug"][:, gi])
+            drel[:, gi] += rmatmul(self.Orel_g, c.ug[:, gi])
         if self.has_ground and self.Oyz_g is not None:  # decomposition, or points by an abutment
             gi = self.seismic_idx
-            ug, ugdd = c["ug"][:, gi], c["ugdd"][:, gi]
+            ug, ugdd = c.ug[:, gi], c.ugdd[:, gi]
             oy, oz = self.Oyz_g
             dy[:, gi] += rmatmul(oy, ug)
             dz[:, gi] += rmatmul(oz, ug)
@@ -502,27 +511,71 @@ class Engine:
         dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
         k0 = run_in_steps(self.sys.case, self.blocks, dt)
         reduce = self._band_limited(reduce, dt)
-        n_steps = times.size - 1 + k0
-
-        def observe(k: int, x: Any, v: Any, a: Any) -> None:
-            if k < k0:
-                return
-            reduce(k - k0, self.outputs(k, self.t0 + (k - k0) * dt, x, v, a))
-            if state is not None:
-                state(k - k0, x, v, a)
+        grid = StepGrid(self.t0, dt, times.size - 1 + k0, k0)
 
         def tick(k: int) -> None:
             if steps is not None:
-                steps(k, n_steps)
+                steps(k, grid.n_steps)
             if progress is not None and k > k0:
                 progress(k - k0)
 
-        if self.fast and uses_trapezoid_residual(self.sys) and state is None:
-            with threadpool_limits(limits=1, user_api="blas"):
-                run_trapezoid_residual(self, n_steps, k0, dt, reduce, tick)
-            return
-        if self.fast and uses_trapezoid(self.sys) and state is None:
-            with threadpool_limits(limits=1, user_api="blas"):
-                run_trapezoid(self, n_steps, k0, dt, reduce, tick)
-            return
-        run_newmark(self, n_steps, k0, dt, observe, tick)
+        threads = self.threads
+        if self.fast and state is None and uses_trapezoid_residual(self.sys):
+            form = ResidualTrapezoid(self, grid)
+            share = None
+            if self.operator_share is not None:
+                ring, worker = self.operator_share
+                share = SharedSteps(ring, worker, ResidualOperator.arrays, ResidualOperator.of)
+            run_steps(form, grid, reduce, tick, share, threads)
+        elif self.fast and state is None and uses_trapezoid(self.sys):
+            run_steps(ModalTrapezoid(self, grid), grid, reduce, tick, threads=threads)
+        else:
+            form_g, observed = self._general(grid, reduce, state)
+            run_steps(form_g, grid, observed, tick, threads=threads)
+
+    def _general(
+        self,
+        grid: StepGrid,
+        reduce: Callable[[int, Any], None],
+        state: Callable[[int, Any, Any, Any], None] | None,
+    ) -> tuple[GeneralNewmark, Callable[[int, Any], None]]:
+        """The general path: :class:`~vbipem.solvers.newmark.GeneralNewmark` on the engine's
+        M, C, K and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w
+        (:func:`~vbipem.solvers.step.mc_apply`) where the operator changes with the train
+        under perfect contact; a structure without a train has a constant operator,
+        factorised once. The second item turns the window's states into ``reduce``'s
+        outputs (and ``state``'s raw blocks)."""
+        sys_ = self.sys
+        constant = sys_.n_wheelsets == 0
+        engine = self
+
+        class _Step:
+            def matrices(self, k: int) -> tuple[Array, Array, Array]:
+                c = engine.inputs(k, grid.time(k))
+                return c.M, c.C, c.K
+
+            def forcing(self, k: int) -> Any:
+                return engine.inputs(k, grid.time(k)).F
+
+        def structured(k: int, u: Array, w: Array) -> Array:
+            c = engine.inputs(k, grid.time(k))
+            return mc_apply(sys_, c.W, c.Wd, u, w)
+
+        # the structured M u + C w pays when the operator changes (a train on the bridge)
+        use_mc = not constant and sys_.contact == "perfect" and sys_.n_z == 0
+        form = GeneralNewmark(
+            _Step(),
+            grid.dt,
+            constant_operator=constant,
+            static_start=self.static_start(),
+            mc_product=structured if use_mc else None,
+        )
+
+        def observed(k: int, xva: tuple[Any, Any, Any]) -> None:
+            x, v, a = xva
+            ks = k + grid.k0
+            reduce(k, self.outputs(ks, grid.time(ks), x, v, a))
+            if state is not None:
+                state(k, x, v, a)
+
+        return form, observed

@@ -10,7 +10,7 @@ worker has finished step k (D = 2 W slots). A lock orders the writes of a slot b
 stamp and the reads after it.
 
 :func:`vbipem.solvers.accumulate.accumulate_split` makes the ring when every worker runs
-the same steps; :func:`vbipem.solvers.step_residual.run_trapezoid_residual` uses it.
+the same steps; the stepping loop (:class:`vbipem.solvers.stepper.SharedSteps`) reads it.
 """
 
 from __future__ import annotations

@@ -1,15 +1,17 @@
 """The time step of the coupled system: operator constants, state and update.
 
-Two paths advance Eq. 32 by the average-acceleration Newmark rule (γ = 1/2, β = 1/4):
+Two formulations of the one stepping loop (:func:`vbipem.solvers.stepper.run_steps`)
+advance Eq. 32 by the average-acceleration Newmark rule (γ = 1/2, β = 1/4) on the modal
+rail:
 
 - perfect contact with a train on the structure: the damping-free trapezoidal step
   (decisions.md D-30). The constants of its operator are built once per Δt
   (:func:`trapezoid_constants`), the per-step operator from them and the wheel-local rows
-  (:func:`trapezoid_operator`), and :func:`run_trapezoid` carries the state s, p and
+  (:func:`trapezoid_operator`), and :class:`ModalTrapezoid` carries the state s, p and
   updates it;
-- otherwise the general integrator of :mod:`vbipem.solvers.newmark` (:func:`run_newmark`),
-  with the structured product M u + C w of :func:`mc_apply` where the operator changes
-  with the train.
+- otherwise the general rule (:class:`vbipem.solvers.newmark.GeneralNewmark`, which the
+  engine sets up), with the structured product M u + C w of :func:`mc_apply` where the
+  operator changes with the train.
 
 The coupled system (:mod:`vbipem.coupling.system`) provides Eq. 32's matrices and the
 wheel-local contact rows; everything that depends on Δt is here.
@@ -17,7 +19,6 @@ wheel-local contact rows; everything that depends on Δt is here.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -29,19 +30,20 @@ from scipy.linalg import blas
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.coupling.system import build_system as build_coupled_system
-from vbipem.solvers.newmark import integrate
-from vbipem.solvers.step_residual import seismic_columns as _seismic_columns
+from vbipem.linalg import complex_view, real_columns, real_view
+from vbipem.solvers.inputs import Block, Excitation, StepInputs
+from vbipem.solvers.stepper import StepGrid
 
 Array = NDArray[np.float64]
 
 __all__ = [
+    "ModalTrapezoid",
+    "SteppedEngine",
     "TrapezoidConstants",
     "TrapezoidOperator",
     "build_system",
     "mc_apply",
     "prepare",
-    "run_newmark",
-    "run_trapezoid",
     "trapezoid_constants",
     "trapezoid_operator",
     "uses_trapezoid",
@@ -357,88 +359,46 @@ def mc_apply(system: CoupledSystem, W: Array, Wd: Array, u: Array, w: Array) -> 
     return out
 
 
-# ---- the runs ---------------------------------------------------------------------------------
+# ---- the run ------------------------------------------------------------------------------
 class SteppedEngine(Protocol):
-    """What the runs need from the engine (:class:`vbipem.solvers.engine.Engine`): the
-    system, the blocks' inputs and the output rows."""
+    """What the formulations need from the engine (:class:`vbipem.solvers.engine.Engine`):
+    the system, the blocks' inputs and the output rows."""
 
     sys: CoupledSystem
     complex: bool
     m: int
-    seismic_idx: Any
+    seismic_idx: slice | NDArray[np.intp]
     #: start of the output window, s (≤ 0; step k of the window is at t0 + k Δt)
     t0: float
     Oyz: Array
     body_y: NDArray[np.intp]
     body_z: NDArray[np.intp]
 
-    def inputs(self, k: int, t: float) -> dict[str, Any]: ...
+    def inputs(self, k: int, t: float) -> StepInputs: ...
 
-    def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]: ...
+    def excitation(self, t: float, reuse: bool = False) -> Excitation: ...
 
-    def static_start(self) -> Any: ...
+    def static_start(self) -> NDArray[np.bool_]: ...
 
-    def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any: ...
+    def residual_output_rows(self, t: float) -> tuple[Array, Array, Array]: ...
+
+    def outputs(self, k: int, t: float, x: Block, v: Block, a: Block) -> Block: ...
 
     def stack(
-        self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
-    ) -> Any: ...
+        self,
+        ex: Excitation,
+        d_yz: Block,
+        a_yz: Block,
+        car_y: Block,
+        car_z: Block,
+        Fc: Block | None,
+    ) -> Block: ...
 
 
-def run_newmark(
-    engine: SteppedEngine,
-    n_steps: int,
-    k0: int,
-    dt: float,
-    observe: Callable[[int, Any, Any, Any], None],
-    tick: Callable[[int], None],
-) -> None:
-    """The general path: :func:`vbipem.solvers.newmark.integrate` on the engine's M, C, K
-    and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w (:func:`mc_apply`) where the
-    operator changes with the train under perfect contact; a structure without a train has
-    a constant operator, factorised once."""
-    constant = engine.sys.n_wheelsets == 0
-
-    def t_of(k: int) -> float:
-        return engine.t0 + (k - k0) * dt
-
-    class _Step:
-        def matrices(self, k: int) -> tuple[Array, Array, Array]:
-            c = engine.inputs(k, t_of(k))
-            return c["M"], c["C"], c["K"]
-
-        def forcing(self, k: int) -> Any:
-            return engine.inputs(k, t_of(k))["F"]
-
-    class _StructuredStep(_Step):
-        def mc_product(self, k: int, u: Array, w: Array) -> Array:
-            c = engine.inputs(k, t_of(k))
-            return mc_apply(engine.sys, c["W"], c["Wd"], u, w)
-
-    # the structured M u + C w pays when the operator changes (a train on the bridge)
-    structured = engine.sys.contact == "perfect" and engine.sys.n_z == 0
-    step = _Step() if constant or not structured else _StructuredStep()
-    integrate(
-        step,
-        n_steps,
-        dt,
-        observe,
-        constant_operator=constant,
-        progress=tick,
-        static_start=engine.static_start(),
-    )
-
-
-def run_trapezoid(
-    engine: SteppedEngine,
-    n_steps: int,
-    k0: int,
-    dt: float,
-    reduce: Callable[[int, Any], None],
-    tick: Callable[[int], None],
-) -> None:
-    """The average-acceleration Newmark run in the damping-free form (perfect contact,
-    a train on the structure; :func:`trapezoid_operator`, decisions.md D-30).
+class ModalTrapezoid:
+    """The average-acceleration Newmark step in the damping-free form (perfect contact, a
+    train on the modal rail; :func:`trapezoid_operator`, decisions.md D-30): a formulation
+    of :func:`vbipem.solvers.stepper.run_steps`.
 
     The state is carried as s = x + Δt/2 ẋ and p = 2/Δt ẋ + ẍ. Each step solves
     A y = F + M p − K s (M p and K s are diagonal plus wheel-local products: no dense
@@ -446,54 +406,26 @@ def run_trapezoid(
     s ← s + 2 y, p ← 8/Δt² y − p. The contact forces reuse the load's wheel-local rows:
     F_c = Z + B y_q + B_v y_v with Z = G s_q − M_w W p_q + K_wv s_v + excitation, which
     is also what the rails feel (−Wᵀ Z). Exactly the textbook step, in fewer flops.
-    ``reduce(k, Y)`` receives the outputs of t_k = t0 + (k − k0) Δt ≥ t0, ``tick(k)`` every step.
-    """
-    sys_ = engine.sys
-    if not uses_trapezoid(sys_):
-        raise NotImplementedError(
-            "the trapezoidal run needs perfect contact and a train on the structure "
-            f"(contact {sys_.contact!r}, {sys_.n_wheelsets} wheelsets)"
-        )
-    run = _TrapezoidRun(engine, dt)
-    # t_0: at rest, ẍ from M ẍ = F (as newmark.integrate)
-    run.start(engine.inputs(0, engine.t0 - k0 * dt))
-    if k0 == 0:
-        reduce(0, run.initial_outputs())
-    T_buf: Any = None  # the step operator's buffer, rewritten every step
-    for k in range(1, n_steps + 1):
-        t = engine.t0 + (k - k0) * dt
-        op = trapezoid_operator(sys_, t, dt, engine.Oyz, out=T_buf)
-        T_buf = op.T
-        ex = engine.excitation(t, reuse=True)
-        run.form_load(op, ex)
-        if k < k0:  # run-in: the state only, no contact-force or output rows
-            run.solve_state(op)
-        else:
-            if k == k0:  # the output rows of the state at the end of the run-in
-                run.start_output_rows()
-            reduce(k - k0, run.solve_with_outputs(op, ex))
-        run.advance()
-        tick(k)
-
-
-class _TrapezoidRun:
-    """The state of :func:`run_trapezoid` and its three parts of a step: the load
-    g [b; Z] (:meth:`form_load`), the solve with the outputs it gives
-    (:meth:`solve_with_outputs`, :meth:`solve_state` in the run-in) and the state update
-    (:meth:`advance`).
 
     p is kept as g p with a sign g that flips every step: then p ← 2 c2 y − p is one pass
     (g p ← g p − 2 c2 (g y)), and the load is formed as g [b; Z] so that the one product
     gives g y, g F_c, g O y_q (only small arrays take the sign). The bridge output rows
-    follow the state's recursion: O s_q, O p_q (O constant)."""
+    follow the state's recursion: O s_q, O p_q (O constant), from the state itself where
+    the run-in's steps (which form no outputs) did not carry them."""
 
-    def __init__(self, engine: SteppedEngine, dt: float) -> None:
+    def __init__(self, engine: SteppedEngine, grid: StepGrid) -> None:
         sys_ = engine.sys
+        if not uses_trapezoid(sys_):
+            raise NotImplementedError(
+                "the trapezoidal run needs perfect contact and a train on the modal rail "
+                f"(contact {sys_.contact!r}, {sys_.n_wheelsets} wheelsets, n_z {sys_.n_z})"
+            )
         tr = sys_.train
-        self.engine = engine
+        self.engine, self.grid = engine, grid
+        self.dt = grid.dt
         self.cplx = engine.complex
         self.nv, self.n, self.nr = sys_.n_v, sys_.n, 3 * sys_.n_wheelsets
-        self.c2 = 4.0 / (dt * dt)
+        self.c2 = 4.0 / (grid.dt * grid.dt)
         omega2 = (sys_.modes.omega**2)[:, None]
         self.om2 = {1.0: omega2, -1.0: -omega2}
         # [e; −C_vw ṙ − K_vw r] from the stacked [r; ṙ; r̈] (sparse: suspension neighbours)
@@ -501,23 +433,28 @@ class _TrapezoidRun:
             np.block([[tr.K_ww, tr.C_ww, tr.M_w], [-tr.K_vw, -tr.C_vw, np.zeros_like(tr.K_vw)]])
         )
         self.Mv, self.Kvv, self.Kwv = (sp.csr_matrix(a) for a in (tr.M_v, tr.K_vv, tr.K_wv))
-        self.gcols = _seismic_columns(engine.seismic_idx, self.cplx, engine.m)
+        self.gcols = real_columns(engine.seismic_idx, self.cplx, engine.m)
         self.g = 1.0
+        self._T: Array | None = None  # the step operator's buffer, rewritten every step
+        self._ex: Excitation | None = None
+        self._rows_current = True
 
     def real(self, z: Any) -> Any:
-        return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
+        return real_view(z, self.cplx)
 
     def back(self, z: Any) -> Any:
-        return z.view(np.complex128) if self.cplx else z
+        return complex_view(z, self.cplx)
 
-    def start(self, c: dict[str, Any]) -> None:
-        """The state at rest at t_0 (ẍ from M ẍ = F) and the step's buffers."""
-        F0 = self.real(c["F"])
+    def start(self) -> None:
+        """The state at rest at t_0 (ẍ from M ẍ = F), or in static equilibrium for the
+        engine's static_start columns (s = x = K⁻¹ F, p = 0), and the step's buffers."""
+        c = self.engine.inputs(0, self.grid.time(0))
+        F0 = self.real(c.F)
         self.s = s = np.zeros_like(F0)
-        self.p = p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        self.p = p = np.linalg.solve(c.M, F0) if np.any(F0) else np.zeros_like(F0)
         st = self.engine.static_start()
         if np.any(st):  # static equilibrium: s = x = K⁻¹ F, p = 0
-            s[:, st] = np.linalg.solve(c["K"], F0[:, st])
+            s[:, st] = np.linalg.solve(c.K, F0[:, st])
             p[:, st] = 0.0
         n, nv, nr = self.n, self.nv, self.nr
         Oyz = self.engine.Oyz
@@ -527,22 +464,29 @@ class _TrapezoidRun:
         self.out = out = np.empty((n + nr + no, w))  # [y; F_c; O y_q]
         self.rt, self.rb, self.Z = R[:nv], R[nv:n], R[n:]
         self.y, self.Fc, self.oy = out[:n], out[n : n + nr], out[n + nr :]
-        self.o_s, self.o_p = np.zeros((no, w)), Oyz @ p[nv:]
+        self.o_s, self.o_p = Oyz @ s[nv:], Oyz @ p[nv:]
         self.s1, self.p1, self.y1 = s.ravel(), p.ravel(), self.y.ravel()  # for BLAS updates
 
-    def initial_outputs(self) -> Any:
-        """The outputs of the state at rest."""
+    def initial_outputs(self) -> Block:
+        """The outputs of the starting state."""
         s, p = self.back(self.s), self.back(self.p)
         return self.engine.outputs(0, self.engine.t0, s, np.zeros_like(s), p)
 
-    def form_load(self, op: TrapezoidOperator, ex: dict[str, Any]) -> None:
+    def operator(self, k: int, t: float) -> TrapezoidOperator:
+        """Step k's operator (:func:`trapezoid_operator`, into the run's buffer)."""
+        op = trapezoid_operator(self.engine.sys, t, self.dt, self.engine.Oyz, out=self._T)
+        self._T = op.T
+        return op
+
+    def load(self, op: TrapezoidOperator, k: int, t: float) -> None:
         """g [b; Z] into R: the predicted contact force Z and the right-hand side b."""
+        self._ex = ex = self.engine.excitation(t, reuse=True)
         nv, nr, g = self.nv, self.nr, self.g
         s, p, Z, rt, rb = self.s, self.p, self.Z, self.rt, self.rb
-        ev = np.asarray(self.exc @ self.real(ex["r3"]).reshape(3 * nr, self.w))
+        ev = np.asarray(self.exc @ self.real(ex.r3).reshape(3 * nr, self.w))
         e, top = ev[:nr], ev[nr:]
-        if ex["loads"] is not None:
-            e += self.real(ex["loads"])
+        if ex.loads is not None:
+            e += self.real(ex.loads)
         sv, sq, pv, pq = s[:nv], s[nv:], p[:nv], p[nv:]  # pv, pq hold g p
         so = op.s_rows @ sq  # [G s_q; H s_q]
         # g Z = g (G s_q + K_wv s_v + e) − M_w W (g p_q)
@@ -564,21 +508,22 @@ class _TrapezoidRun:
         # g b_q = g p_q − g ω² s_q + g f_g
         np.multiply(self.om2[g], sq, out=rb)
         np.subtract(pq, rb, out=rb)
-        if ex["fg"] is not None:
-            rb[:, self.gcols] += g * self.real(ex["fg"])
+        if ex.fg is not None:
+            rb[:, self.gcols] += g * self.real(ex.fg)
 
-    def solve_state(self, op: TrapezoidOperator) -> None:
-        """g y alone (the run-in)."""
-        np.matmul(op.T[: self.n], self.R, out=self.y)
-
-    def start_output_rows(self) -> None:
-        """O s_q, O p_q of the current state (the end of the run-in)."""
-        Oyz, nv = self.engine.Oyz, self.nv
-        self.o_s, self.o_p = Oyz @ self.s[nv:], self.g * (Oyz @ self.p[nv:])
-
-    def solve_with_outputs(self, op: TrapezoidOperator, ex: dict[str, Any]) -> Any:
-        """g [y; F_c; O y_q] in one product, the step's stacked outputs from them, and the
-        output rows' recursion O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q."""
+    def solve(self, op: TrapezoidOperator, outputs: bool) -> Block | None:
+        """g y alone (the run-in), or g [y; F_c; O y_q] in one product and the step's
+        stacked outputs from them, with the output rows' recursion
+        O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q."""
+        if not outputs:
+            np.matmul(op.T[: self.n], self.R, out=self.y)
+            self._rows_current = False
+            return None
+        if not self._rows_current:  # O s_q, O p_q of the state at the end of the run-in
+            Oyz, nv = self.engine.Oyz, self.nv
+            self.o_s, self.o_p = Oyz @ self.s[nv:], self.g * (Oyz @ self.p[nv:])
+            self._rows_current = True
+        assert self._ex is not None
         eng, g, c2, p, y, back = self.engine, self.g, self.c2, self.p, self.y, self.back
         np.matmul(op.T, self.R, out=self.out)  # g [y; F_c; O y_q]
         oy_ = g * self.oy
@@ -587,7 +532,7 @@ class _TrapezoidRun:
         a_yz -= self.o_p
         car_y = g * (c2 * y[eng.body_y] - p[eng.body_y])
         car_z = g * (c2 * y[eng.body_z] - p[eng.body_z])
-        Y = eng.stack(ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * self.Fc))
+        Y = eng.stack(self._ex, back(d_yz), back(a_yz), back(car_y), back(car_z), back(g * self.Fc))
         self.o_s += 2.0 * oy_
         self.o_p *= -1.0
         self.o_p += 2.0 * c2 * oy_

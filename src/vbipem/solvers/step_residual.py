@@ -1,7 +1,8 @@
 """The damping-free trapezoidal step of the residual rail model under perfect contact
 (decisions.md D-30, D-39).
 
-The same step as :func:`vbipem.solvers.step.run_trapezoid`: the state is carried as
+The same step as :class:`vbipem.solvers.step.ModalTrapezoid`, a formulation of the one
+stepping loop (:func:`vbipem.solvers.stepper.run_steps`): the state is carried as
 s = x + Δt/2 ẋ, p = 2/Δt ẋ + ẍ, and each step solves A y = F + M p − K s with
 A = K + c2 M + c1 C, after which x = s + y, ẋ = c1 y, ẍ = c2 y − p, s ← s + 2 y,
 p ← 2 c2 y − p. The structure coordinates are s = [z; q] (residual coordinates and modes,
@@ -24,78 +25,79 @@ product T [b; Z] gives y, F_c and the bridge rows O y_q, with
 
 The bridge rows add the residual shapes' girder motion P z, P z̈ + 2 Ṗ ż + P̈ z
 (:func:`vbipem.coupling.residual.output_rows`, D-49) from z = s + y, ż = c1 y, z̈ = c2 y − p.
-T and the blocks the load needs depend on the time only: forked workers that split the
-columns of one run compute each step's once between them
-(:mod:`vbipem.solvers.shared_operator`).
+T and the blocks the load needs (:class:`ResidualOperator`) depend on the time only: forked
+workers that split the columns of one run compute each step's once between them
+(:mod:`vbipem.solvers.shared_operator`, :class:`vbipem.solvers.stepper.SharedSteps`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from vbipem.coupling.residual import OperatorMatrix, last_structure_blocks
+from vbipem.linalg import complex_view, real_columns, real_view
 from vbipem.response.relative import relative_row_count
+from vbipem.solvers.inputs import Block, Excitation
+from vbipem.solvers.stepper import StepGrid
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from vbipem.coupling.system import CoupledSystem
+    from vbipem.solvers.step import SteppedEngine
+    from vbipem.vehicle import TrainModel
 
 __all__ = [
+    "ResidualOperator",
+    "ResidualTrapezoid",
     "operator_layout",
-    "run_trapezoid_residual",
-    "seismic_columns",
     "uses_trapezoid_residual",
 ]
 
+Array = NDArray[np.float64]
 
-def uses_trapezoid_residual(system: Any) -> bool:
+
+def uses_trapezoid_residual(system: CoupledSystem) -> bool:
     """Whether runs of ``system`` take this step: the residual rail, perfect contact and a
     train on the structure."""
     return bool(system.n_z) and system.contact == "perfect" and system.n_wheelsets > 0
 
 
-def run_trapezoid_residual(
-    engine: Any,
-    n_steps: int,
-    k0: int,
-    dt: float,
-    reduce: Callable[[int, Any], None],
-    tick: Callable[[int], None],
-) -> None:
-    """The average-acceleration Newmark run of the residual rail (module docstring);
-    ``reduce(k, Y)`` receives the outputs of t_k = t0 + (k − k0) Δt ≥ t0, ``tick(k)`` every
-    step."""
-    if not uses_trapezoid_residual(engine.sys):
-        raise NotImplementedError("the residual trapezoidal step needs the residual rail model")
-    run = _ResidualRun(engine, dt)
-    run.start(engine.inputs(0, engine.t0 - k0 * dt))
-    if k0 == 0:
-        reduce(0, run.initial_outputs())
-    share = engine.operator_share  # (ring, worker) of a split run, or None
-    member = None
-    if share is not None:
-        ring, worker = share
-        member = ring.member(
-            worker, n_steps, lambda j: run.compute_operator(engine.t0 + (j - k0) * dt)
-        )
-    for k in range(1, n_steps + 1):
-        t = engine.t0 + (k - k0) * dt
-        run.use_operator(member.get(k) if member else run.compute_operator(t))
-        ex = engine.excitation(t, reuse=True)
-        run.form_load(ex)
-        y = run.solve(outputs=k >= k0)
-        if k >= k0:
-            reduce(k - k0, run.outputs(ex, y))
-        run.advance()
-        if member:
-            member.done(k)
-        tick(k)
+@dataclass(frozen=True)
+class ResidualOperator:
+    """One step's operator: T (module docstring), [G_s; H_s] (H_s on the vehicle rows the
+    wheelsets reach), M_w W_s, the residual coordinates' mass M_r, the structure's stiffness
+    columns of z [K_r; K_qz], and the output rows of the residual coordinates P, 2 Ṗ, P̈
+    (D-49). Its arrays are what forked workers share (:func:`operator_layout`)."""
+
+    T: Array
+    GH: Array
+    MWs: Array
+    Mr: Array
+    Kz: Array
+    P: Array
+    Pd2: Array
+    Pdd: Array
+
+    def arrays(self) -> Mapping[str, Array]:
+        """The arrays by field name (the shared ring's layout)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def of(cls, arrays: Mapping[str, Array]) -> ResidualOperator:
+        """The operator of a shared slot's arrays (views, not copies)."""
+        return cls(**{f.name: arrays[f.name] for f in fields(cls)})
 
 
-def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
-    """The arrays of one step's operator (:meth:`_ResidualRun.compute_operator`) and their
-    shapes, for ``system``."""
+def operator_layout(system: CoupledSystem) -> dict[str, tuple[int, ...]]:
+    """The arrays of one step's operator (:class:`ResidualOperator`) and their shapes, for
+    ``system``."""
     tr = system.train
     n, r, nz, nq = system.n, 3 * system.n_wheelsets, system.n_z, system.n_q
     st = system.structure
@@ -115,33 +117,26 @@ def operator_layout(system: Any) -> dict[str, tuple[int, ...]]:
     }
 
 
-def _vehicle_rows(tr: Any) -> Any:
+def _vehicle_rows(tr: TrainModel) -> NDArray[np.intp]:
     """The vehicle rows that the wheelsets' contact rows reach."""
     return np.flatnonzero(np.abs(tr.K_vw).sum(axis=1) + np.abs(tr.C_vw).sum(axis=1))
 
 
-def seismic_columns(gi: Any, cplx: bool, m: int) -> Any:
-    """The real columns of the seismic blocks' columns ``gi`` (complex column j is real
-    columns 2j, 2j + 1)."""
-    if isinstance(gi, slice) and cplx:
-        start, stop, _ = gi.indices(m)
-        return slice(2 * start, 2 * stop)
-    if cplx:
-        return np.stack([2 * gi, 2 * gi + 1], axis=1).ravel()
-    return gi
+class ResidualTrapezoid:
+    """The residual rail's damping-free trapezoidal step (module docstring): a formulation
+    of :func:`vbipem.solvers.stepper.run_steps`."""
 
-
-class _ResidualRun:
-    """State, operator and load of :func:`run_trapezoid_residual`."""
-
-    def __init__(self, engine: Any, dt: float) -> None:
+    def __init__(self, engine: SteppedEngine, grid: StepGrid) -> None:
         sys_ = engine.sys
+        if not uses_trapezoid_residual(sys_):
+            raise NotImplementedError("the residual trapezoidal step needs the residual rail")
         tr = sys_.train
-        self.engine, self.sys = engine, sys_
+        self.engine, self.sys, self.grid = engine, sys_, grid
         self.cplx = engine.complex
         # r contact rows (3 N_w), nz residual coordinates (r per residual order)
         self.nv, self.r, self.nz, self.nq = sys_.n_v, 3 * sys_.n_wheelsets, sys_.n_z, sys_.n_q
         self.n = sys_.n
+        dt = grid.dt
         self.c1, self.c2 = 2.0 / dt, 4.0 / (dt * dt)
         self.om2 = (sys_.modes.omega**2)[:, None]
         self.exc = sp.csr_matrix(
@@ -151,37 +146,38 @@ class _ResidualRun:
         self.Bv = np.asarray(tr.K_wv + self.c1 * tr.C_wv)
         self.hv = _vehicle_rows(tr)  # H_s is formed on these rows only
         self.Kvw_h, self.Cvw_h = tr.K_vw[self.hv], tr.C_vw[self.hv]
-        self.gcols = seismic_columns(engine.seismic_idx, self.cplx, engine.m)
+        self.gcols = real_columns(engine.seismic_idx, self.cplx, engine.m)
         #: the residual shapes move (K_qz ≠ 0, D-47) unless the train stands still
         self.moving = sys_.speed != 0.0
         self.operator_matrix = OperatorMatrix(sys_, self.c1, self.c2)
+        self._ex: Excitation | None = None
 
     def real(self, z: Any) -> Any:
-        return np.ascontiguousarray(z).view(np.float64) if self.cplx else z
+        return real_view(z, self.cplx)
 
     def back(self, z: Any) -> Any:
-        return z.view(np.complex128) if self.cplx else z
+        return complex_view(z, self.cplx)
 
-    def start(self, c: dict[str, Any]) -> None:
+    def start(self) -> None:
         """At rest at t_0 (s = 0, p = ẍ from M ẍ = F), or in static equilibrium for the
         engine's static_start columns (s = K⁻¹ F, p = 0)."""
-        F0 = self.real(c["F"])
+        c = self.engine.inputs(0, self.grid.time(0))
+        F0 = self.real(c.F)
         self.s = np.zeros_like(F0)
-        self.p = np.linalg.solve(c["M"], F0) if np.any(F0) else np.zeros_like(F0)
+        self.p = np.linalg.solve(c.M, F0) if np.any(F0) else np.zeros_like(F0)
         st = self.engine.static_start()
         if np.any(st):  # static equilibrium: s = x = K⁻¹ F, p = 0
-            self.s[:, st] = np.linalg.solve(c["K"], F0[:, st])
+            self.s[:, st] = np.linalg.solve(c.K, F0[:, st])
             self.p[:, st] = 0.0
         self.w = F0.shape[1]
 
-    def initial_outputs(self) -> Any:
+    def initial_outputs(self) -> Block:
         s, p = self.back(self.s), self.back(self.p)
         return self.engine.outputs(0, self.engine.t0, s, np.zeros_like(s), p)
 
-    def compute_operator(self, t: float) -> dict[str, Any]:
-        """T at time t (from A and its inverse) and the contact blocks the load needs
-        (:func:`operator_layout`)."""
-        sys_, tr = self.sys, self.train
+    def operator(self, k: int, t: float) -> ResidualOperator:
+        """T at time t (from A and its inverse) and the contact blocks the load needs."""
+        sys_, tr = self.sys, self.sys.train
         nv, r, n = self.nv, self.r, self.n
         A, (Ws, Wsd, Wsdd), Bs = self.operator_matrix(t)
         Ainv = sla.inv(A, overwrite_a=True, check_finite=False)
@@ -202,73 +198,63 @@ class _ResidualRun:
         blk = last_structure_blocks(sys_, t)  # the structure blocks A's assembly built
         nz = self.nz
         P, Pd, Pdd = self.engine.residual_output_rows(t)  # the rows of Oyz, relative ones too
-        return {
-            "P": P,
-            "Pd2": 2.0 * Pd,
-            "Pdd": Pdd,
-            "T": T,
-            "GH": np.vstack([Gs, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]),
-            "MWs": tr.M_w @ Ws,
-            "Mr": blk.M[:nz, :nz],
+        return ResidualOperator(
+            T=T,
+            GH=np.vstack([Gs, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]),
+            MWs=tr.M_w @ Ws,
+            Mr=blk.M[:nz, :nz],
             # K_r over K_qz, the residual shapes' motion in the modal rows
-            "Kz": blk.K[:, :nz],
-        }
+            Kz=blk.K[:, :nz],
+            P=P,
+            Pd2=2.0 * Pd,
+            Pdd=Pdd,
+        )
 
-    def use_operator(self, op: dict[str, Any]) -> None:
-        """Take a step's operator arrays (:meth:`compute_operator`, or a shared slot's)."""
-        self.T, self.GH, self.MWs, self.Mr = op["T"], op["GH"], op["MWs"], op["Mr"]
-        # without motion the residual shapes leave the modal rows alone (K_qz unused)
-        self.Kz = op["Kz"] if self.moving else op["Kz"][: self.nz]
-        self.P, self.Pd2, self.Pdd = op["P"], op["Pd2"], op["Pdd"]
-
-    @property
-    def train(self) -> Any:
-        return self.sys.train
-
-    def form_load(self, ex: dict[str, Any]) -> None:
+    def load(self, op: ResidualOperator, k: int, t: float) -> None:
         """R = [b; Z] for the current state and excitation (module docstring)."""
+        self._ex = ex = self.engine.excitation(t, reuse=True)
         nv, r, nz, n = self.nv, self.r, self.nz, self.n
         s, p = self.s, self.p
-        ev = np.asarray(self.exc @ self.real(ex["r3"]).reshape(3 * r, self.w))
+        ev = np.asarray(self.exc @ self.real(ex.r3).reshape(3 * r, self.w))
         e, top = ev[:r], ev[r:]
-        if ex["loads"] is not None:
-            e = e + self.real(ex["loads"])
+        if ex.loads is not None:
+            e = e + self.real(ex.loads)
         sv, ss, pv, ps = s[:nv], s[nv:], p[:nv], p[nv:]
         sz, sq, pz, pq = ss[:nz], ss[nz:], ps[:nz], ps[nz:]
         R = np.empty((n + r, self.w))
+        # without motion the residual shapes leave the modal rows alone (K_qz unused)
+        Kz = op.Kz if self.moving else op.Kz[:nz]
         # the dense products as few and as tall as they can be: [G_s; H_s] s_s, M_w W_s p_s
         # and [K_r; K_qz] s_z
-        gh = self.GH @ ss
-        kz = self.Kz @ sz
+        gh = op.GH @ ss
+        kz = Kz @ sz
         bv = self.Mv @ pv - self.Kvv @ sv + top
         bv[self.hv] -= gh[r:]
         R[:nv] = bv
-        R[nv : nv + nz] = self.Mr @ pz - kz[:nz]
+        R[nv : nv + nz] = op.Mr @ pz - kz[:nz]
         bq = pq - self.om2 * sq
         if self.moving:
             bq -= kz[nz:]
-        if ex["fg"] is not None:
-            bq[:, self.gcols] += self.real(ex["fg"])
+        if ex.fg is not None:
+            bq[:, self.gcols] += self.real(ex.fg)
         R[nv + nz : n] = bq
         Z = gh[:r]
-        Z -= self.MWs @ ps
+        Z -= op.MWs @ ps
         Z += self.Kwv @ sv
         Z += e
         R[n:] = Z
         self.R = R
 
-    def solve(self, outputs: bool) -> Any:
-        """[y; F_c; O y_q] (or y alone in the run-in)."""
+    def solve(self, op: ResidualOperator, outputs: bool) -> Block | None:
+        """y alone (the run-in), or [y; F_c; O y_q] and the step's stacked outputs from them
+        and the state."""
         if not outputs:
-            self.y = self.T[: self.n] @ self.R
-            return self.y
-        out = self.T @ self.R
+            self.y = op.T[: self.n] @ self.R
+            return None
+        out = op.T @ self.R
         self.y = out[: self.n]
-        return out
-
-    def outputs(self, ex: dict[str, Any], out: Any) -> Any:
-        """The stacked outputs of the step from [y; F_c; O y_q] and the state."""
-        eng, n, r, c2 = self.engine, self.n, self.r, self.c2
+        assert self._ex is not None
+        eng, n, r, c1, c2 = self.engine, self.n, self.r, self.c1, self.c2
         y, Fc, oy = out[:n], out[n : n + r], out[n + r :]
         O = eng.Oyz
         sq = self.s[self.nv + self.nz :]
@@ -279,12 +265,13 @@ class _ResidualRun:
         zs = slice(self.nv, self.nv + self.nz)
         yz = y[zs]
         z = self.s[zs] + yz
-        d_yz += self.P @ z
-        a_yz += self.P @ (c2 * yz - self.p[zs]) + self.Pd2 @ (self.c1 * yz) + self.Pdd @ z
+        d_yz += op.P @ z
+        a_yz += op.P @ (c2 * yz - self.p[zs]) + op.Pd2 @ (c1 * yz) + op.Pdd @ z
         car_y = c2 * y[eng.body_y] - self.p[eng.body_y]
         car_z = c2 * y[eng.body_z] - self.p[eng.body_z]
         b = self.back
-        return eng.stack(ex, b(d_yz), b(a_yz), b(car_y), b(car_z), b(np.ascontiguousarray(Fc)))
+        Fc_ = b(np.ascontiguousarray(Fc))
+        return eng.stack(self._ex, b(d_yz), b(a_yz), b(car_y), b(car_z), Fc_)
 
     def advance(self) -> None:
         """s ← s + 2 y, p ← 2 c2 y − p."""
