@@ -14,13 +14,22 @@ import multiprocessing as mp
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from vbipem.errors import CaseError
+
 T = TypeVar("T")
 log = logging.getLogger(__name__)
 
 
 #: ``analysis.workers = "auto"`` uses at most this many processes: each holds its own sums
-#: of a pass (D-23)
+#: of a pass, so a process more costs memory (D-23); the cores beyond go to BLAS threads
+#: (:func:`blas_threads`)
 AUTO_WORKERS_MAX = 4
+#: cores a process needs to itself before its BLAS runs on more than one thread: on a
+#: 2-core machine two threads were 1.55× slower than one even idle (docs/performance.md,
+#: decisions.md D-240)
+BLAS_MIN_CORES = 3
+#: the environment variable that sets the BLAS threads of ``analysis.blas_threads = "auto"``
+THREADS_ENV = "VBIPEM_THREADS"
 #: set by :func:`share_cores` in a process that runs beside others of its kind
 _SHARED: list[bool] = [False]
 
@@ -50,6 +59,27 @@ def resolve_workers(value: int | str) -> int:
     if _SHARED[0] or not fork_available():
         return 1
     return max(1, min(usable_cores(), AUTO_WORKERS_MAX))
+
+
+def blas_threads(value: int | str, workers: int) -> int:
+    """The BLAS threads of each of ``workers`` processes of one run: an integer
+    ``analysis.blas_threads`` as it is; ``"auto"`` the environment variable
+    ``VBIPEM_THREADS`` where it is set, else the usable cores shared out over the processes,
+    ⌊cores / workers⌋, where that is at least :data:`BLAS_MIN_CORES`, and one thread
+    otherwise (and in a process beside others of its kind, :func:`share_cores`)."""
+    import os
+
+    if not isinstance(value, str):
+        return int(value)
+    env = os.environ.get(THREADS_ENV, "").strip()
+    if env:
+        if not env.isdigit() or int(env) < 1:
+            raise CaseError(f"{THREADS_ENV}={env!r}: a thread count >= 1", key=THREADS_ENV)
+        return int(env)
+    if _SHARED[0]:
+        return 1
+    per_process = usable_cores() // max(workers, 1)
+    return per_process if per_process >= BLAS_MIN_CORES else 1
 
 
 def fork_available() -> bool:

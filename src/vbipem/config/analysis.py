@@ -316,6 +316,14 @@ class AnalysisParams(_Model):
         "(one per core, at most 4; one per point inside a parallel sweep) or a count (1 = "
         "in-process).",
     )
+    #: BLAS threads of each process's time stepping: "auto" the environment variable
+    #: VBIPEM_THREADS where set, else ⌊usable cores / processes⌋ where that is at least 3 and
+    #: one thread otherwise (vbipem.forked.blas_threads, decisions.md D-240), or a count
+    blas_threads: Annotated[Int, Field(ge=1, le=256)] | Literal["auto"] = Field(
+        default="auto",
+        description="BLAS threads of each process's time stepping: auto (VBIPEM_THREADS if "
+        "set, else the cores per process where there are at least 3, else 1) or a count.",
+    )
     #: seconds the train runs on the left approach before t = 0, from rest, with the track
     #: input tapered in over the first second (C² smootherstep; the weight acts from −T), so
     #: that t = 0 finds it in its stationary state; outputs are kept for t ≥ 0 only; the

@@ -86,6 +86,7 @@ UNIT_BY_NAME: dict[str, str] = {
     "n_frequencies": "1",
     "residual_order": "1",
     "workers": "1",
+    "blas_threads": "1",
     "samples": "1",
     "units": "1",
     # labels that are integers
@@ -153,6 +154,7 @@ NOTES: dict[str, str] = {
     "analysis.n_frequencies": "or auto, rule; (size limits)",
     "analysis.frequency_tolerance": "used with n_frequencies = auto",
     "analysis.workers": "or auto (one per core, at most 4)",
+    "analysis.blas_threads": "or auto (VBIPEM_THREADS, else cores per process if >= 3)",
     "analysis.max_mode_frequency_hz": "at most n_modes modes below it",
     "analysis.t_end_s": "(size limits)",
     "analysis.end_margin_s": "(size limits)",

@@ -533,6 +533,7 @@ MODEL_FREE_KEYS = (
     "analysis.samples",
     "analysis.seed",
     "analysis.workers",
+    "analysis.blas_threads",
     "analysis.n_frequencies",
     "analysis.track_grid",
     "analysis.dt_s",

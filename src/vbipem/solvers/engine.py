@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from vbipem.config import Case
 from vbipem.coupling.residual import has_structure_blocks, output_rows
 from vbipem.coupling.system import CoupledSystem
+from vbipem.forked import blas_threads, resolve_workers
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
 from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
@@ -96,7 +97,6 @@ class Engine:
         self.fast = fast
         #: (ring, worker) where forked workers share the per-step operator (accumulate)
         self.operator_share: tuple[OperatorRing, int] | None = None
-        self.threads = 1  #: BLAS threads of the time stepping (vbipem.forked.blas_threads)
         self.sys = system
         self.blocks = list(blocks)
         self.m = sum(b.m for b in self.blocks)
@@ -389,6 +389,13 @@ class Engine:
             if ex.loads is not None and sys_.contact == "perfect":
                 Fc = Fc + ex.loads  # under the static correction Fc already is the total
         return self.stack(c.ex, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+
+    @property
+    def threads(self) -> int:
+        """BLAS threads of the time stepping: ``analysis.blas_threads`` for the run's
+        processes (:func:`vbipem.forked.blas_threads`)."""
+        an = self.sys.case.analysis
+        return blas_threads(an.blas_threads, resolve_workers(an.workers))
 
     @property
     def residual_outputs(self) -> bool:
