@@ -2,11 +2,13 @@
 same run: the two are run alternately, each in its own subprocess, so that both see the same
 machine load.
 
-    python benchmarks/bench_stepper.py --other cc0e90c [--rounds 3] [--set key=value ...]
-        [--json benchmarks/out/stepper.json]
+    python benchmarks/bench_stepper.py --other cc0e90c [--this HEAD] [--rounds 3]
+        [--set key=value ...] [--json benchmarks/out/stepper.json]
 
-``--other`` is a commit (checked out as a temporary git worktree) or the path of a ``src``
-directory; the checkout this script belongs to is the other side. Every round runs the case on
+``--other`` and ``--this`` are commits (each checked out as a temporary git worktree, so
+that editing the working tree during the run changes neither) or paths of ``src``
+directories; without ``--this`` the measured side is the ``src`` of the checkout this script
+belongs to. Every round runs the case on
 the modal rail and on the residual rail (``analysis.rail_model``) in each checkout, one
 process each; the cost per step is the wall time between the first and the last progress
 tick of the time window divided by the steps between them (the build, the blocks and the
@@ -60,17 +62,19 @@ print(json.dumps({"per_step_s": (tb - ta) / max(kb - ka, 1), "steps": kb, "wall_
 """
 
 
-def _checkout(other: str, tmp: Path) -> Path:
-    """The ``src`` directory of ``other``: a path as it is, a commit as a worktree."""
-    if Path(other, "vbipem").is_dir():
-        return Path(other).resolve()
-    wt = tmp / "other"
+def _checkout(ref: str, tmp: Path, name: str, made: list[Path]) -> Path:
+    """The ``src`` directory of ``ref``: a path as it is, a commit as a worktree (added to
+    ``made``)."""
+    if Path(ref, "vbipem").is_dir():
+        return Path(ref).resolve()
+    wt = tmp / name
     subprocess.run(
-        ["git", "worktree", "add", "--detach", str(wt), other],
+        ["git", "worktree", "add", "--detach", str(wt), ref],
         cwd=HERE,
         check=True,
         capture_output=True,
     )
+    made.append(wt)
     return wt / "src"
 
 
@@ -91,6 +95,7 @@ def _run(src: Path, over: dict[str, Any]) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--other", required=True, help="a commit or the path of a src directory")
+    ap.add_argument("--this", default=None, help="a commit or the path of a src directory")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--set", action="append", default=[], help="key=json value")
     ap.add_argument("--json", default="benchmarks/out/stepper.json")
@@ -99,11 +104,14 @@ def main(argv: list[str] | None = None) -> None:
     for kv in args.set:
         key, value = kv.split("=", 1)
         over[key] = json.loads(value)
-    this = HERE / "src"
+    made: list[Path] = []
     with tempfile.TemporaryDirectory() as tmp:
-        other = _checkout(args.other, Path(tmp))
         best: dict[str, float] = {}
         try:
+            other = _checkout(args.other, Path(tmp), "other", made)
+            this = (
+                HERE / "src" if args.this is None else _checkout(args.this, Path(tmp), "this", made)
+            )
             for r in range(args.rounds):
                 for rail in RAILS:
                     case = {**over, "analysis.rail_model": rail}
@@ -114,13 +122,11 @@ def main(argv: list[str] | None = None) -> None:
                         best[f"{rail}_steps"] = res["steps"]
                         print(f"round {r + 1} {rail:8s} {side:5s} {res['per_step_s']:.5f} s/step")
         finally:
-            if other != Path(args.other).resolve():
+            for wt in made:
                 subprocess.run(
-                    ["git", "worktree", "remove", "--force", str(other.parent)],
-                    cwd=HERE,
-                    capture_output=True,
+                    ["git", "worktree", "remove", "--force", str(wt)], cwd=HERE, capture_output=True
                 )
-    res: dict[str, Any] = {"other": args.other, "case": over, **best}
+    res: dict[str, Any] = {"other": args.other, "this": args.this or "src", "case": over, **best}
     for rail in RAILS:
         res[f"{rail}_ratio"] = best[f"{rail}_this_per_step_s"] / best[f"{rail}_other_per_step_s"]
     report(res, args.json)
