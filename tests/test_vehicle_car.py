@@ -17,7 +17,8 @@ import pytest
 import scipy.linalg
 
 from vbipem.config import G_ACC, VehicleParams
-from vbipem.vehicle.car import BODY_DOFS, BOGIE_DOFS, N_V, WHEELSET_DOFS, build_car, wheel_loads
+from vbipem.vehicle.car import BODY_DOFS, BOGIE_DOFS, N_V, WHEELSET_DOFS, build_car
+from vbipem.vehicle.wheel_loads import wheel_loads
 
 GAUGE = 1.506  # Table 3
 

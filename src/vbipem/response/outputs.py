@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 #: output groups: name -> (dimension, units, long name)
 OUTPUTS: dict[str, tuple[str, str, str]] = {
     "bridge_lateral_acceleration": ("span", "m s-2", "lateral acceleration at span midpoint"),
@@ -70,6 +72,17 @@ SD_VARIABLES = (*DIRECT_SD, "offload_factor")
 #: what the offload factor is, in words (its SD variable's long name is "standard deviation
 #: of" this)
 OFFLOAD_FACTOR_NAME = "offload factor (Eq. 61, larger of the two wheels)"
+
+
+def offload_factor(left: Any, right: Any, pbar: Any) -> Any:
+    """The offload factor of every wheelset, the larger of its two wheels' unloadings over
+    the mean static wheel load P̄ (Eq. 61): ``max(left, right) / P̄`` for the wheels'
+    unloadings (P̄ − P, or their standard deviations), (n_t, n_w) each, P̄ (n_w,), N. The one
+    place it is formed (the PEM and MCM SDs, a history's values; D-241); (n_t, 0) without
+    wheelsets."""
+    if not np.size(pbar):
+        return np.zeros((np.shape(left)[0], 0))
+    return np.maximum(left, right) / np.asarray(pbar)[None, :]
 
 #: the per-car and per-wheelset outputs whose SD a result also gives as its maximum over the
 #: time the car or wheelset is on the bridge (docs/result-files.md, decisions.md D-35)

@@ -38,6 +38,7 @@ from vbipem.solvers.step_residual import (
     uses_trapezoid_residual,
 )
 from vbipem.solvers.stepper import SharedSteps, StepGrid, run_steps
+from vbipem.vehicle.wheel_loads import wheel_pair
 
 log = logging.getLogger(__name__)
 
@@ -466,8 +467,7 @@ class Engine:
             fy, fz, mx = Fc[0::3], Fc[1::3], Fc[2::3]
             Y[L["wheel_lateral_force"]] = fy
             Y[L["wheel_vertical_force"]] = fz
-            Y[L["wheel_left_load"]] = 0.5 * fz + mx / self.sys.gauge
-            Y[L["wheel_right_load"]] = 0.5 * fz - mx / self.sys.gauge
+            Y[L["wheel_left_load"]], Y[L["wheel_right_load"]] = wheel_pair(fz, mx, self.sys.gauge)
         return Y
 
     # ---- run ------------------------------------------------------------------------------

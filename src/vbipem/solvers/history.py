@@ -29,7 +29,7 @@ from vbipem.errors import CaseError
 from vbipem.excitation.record import Record, record_support_motion
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.response.first_passage import lateral_force_limit
-from vbipem.response.outputs import DIRECT_SD, OFFLOAD_FACTOR_NAME, OUTPUTS
+from vbipem.response.outputs import DIRECT_SD, OFFLOAD_FACTOR_NAME, OUTPUTS, offload_factor
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, simulate
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import wave_path
@@ -224,7 +224,7 @@ def history_dataset(
         )
     pl = data["wheel_left_load"][1]
     pr = data["wheel_right_load"][1]
-    offload = np.maximum(-pl, -pr) / pbar[None, :] if nw else np.zeros((times.size, 0))
+    offload = offload_factor(-pl, -pr, pbar)
     data["offload_factor"] = (
         ("time", "wheelset"),
         offload,

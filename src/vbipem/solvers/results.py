@@ -34,6 +34,7 @@ from vbipem.response.outputs import (
     OFFLOAD_FACTOR_NAME,
     OUTPUTS,
     OutputLayout,
+    offload_factor,
     on_bridge_interval_names,
     output_layout,
 )
@@ -300,7 +301,7 @@ def _sd_variables(sd: Array, lay: OutputLayout, pbar: Array) -> dict[str, Any]:
     sl, sr = sd[:, lay.slices["wheel_left_load"]], sd[:, lay.slices["wheel_right_load"]]
     data["offload_factor"] = (
         ("time", "wheelset"),
-        np.maximum(sl, sr) / pbar[None, :] if pbar.size else np.zeros((sd.shape[0], 0)),
+        offload_factor(sl, sr, pbar),
         {
             "units": "1",
             "long_name": f"standard deviation of {OFFLOAD_FACTOR_NAME}",

@@ -45,6 +45,7 @@ from numpy.typing import NDArray
 from vbipem.config import G_ACC, VehicleParams
 from vbipem.config.run_in import register_decay_rate
 from vbipem.vehicle.rigid import Assembly, RigidBody, SpringDamper
+from vbipem.vehicle.wheel_loads import WheelLoads, wheel_loads
 
 __all__ = [
     "BODY_DOFS",
@@ -55,10 +56,8 @@ __all__ = [
     "N_W",
     "WHEELSET_DOFS",
     "CarModel",
-    "WheelLoads",
     "build_car",
     "car_assembly",
-    "wheel_loads",
 ]
 
 logger = logging.getLogger(__name__)
@@ -94,49 +93,6 @@ BOGIE_DOFS: IntArray = np.arange(5, 15, dtype=np.intp).reshape(2, 5)
 WHEELSET_DOFS: IntArray = np.arange(0, 12, dtype=np.intp).reshape(4, 3)
 """Indices in the w numbering of each wheelset's y, z, roll, shape (4, 3), front first
 (add :data:`N_V` for the 27 numbering)."""
-
-
-@dataclass(frozen=True)
-class WheelLoads:
-    """Static vertical wheel loads of a car's (or train's) wheelsets, N (positive = pressing
-    the wheel onto the rail, i.e. upward on the wheel).
-
-    Attributes
-    ----------
-    P_L, P_R : ndarray, shape (n_wheelsets,)
-        Left (y = +G/2) and right (y = −G/2) wheel, P = F_z/2 ± M_x/G, N.
-    P_bar : ndarray, shape (n_wheelsets,)
-        Mean static wheel load of the wheelset, (P_L + P_R)/2 = F_z/2, N (Eq. 55's P̄).
-    """
-
-    P_L: FloatArray
-    P_R: FloatArray
-    P_bar: FloatArray
-
-
-def wheel_loads(F_z: FloatArray, M_x: FloatArray, gauge_m: float) -> WheelLoads:
-    """Per-wheel loads from a wheelset's vertical force and roll moment (docs/conventions.md
-    "Wheel loads and the offload factor", D-10).
-
-    Parameters
-    ----------
-    F_z : ndarray, shape (n,)
-        Vertical contact force on each wheelset, upward positive, N.
-    M_x : ndarray, shape (n,)
-        Contact roll moment on each wheelset about x (right-handed), N m.
-    gauge_m : float
-        Distance G between the two contact points, m (contact at y = ±G/2).
-
-    Returns
-    -------
-    WheelLoads
-        ``P_L = F_z/2 + M_x/G``, ``P_R = F_z/2 − M_x/G``, ``P_bar = F_z/2``, N.
-    """
-    if not gauge_m > 0:
-        raise ValueError(f"gauge_m must be > 0, got {gauge_m}")
-    fz = np.asarray(F_z, dtype=float)
-    mx = np.asarray(M_x, dtype=float)
-    return WheelLoads(P_L=fz / 2 + mx / gauge_m, P_R=fz / 2 - mx / gauge_m, P_bar=fz / 2)
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,8 +30,8 @@ from vbipem.vehicle.car import (
     N_W,
     CarModel,
     build_car,
-    wheel_loads,
 )
+from vbipem.vehicle.wheel_loads import wheel_loads
 
 __all__ = ["TrainModel", "build_train"]
 
