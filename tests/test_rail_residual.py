@@ -598,8 +598,7 @@ def test_the_residual_output_rows_are_those_of_the_explicit_shapes(all_pairs_sys
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
         t = 0.8
-        sys_.matrices_at(t)
-        P, Pd, Pdd = res.output_rows(sys_, t)
+        P, Pd, Pdd = res.output_rows(sys_, t, res.structure_blocks_at(sys_, t))
         Kr = res.residual_matrices(sys_, t, *sys_.contact_rows(t, sys_.modes.phi)[:2]).K
     st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
     lu = st.k_factor()

@@ -281,19 +281,10 @@ def _second_order(
     return Ks, 0.5 * (Cs + Cs.T), 0.5 * (Ms + Ms.T), Czq, T
 
 
-def last_structure_blocks(system: CoupledSystem, t: float) -> StructureBlocks:
-    """The structure blocks :func:`structure_blocks` built last, which must be those of time
-    ``t`` (``system.matrices_at(t)`` builds them under the residual rail)."""
-    if not has_structure_blocks(system, t):
-        raise ValueError(f"no structure blocks of t = {t:g} s: call system.matrices_at(t) first")
-    blocks: StructureBlocks = system._blocks_cache[3]
-    return blocks
-
-
-def has_structure_blocks(system: CoupledSystem, t: float) -> bool:
-    """Whether the structure blocks built last are those of time ``t``."""
-    hit = system._blocks_cache
-    return hit is not None and hit[0] == t
+def structure_blocks_at(system: CoupledSystem, t: float) -> StructureBlocks:
+    """The structure blocks of time ``t`` (:func:`structure_blocks` of the modal rows at t,
+    built once per time: what the operator, the load and the outputs of a step share)."""
+    return structure_blocks(system, t, *system.contact_rows(t, system.modes.phi))
 
 
 def structure_blocks(
@@ -304,8 +295,9 @@ def structure_blocks(
     ``convective = False`` the terms of the shapes' motion are left out (the blocks of a
     train at rest in the same position: the stationary receptance)."""
     hit = system._blocks_cache
-    if hit is not None and hit[0] == t and hit[1] is W and hit[2] == convective:
-        return hit[3]
+    if hit is not None and hit[0] == t and hit[2] == convective:
+        if hit[1] is W or np.array_equal(hit[1], W):  # the rows of t, gathered again
+            return hit[3]
     nc, nq = W.shape
     rm = residual_matrices(system, t, W, Wd, convective)
     Kr, Cr, Mr, Czq = rm.K + rm.K_conv, rm.C + rm.C_conv, rm.M, rm.Czq
@@ -343,8 +335,8 @@ class OperatorMatrix:
     ``system.matrices_at(t)`` (Eq. 32 with the structure blocks of :func:`structure_blocks`),
     with the contact terms in one product W_sᵀ [(K_w + c1 C_w + c2 M_w) W_s + (C_w + 2 c1 M_w)
     Ẇ_s + M_w Ẅ_s] instead of one per matrix, and the time-invariant vehicle blocks combined
-    once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s), B_s) and leaves the structure blocks of
-    t in the system's cache (:func:`last_structure_blocks`); B_s = (K_w + c1 C_w + c2 M_w)
+    once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s), B_s), :meth:`assemble` (A, the
+    structure blocks of t, B_s); B_s = (K_w + c1 C_w + c2 M_w)
     W_s + (C_w + 2 c1 M_w) Ẇ_s + M_w Ẅ_s is the inner factor of the contact product, the
     wheel rows of the step's load (``solvers.step_residual``)."""
 
@@ -362,9 +354,14 @@ class OperatorMatrix:
         self.w2 = tr.M_w
 
     def __call__(self, t: float) -> tuple[Array, tuple[Array, Array, Array], Array]:
+        A, blk, Bs = self.assemble(t)
+        return A, (blk.W, blk.Wd, blk.Wdd), Bs
+
+    def assemble(self, t: float) -> tuple[Array, StructureBlocks, Array]:
+        """A, the structure blocks of t it was assembled from, and B_s."""
         sys_, c1, c2 = self.system, self.c1, self.c2
         nv, n = sys_.n_v, sys_.n
-        blk = structure_blocks(sys_, t, *sys_.contact_rows(t, sys_.modes.phi))
+        blk = structure_blocks_at(sys_, t)
         Ws, Wsd, Wsdd = blk.W, blk.Wd, blk.Wdd
         A = np.empty((n, n))
         A[:nv, :nv] = self.A_vv
@@ -373,21 +370,23 @@ class OperatorMatrix:
         A[nv:, nv:] = blk.K + c1 * blk.C + c2 * blk.M
         Bs = self.w0 @ Ws + self.w1 @ Wsd + self.w2 @ Wsdd
         A[nv:, nv:] += Ws.T @ Bs
-        return A, (Ws, Wsd, Wsdd), Bs
+        return A, blk, Bs
 
 
-def output_rows(system: CoupledSystem, t: float) -> tuple[Array, Array, Array]:
+def output_rows(
+    system: CoupledSystem, t: float, blocks: StructureBlocks
+) -> tuple[Array, Array, Array]:
     """The bridge outputs' rows of the residual coordinates at time t (decisions.md D-49):
     the residual motion [R Bᵀ, R C R Bᵀ] S z moves the output rows O (``Engine.Oyz``'s rows)
     by P z, P = [B R Oᵀ, B R C R Oᵀ]ᵀ S, and accelerates them by P z̈ + 2 Ṗ ż + P̈ z with
     Ṗ, P̈ the rates of the wheels' positions in B (Ḃ = V Γ N_x, B̈ = V² Γ N_xx); the rates of S
     (K_r changes as the wheels pass fasteners, above the bridge outputs' low-pass) are left
-    out. Returns P, Ṗ, P̈ (n_out × n_z); the structure blocks of t must be built
-    (``system.matrices_at(t)``)."""
+    out. Returns P, Ṗ, P̈ (n_out × n_z); ``blocks``: the structure blocks of t
+    (:func:`structure_blocks_at`), whose S they take."""
     band = system.residual
     if band is None or band.outputs is None:
         raise ValueError("the residual output rows need the residual band (rail_model residual)")
-    S = last_structure_blocks(system, t).S
+    S = blocks.S
     r = 3 * system.n_wheelsets
     no = band.outputs.shape[1] // system.residual_order
     rows = system.contact_rows(t, band.outputs)  # each (r, order × n_out)

@@ -98,9 +98,6 @@ class CoupledSystem:
     creep_k: Array | None = None
     creep_c: Array | None = None
     _gamma: Array = field(init=False, repr=False)
-    #: what an integrator keeps from one run to the next (the trapezoidal step's constants
-    #: for one Δt, :mod:`vbipem.solvers.step`); kept by dataclasses.replace, never read here
-    integrator_cache: Any = field(default=None, repr=False, compare=False)
     #: the interpolation coefficients of the last time asked (contact_rows_stacked)
     _coef_cache: tuple[tuple[float, float], Array, NDArray[np.intp]] | None = field(
         default=None, init=False, repr=False, compare=False

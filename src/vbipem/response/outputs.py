@@ -84,6 +84,7 @@ def offload_factor(left: Any, right: Any, pbar: Any) -> Any:
         return np.zeros((np.shape(left)[0], 0))
     return np.maximum(left, right) / np.asarray(pbar)[None, :]
 
+
 #: the per-car and per-wheelset outputs whose SD a result also gives as its maximum over the
 #: time the car or wheelset is on the bridge (docs/result-files.md, decisions.md D-35)
 ON_BRIDGE_OUTPUTS = (

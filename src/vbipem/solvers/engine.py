@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.residual import has_structure_blocks, output_rows
+from vbipem.coupling.residual import StructureBlocks, output_rows, structure_blocks_at
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import blas_threads, resolve_workers
 from vbipem.kinematics import analysis_end, analysis_start
@@ -405,12 +405,13 @@ class Engine:
         band = self.sys.residual
         return bool(self.sys.n_z) and band is not None and band.outputs is not None
 
-    def residual_output_rows(self, t: float) -> tuple[Any, Any, Any]:
-        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t (building the
-        structure blocks of t if the last ones built are of another time)."""
-        if not has_structure_blocks(self.sys, t):
-            self.sys.matrices_at(t)
-        P, Pd, Pdd = output_rows(self.sys, t)
+    def residual_output_rows(
+        self, t: float, blocks: StructureBlocks | None = None
+    ) -> tuple[Any, Any, Any]:
+        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t from the
+        structure blocks of t (``blocks``, or those :func:`structure_blocks_at` gives)."""
+        blk = structure_blocks_at(self.sys, t) if blocks is None else blocks
+        P, Pd, Pdd = output_rows(self.sys, t, blk)
         # the relative rows of Oyz: the midspan's residual motion, the girder ends' and
         # pier tops' left out (decisions.md D-67)
         ny, ns = self.n_out_y, self.n_spans_out

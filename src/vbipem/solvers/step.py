@@ -19,6 +19,7 @@ wheel-local contact rows; everything that depends on Δt is here.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -28,6 +29,7 @@ from numpy.typing import NDArray
 from scipy.linalg import blas
 
 from vbipem.config import Case
+from vbipem.coupling.residual import StructureBlocks
 from vbipem.coupling.system import CoupledSystem
 from vbipem.coupling.system import build_system as build_coupled_system
 from vbipem.linalg import complex_view, real_columns, real_view
@@ -80,8 +82,17 @@ class TrapezoidConstants:
     contact rows give W and W P together, and the coefficients of the wheel-local rows."""
 
     dt: float
-    #: the modes, train, C_q and K_q they were built from (compared by identity)
-    parts: tuple[Any, ...]
+    #: weak references to the modes, train, C_q and K_q they were built from (compared by
+    #: identity: constants of parts no longer alive are dropped)
+    parts: tuple[weakref.ref[Any], ...]
+
+    def built_from(self, parts: tuple[Any, ...], dt: float) -> bool:
+        """Whether these are the constants of ``parts`` and Δt."""
+        return self.dt == dt and all(r() is p for r, p in zip(self.parts, parts, strict=True))
+
+    @property
+    def alive(self) -> bool:
+        return all(r() is not None for r in self.parts)
     #: the vehicle DOFs with suspension terms to the wheelsets (rows of H)
     hv: NDArray[np.intp]
     Bv: Array
@@ -113,19 +124,23 @@ def _require_perfect_contact(system: CoupledSystem, what: str) -> None:
         )
 
 
+#: the trapezoidal step's constants last built (at most :data:`CONSTANTS_KEPT`), the solver's
+#: own memo: built with the system (:func:`prepare`), reused by every run of its model and
+#: inherited by forked workers
+_CONSTANTS: list[TrapezoidConstants] = []
+CONSTANTS_KEPT = 2
+
+
 def trapezoid_constants(system: CoupledSystem, dt: float) -> TrapezoidConstants:
-    """The step's constant parts for Δt, kept with the system (``integrator_cache``): they
-    do not change along the run and are rebuilt only when Δt or the modes, train, C_q or
-    K_q they come from differ."""
+    """The step's constant parts for Δt: they do not change along the run and are rebuilt
+    only when Δt or the modes, train, C_q or K_q they come from (compared by identity)
+    differ from those of the constants kept."""
     _require_perfect_contact(system, "the trapezoidal step")
     parts = (system.modes, system.train, system.Cq, system.Kq)
-    cached = system.integrator_cache
-    if (
-        isinstance(cached, TrapezoidConstants)
-        and cached.dt == dt
-        and all(a is b for a, b in zip(cached.parts, parts, strict=True))
-    ):
-        return cached
+    _CONSTANTS[:] = [k for k in _CONSTANTS if k.alive]
+    for kept in _CONSTANTS:
+        if kept.built_from(parts, dt):
+            return kept
     tr = system.train
     c1, c2 = 2.0 / dt, 4.0 / (dt * dt)
     A0 = system.Kq + c1 * system.Cq
@@ -143,7 +158,7 @@ def trapezoid_constants(system: CoupledSystem, dt: float) -> TrapezoidConstants:
     prow_coef = np.block([b_coef, a_coef])
     out = TrapezoidConstants(
         dt=dt,
-        parts=parts,
+        parts=tuple(weakref.ref(p) for p in parts),
         hv=hv,
         Bv=np.asarray(tr.K_wv + c1 * tr.C_wv),
         Avv=np.asarray(tr.K_vv + c2 * tr.M_v + c1 * tr.C_vv),
@@ -153,7 +168,8 @@ def trapezoid_constants(system: CoupledSystem, dt: float) -> TrapezoidConstants:
         row_coef=sp.csr_matrix(row_coef),
         prow_coef=sp.csr_matrix(prow_coef),
     )
-    system.integrator_cache = out
+    _CONSTANTS.insert(0, out)
+    del _CONSTANTS[CONSTANTS_KEPT:]
     return out
 
 
@@ -380,7 +396,9 @@ class SteppedEngine(Protocol):
 
     def static_start(self) -> NDArray[np.bool_]: ...
 
-    def residual_output_rows(self, t: float) -> tuple[Array, Array, Array]: ...
+    def residual_output_rows(
+        self, t: float, blocks: StructureBlocks | None = None
+    ) -> tuple[Array, Array, Array]: ...
 
     def outputs(self, k: int, t: float, x: Block, v: Block, a: Block) -> Block: ...
 

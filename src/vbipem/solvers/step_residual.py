@@ -40,7 +40,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from vbipem.coupling.residual import OperatorMatrix, last_structure_blocks
+from vbipem.coupling.residual import OperatorMatrix
 from vbipem.linalg import complex_view, real_columns, real_view
 from vbipem.response.relative import relative_row_count
 from vbipem.solvers.inputs import Block, Excitation
@@ -177,9 +177,10 @@ class ResidualTrapezoid:
 
     def operator(self, k: int, t: float) -> ResidualOperator:
         """T at time t (from A and its inverse) and the contact blocks the load needs."""
-        sys_, tr = self.sys, self.sys.train
+        tr = self.sys.train
         nv, r, n = self.nv, self.r, self.n
-        A, (Ws, Wsd, Wsdd), Bs = self.operator_matrix(t)
+        A, blk, Bs = self.operator_matrix.assemble(t)
+        Ws, Wsd, Wsdd = blk.W, blk.Wd, blk.Wdd
         Ainv = sla.inv(A, overwrite_a=True, check_finite=False)
         Gs = tr.M_w @ Wsdd + tr.C_ww @ Wsd + tr.K_ww @ Ws
         Bhat = np.hstack([self.Bv, Bs])  # (r, n)
@@ -195,9 +196,8 @@ class ResidualTrapezoid:
         qo = nv + self.nz
         T[n + r :, :n] = O @ Ainv[qo:]
         T[n + r :, n:] = -(O @ AW[qo:])
-        blk = last_structure_blocks(sys_, t)  # the structure blocks A's assembly built
         nz = self.nz
-        P, Pd, Pdd = self.engine.residual_output_rows(t)  # the rows of Oyz, relative ones too
+        P, Pd, Pdd = self.engine.residual_output_rows(t, blk)  # the rows of Oyz, relative too
         return ResidualOperator(
             T=T,
             GH=np.vstack([Gs, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]),
