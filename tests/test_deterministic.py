@@ -19,8 +19,8 @@ def run(small_case):
     system = build_system(small_case, with_seismic=True)
     times = time_grid(system)
     blk = sample_block(small_case, system, times, sample_rngs(11, 1))
-    track = next(b for b in blk.blocks if hasattr(b, "wheel_inputs"))
-    ground = next(b for b in blk.blocks if hasattr(b, "ground_inputs"))
+    track = next(b for b in blk.blocks if b.drives_wheels)
+    ground = next(b for b in blk.blocks if b.drives_ground)
     both = simulate(small_case, track=track, ground=ground, self_weight=True, system=system)
     weight = simulate(small_case, self_weight=True, system=system, static_start=True)
     return system, both, weight

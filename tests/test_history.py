@@ -66,7 +66,7 @@ def crosscheck(fast_case):
         ref = model.simulate_sample(case, seed=SEED, sample=0)
         times = time_grid(model.system)
         blk = sample_block(case, model.system, times, sample_rngs(SEED, 1))
-        ground = next(b for b in blk.blocks if hasattr(b, "ground_inputs"))
+        ground = next(b for b in blk.blocks if b.drives_ground)
         k0 = round(-times[0] / DT)  # t = 0: the wave reaches support 1
         acc = ground.acc[0, k0 : k0 + k_end + 1, 0]
     finally:

@@ -219,8 +219,8 @@ def _simulate(
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)
     times = time_grid(sys_)
     blk = sample_block(case, sys_, times, sample_rngs(seed, sample + 1)[sample:])
-    track = next((b for b in blk.blocks if hasattr(b, "wheel_inputs")), None)
-    ground = next((b for b in blk.blocks if hasattr(b, "ground_inputs")), None)
+    track = next((b for b in blk.blocks if b.drives_wheels), None)
+    ground = next((b for b in blk.blocks if b.drives_ground), None)
     ds = simulate(case, track, ground, self_weight=self_weight, system=sys_, times=times)
     attrs = {
         "seed": seed,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -19,6 +19,7 @@ from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.kinematics import Kinematics
 from vbipem.response.outputs import OUTPUTS
+from vbipem.solvers.blocks import BlockDefaults
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import COMPONENT_DOF, run_in_taper
 from vbipem.solvers.step import build_system
@@ -27,7 +28,7 @@ Array = NDArray[np.float64]
 
 
 @dataclass
-class TrackProfiles:
+class TrackProfiles(BlockDefaults):
     """Irregularity profiles on a uniform grid along the track, read by every wheelset.
 
     ``profiles[component] = (r, r_x, r_xx)``, each (n_x, m): the irregularity (m), its first
@@ -44,6 +45,7 @@ class TrackProfiles:
     gauge: float
     name: str = "track"
     complex: bool = False
+    drives_wheels = True
 
     @property
     def speed(self) -> float:
@@ -98,7 +100,7 @@ class TrackProfiles:
 
 
 @dataclass
-class GroundHistories:
+class GroundHistories(BlockDefaults):
     """Support motions of the seismic components on a uniform time grid.
 
     ``disp, vel, acc``: (n_g, n_t, m) (m, m/s, m/s²) at t_k = t0 + k dt, n_g = n_b · n_dirs
@@ -110,7 +112,9 @@ class GroundHistories:
     """
 
     #: the ground is at rest before the window starts: a run-in has nothing to integrate
-    at_rest_before_zero: ClassVar[bool] = True
+    at_rest_before_zero = True
+    drives_ground = True
+    ground_off_grid = True
     dt: float
     disp: Array
     vel: Array
@@ -161,13 +165,14 @@ class GroundHistories:
 
 
 @dataclass
-class SelfWeight:
+class SelfWeight(BlockDefaults):
     """The train's weight as moving loads: the static contact forces on the rails.
 
     The vehicle starts in static equilibrium on an undeformed rigid track; the rails feel
     −Wᵀ F_static (Eq. 26 with F_w), so the outputs are the total (static + dynamic) motion.
     """
 
+    carries_loads = True
     loads: Array  # (3 N_w,)
     m: int = 1
     name: str = "self_weight"
@@ -259,32 +264,43 @@ def simulate(
     return xr.Dataset(data, coords={"time": ("time", tt, {"units": "s"})})
 
 
-class _Merged:
-    """Several excitations acting together on the same columns (their sum)."""
+class _Merged(BlockDefaults):
+    """Several excitations acting together on the same columns (their sum): at most one
+    block of each kind (wheels, ground, loads)."""
 
     def __init__(self, blocks: list[Any], m: int) -> None:
         self.blocks = blocks
         self.m = m
         self.name = "+".join(b.name for b in blocks)
         self.complex = False
-        self.at_rest_before_zero = all(getattr(b, "at_rest_before_zero", False) for b in blocks)
-        self.static_start = len(blocks) == 1 and getattr(blocks[0], "static_start", False)
-        if any(hasattr(b, "wheel_inputs") for b in blocks):
-            self.wheel_inputs = self._wheel
-        if any(hasattr(b, "ground_inputs") for b in blocks):
-            self.ground_inputs = self._ground
-            ground = next(b for b in blocks if hasattr(b, "ground_inputs"))
-            self.directions = getattr(ground, "directions", None)
-            if hasattr(ground, "ground_at"):
-                self.ground_at = ground.ground_at
-        if any(hasattr(b, "wheel_loads") for b in blocks):
-            self.wheel_loads = self._loads
+        self.at_rest_before_zero = all(b.at_rest_before_zero for b in blocks)
+        self.static_start = len(blocks) == 1 and blocks[0].static_start
+        self._wheels = next((b for b in blocks if b.drives_wheels), None)
+        self._ground = next((b for b in blocks if b.drives_ground), None)
+        self._loads = next((b for b in blocks if b.carries_loads), None)
+        self.drives_wheels = self._wheels is not None
+        self.drives_ground = self._ground is not None
+        self.carries_loads = self._loads is not None
+        if self._ground is not None:
+            self.directions = self._ground.directions
+            self.ground_off_grid = self._ground.ground_off_grid
 
-    def _wheel(self, t: float) -> tuple[Array, Array, Array]:
-        return next(b for b in self.blocks if hasattr(b, "wheel_inputs")).wheel_inputs(t)
+    def wheel_inputs(self, t: float) -> tuple[Array, Array, Array]:
+        if self._wheels is None:
+            raise self._not("wheel inputs")
+        return self._wheels.wheel_inputs(t)
 
-    def _ground(self, t: float) -> tuple[Array, Array, Array]:
-        return next(b for b in self.blocks if hasattr(b, "ground_inputs")).ground_inputs(t)
+    def ground_inputs(self, t: float) -> tuple[Array, Array, Array]:
+        if self._ground is None:
+            raise self._not("ground inputs")
+        return self._ground.ground_inputs(t)
 
-    def _loads(self, t: float) -> Array:
-        return next(b for b in self.blocks if hasattr(b, "wheel_loads")).wheel_loads(t)
+    def ground_at(self, times: Array, rows: NDArray[np.intp]) -> tuple[Array, Array, Array]:
+        if self._ground is None:
+            raise self._not("ground motions off the support grid")
+        return self._ground.ground_at(times, rows)
+
+    def wheel_loads(self, t: float) -> Array:
+        if self._loads is None:
+            raise self._not("wheel loads")
+        return self._loads.wheel_loads(t)

@@ -28,6 +28,7 @@ from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import case_layout
 from vbipem.response.relative import relative_rows
 from vbipem.solvers.approach import ApproachGround
+from vbipem.solvers.blocks import ExcitationBlock
 from vbipem.solvers.inputs import Excitation, StepInputs
 from vbipem.solvers.newmark import GeneralNewmark
 from vbipem.solvers.shared_operator import OperatorRing
@@ -60,12 +61,12 @@ def time_grid(system: CoupledSystem) -> Array:
     return np.asarray(t_first + np.arange(n_steps + 1) * dt, dtype=np.float64)
 
 
-def run_in_steps(case: Case, blocks: Sequence[Any], dt: float) -> int:
+def run_in_steps(case: Case, blocks: Sequence[ExcitationBlock], dt: float) -> int:
     """Steps integrated before the window starts: ``analysis.run_in_s / dt``, or 0 when
     every block is at rest before the window (seismic blocks: ``at_rest_before_zero``: the
     window starts before anything seismic moves, D-36) and the system starts at rest there
     anyway."""
-    if all(getattr(b, "at_rest_before_zero", False) for b in blocks):
+    if all(b.at_rest_before_zero for b in blocks):
         return 0
     return round(case.run_in_s / dt)
 
@@ -83,16 +84,19 @@ def describe_run_in(case: Case) -> str:
 class Engine:
     """Drives blocks of columns through the coupled system and evaluates all outputs.
 
-    A block is a set of integrator columns with a ``name``, a column count ``m`` and any of
-    ``wheel_inputs(t)`` (effective irregularity r, ṙ, r̈ at the wheelsets, each 3 N_w × m),
-    ``ground_inputs(t)`` (support motions u_g, u̇_g, ü_g, each n_g × m: n_b rows per seismic
-    component, direction-major, in the order of the block's ``directions`` — ground DOF
-    offsets y = 1, z = 2 — or of ``system.seismic_directions`` if it has none) and
-    ``wheel_loads(t)`` (contact forces carried with the wheelsets, e.g. the static loads of
-    the self-weight, 3 N_w × m); ``complex = False`` marks real blocks (MCM).
+    A block (:class:`vbipem.solvers.blocks.ExcitationBlock`) is a set of integrator columns
+    with a ``name`` and a column count ``m`` that drives the wheelsets (effective
+    irregularity r, ṙ, r̈, each 3 N_w × m), the supports (ground motions u_g, u̇_g, ü_g, each
+    n_g × m: n_b rows per seismic component, direction-major, in the order of the block's
+    ``directions`` — ground DOF offsets y = 1, z = 2 — or of ``system.seismic_directions``
+    if it has none) and/or carries wheel loads (contact forces carried with the wheelsets,
+    e.g. the static loads of the self-weight, 3 N_w × m), as its flags say; ``complex =
+    False`` marks real blocks (MCM).
     """
 
-    def __init__(self, system: CoupledSystem, blocks: Sequence[Any], fast: bool = True) -> None:
+    def __init__(
+        self, system: CoupledSystem, blocks: Sequence[ExcitationBlock], fast: bool = True
+    ) -> None:
         #: use the damping-free trapezoidal step where it applies (perfect contact, a train
         #: on the structure, no raw state wanted); False forces the general Newmark path
         self.fast = fast
@@ -101,9 +105,9 @@ class Engine:
         self.sys = system
         self.blocks = list(blocks)
         self.m = sum(b.m for b in self.blocks)
-        self.has_ground = any(hasattr(b, "ground_inputs") for b in self.blocks)
-        self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
-        self.complex = any(getattr(b, "complex", True) for b in self.blocks)
+        self.has_ground = any(b.drives_ground for b in self.blocks)
+        self.has_loads = any(b.carries_loads for b in self.blocks)
+        self.complex = any(b.complex for b in self.blocks)
         self.load_cols, self.seismic_idx = self._column_groups()
         case = system.case
         st = system.structure
@@ -111,15 +115,8 @@ class Engine:
         self.formulation = case.analysis.seismic_formulation
         self.damping_term = case.analysis.seismic_damping_term
         nb = system.n_supports
-        found = {
-            tuple(int(d) for d in dirs)
-            for b in self.blocks
-            if hasattr(b, "ground_inputs") and (dirs := getattr(b, "directions", None)) is not None
-        }
-        if len(found) > 1:
-            raise ValueError(f"ground blocks drive different seismic directions: {sorted(found)}")
         #: ground DOF offsets of the ground inputs (y 1, z 2), direction-major rows
-        self.directions = found.pop() if found else tuple(system.seismic_directions)
+        self.directions = self._ground_directions()
         # ground partition: support j's DOF in direction d is column 3 j + d
         self.ground_cols = np.concatenate([np.arange(nb) * 3 + d for d in self.directions])
         # output rows of the bridge, in modal and ground coordinates
@@ -172,6 +169,18 @@ class Engine:
         self._constant: tuple[Any, ...] | None = None
         self._ex_buf: tuple[Any, Any, Any] | None = None
 
+    def _ground_directions(self) -> tuple[int, ...]:
+        """The seismic directions the ground blocks drive (one set for all of them), or the
+        system's where they do not say."""
+        found = {
+            tuple(int(d) for d in dirs)
+            for b in self.blocks
+            if b.drives_ground and (dirs := b.directions) is not None
+        }
+        if len(found) > 1:
+            raise ValueError(f"ground blocks drive different seismic directions: {sorted(found)}")
+        return found.pop() if found else tuple(self.sys.seismic_directions)
+
     def _absolute_rows(self, st: Any) -> tuple[Any, Any, tuple[Any, Any] | None]:
         """The absolute output rows (free part) in y and z: span midpoints, pier tops, deck
         output points (``Structure.deck_rows``), and the ground's own part of them on the
@@ -196,9 +205,9 @@ class Engine:
         seismic: list[Any] = []
         col = 0
         for b in self.blocks:
-            if hasattr(b, "wheel_loads"):
+            if b.carries_loads:
                 load_cols.append(slice(col, col + b.m))
-            if hasattr(b, "ground_inputs"):
+            if b.drives_ground:
                 seismic.append(np.arange(col, col + b.m))
             col += b.m
         sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
@@ -212,15 +221,15 @@ class Engine:
         instead of at rest: those of the blocks that ask for it (``static_start``: the
         train's weight on a track already deflected under it, D-42); complex column j is
         real columns 2j, 2j + 1."""
-        mask = self.block_columns("static_start")
+        mask = self.block_columns(lambda b: b.static_start)
         return np.repeat(mask, 2) if self.complex else mask
 
-    def block_columns(self, flag: str) -> NDArray[np.bool_]:
-        """The columns (of the m) of the blocks whose attribute ``flag`` is true."""
+    def block_columns(self, which: Callable[[ExcitationBlock], bool]) -> NDArray[np.bool_]:
+        """The columns (of the m) of the blocks for which ``which`` is true."""
         mask = np.zeros(self.m, dtype=bool)
         col = 0
         for b in self.blocks:
-            if getattr(b, flag, False):
+            if which(b):
                 mask[col : col + b.m] = True
             col += b.m
         return mask
@@ -238,11 +247,7 @@ class Engine:
             self.directions,
             fastener_x=sys_.structure.fastener_x,
         )
-        missing = [
-            b.name
-            for b in self.blocks
-            if hasattr(b, "ground_inputs") and not hasattr(b, "ground_at")
-        ]
+        missing = [b.name for b in self.blocks if b.drives_ground and not b.ground_off_grid]
         if ag is not None and missing:
             raise ValueError(f"ground blocks without ground_at (approach ground): {missing}")
         return ag
@@ -278,19 +283,17 @@ class Engine:
         r, rd, rdd = r3[0], r3[1], r3[2]
         ug, ugd, ugdd = ug3[0], ug3[1], ug3[2]
         approach = self.approach.state(t) if self.approach is not None else None
-        approach_blocks: list[tuple[Any, slice]] = []
+        approach_blocks: list[tuple[ExcitationBlock, slice]] = []
         col = 0
         for b in self.blocks:
             sl = slice(col, col + b.m)
-            if hasattr(b, "wheel_inputs_into"):
+            if b.drives_wheels:
                 b.wheel_inputs_into(t, r[:, sl], rd[:, sl], rdd[:, sl])
-            elif hasattr(b, "wheel_inputs"):
-                r[:, sl], rd[:, sl], rdd[:, sl] = b.wheel_inputs(t)
-            if hasattr(b, "ground_inputs"):
+            if b.drives_ground:
                 ug[:, sl], ugd[:, sl], ugdd[:, sl] = b.ground_inputs(t)
                 if approach is not None:
                     approach_blocks.append((b, sl))
-            if loads is not None and hasattr(b, "wheel_loads"):
+            if loads is not None and b.carries_loads:
                 loads[:, sl] = b.wheel_loads(t)
             col += b.m
         # contact "creep": the rails' own velocity inside ṙ_e, not seen by the creepage (D-205)
@@ -320,7 +323,13 @@ class Engine:
         return Excitation(r, rd, rdd, r3, ug, ugd, ugdd, fq, fg, loads, rd_conv)
 
     def _approach_into(
-        self, t: float, approach: Any, blocks: list[tuple[Any, slice]], r3: Any, ug3: Any, rdm: Any
+        self,
+        t: float,
+        approach: Any,
+        blocks: list[tuple[ExcitationBlock, slice]],
+        r3: Any,
+        ug3: Any,
+        rdm: Any,
     ) -> None:
         """The approach ground's correction of each ground block's wheel inputs (in place);
         ``rdm`` (or None) receives the rails' own velocity in it (contact "creep")."""
@@ -482,7 +491,7 @@ class Engine:
         if cut is None:
             return reduce
         rows = bridge_acceleration_rows(self.layout.slices)
-        warped = self.block_columns("prewarped")  # run at prewarped frequencies (D-48)
+        warped = self.block_columns(lambda b: b.prewarped)  # prewarped frequencies (D-48)
         if not warped.any():
             filters = [StepLowPass(cut, dt, rows)]
         else:  # prewarped columns through the filter matched to them, others not

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,6 +34,7 @@ from vbipem.excitation.seismic import (
 )
 from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
 from vbipem.kinematics import Kinematics
+from vbipem.solvers.blocks import BlockDefaults
 from vbipem.solvers.newmark import prewarped_frequency
 
 Array = NDArray[np.float64]
@@ -190,7 +191,7 @@ def track_band_rad_s(case: Case) -> tuple[float, float]:
 
 
 @dataclass
-class TrackPseudoBlock:
+class TrackPseudoBlock(BlockDefaults):
     """PEM columns of one irregularity component (alignment, vertical or cross-level).
 
     r̃_l(t) = √(S_t(ω) Δω) e^{iω(t − τ_l)} on the DOF the component drives (Eqs. 50–51),
@@ -200,6 +201,7 @@ class TrackPseudoBlock:
     the lags keep ω: the time integration then answers as the continuous system at ω.
     """
 
+    drives_wheels = True
     name: str
     omega: Array
     amp: Array  # √(S_t Δω), m (or rad for cross-level after /G)
@@ -324,7 +326,7 @@ def track_block_at(
 
 
 @dataclass
-class SeismicPseudoBlock:
+class SeismicPseudoBlock(BlockDefaults):
     """PEM columns of the seismic source: ü̃_g,j = g(t − t0 − τ_j) P_j(ω) e^{iωt} (Eq. 42).
 
     P (n_ω, n_b, n_vec) from the coherency model with the one-sided weighted PSD 2 S(ω) Δω, so
@@ -337,7 +339,9 @@ class SeismicPseudoBlock:
 
     #: the modulated ground is at rest before the window starts (D-36): a run-in has
     #: nothing to integrate
-    at_rest_before_zero: ClassVar[bool] = True
+    at_rest_before_zero = True
+    drives_ground = True
+    ground_off_grid = True
     name: str
     omega: Array  # per column, rad/s
     p: CArray  # (n_g, m): pseudo ground acceleration amplitudes, m/s² (weights folded in)

@@ -93,6 +93,7 @@ class TrapezoidConstants:
     @property
     def alive(self) -> bool:
         return all(r() is not None for r in self.parts)
+
     #: the vehicle DOFs with suspension terms to the wheelsets (rows of H)
     hv: NDArray[np.intp]
     Bv: Array
