@@ -1,8 +1,10 @@
 """One job split over forked worker processes (PEM columns, MCM sample blocks, the residual
 rail's band of node blocks).
 
-The work is handed over by inheritance: the caller puts it in a module-level dict before
-the fork, so nothing large is pickled; the workers return their partial sums. A shared
+The work is handed over by inheritance: the caller passes a function of the worker's index
+that holds the work (a closure, or a bound method of the run's frozen description), which
+the forked process inherits with everything it refers to, so nothing large is pickled; the
+workers return their partial sums. A shared
 counter lets the parent report progress while it waits.
 """
 

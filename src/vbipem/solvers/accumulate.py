@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import time as _time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -126,29 +127,40 @@ def _run_in_stages(window: int, case: Any) -> Callable[[int, int], None]:
     return steps
 
 
-#: the work of a parallel run, inherited by forked workers (never pickled)
-_JOB: dict[str, Any] = {}
+@dataclass(frozen=True)
+class _SplitRun:
+    """The work of a split run: worker j's blocks and groups (the self-weight column with
+    worker 0), handed to the forked workers by inheritance (never pickled)."""
 
+    system: CoupledSystem
+    blocks: list[list[Any]]
+    groups: list[list[Any]]
+    sw: Any
+    times: Any
+    n_out: int
+    dtype: Any
+    counter: Any
+    ring: OperatorRing | None
 
-def _worker(j: int) -> tuple[Any, Any]:
-    job = _JOB
-    counter = job["counter"]
+    def worker(self, j: int) -> tuple[Any, Any]:
+        """Worker j's sums (:func:`accumulate_groups`); worker 0 reports the steps."""
+        counter = self.counter
 
-    def tick(k: int, total: int) -> None:
-        if j == 0:
-            counter.value = k
+        def tick(k: int, total: int) -> None:
+            if j == 0:
+                counter.value = k
 
-    return accumulate_groups(
-        job["system"],
-        job["blocks"][j],
-        job["groups"][j],
-        job["sw"] if j == 0 else None,
-        job["times"],
-        job["n_out"],
-        tick,
-        job["dtype"],
-        None if job["ring"] is None else (job["ring"], j),
-    )
+        return accumulate_groups(
+            self.system,
+            self.blocks[j],
+            self.groups[j],
+            self.sw if j == 0 else None,
+            self.times,
+            self.n_out,
+            tick,
+            self.dtype,
+            None if self.ring is None else (self.ring, j),
+        )
 
 
 def accumulate_split(
@@ -186,17 +198,7 @@ def accumulate_split(
                 parts_g[j].append(g[idx])
     counter = shared_counter()
     ring = _operator_ring(sys_, parts_b, sw, times)
-    _JOB.update(
-        ring=ring,
-        system=sys_,
-        blocks=parts_b,
-        groups=parts_g,
-        sw=sw,
-        times=times,
-        n_out=n_out,
-        dtype=dtype,
-        counter=counter,
-    )
+    run = _SplitRun(sys_, parts_b, parts_g, sw, times, n_out, dtype, counter, ring)
     total = times.size - 1
     dt = float(times[1] - times[0]) if times.size > 1 else sys_.case.analysis.dt_s
     k0 = run_in_steps(sys_.case, [*parts_b[0], *([sw] if sw is not None else [])], dt)
@@ -204,10 +206,7 @@ def accumulate_split(
         stage.info(
             "run-in: %d steps before t = 0 (%s), in each worker", k0, describe_run_in(sys_.case)
         )
-    try:
-        parts = map_forked(_worker, workers, counter, total, progress)
-    finally:
-        _JOB.clear()
+    parts = map_forked(run.worker, workers, counter, total, progress)
     acc = parts[0][0]
     for p in parts[1:]:
         acc += p[0]

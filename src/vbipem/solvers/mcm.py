@@ -15,6 +15,7 @@ import logging
 import math
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -190,21 +191,32 @@ def _block_sums(
     return s1, s2
 
 
-#: the work of a parallel MCM run, inherited by forked workers (never pickled)
-_JOB: dict[str, Any] = {}
+@dataclass(frozen=True)
+class _SampleRun:
+    """The work of an MCM run: the samples' generators, the block edges (sample indices)
+    and the checkpoint segment of every block; forked workers inherit it (never pickled)."""
+
+    case: Case
+    system: CoupledSystem
+    times: Array
+    rngs: list[np.random.Generator]
+    n_terms: int
+    edges: list[int]
+    segment: list[int]
+    tracker: PeakTracker | None
 
 
 def _segment_sums(
-    job: Mapping[str, Any], j: int, workers: int, tick: Callable[[int], None]
+    job: _SampleRun, j: int, workers: int, tick: Callable[[int], None]
 ) -> dict[int, tuple[Array, Array]]:
-    """Worker j's blocks of ``job["edges"]`` (:func:`_deal_blocks`), their sums added per
+    """Worker j's blocks of ``job.edges`` (:func:`_deal_blocks`), their sums added per
     segment (the samples between two consecutive checkpoints): memory grows with the
     checkpoints, not the samples.
 
     ``tick(k)`` counts k more samples done. A block's samples advance together, so a block
     of m samples counts m·i/n samples after i of its n time steps (the run-in's included:
     the work done, in samples): the count moves with the steps however large the block."""
-    edges, seg_of = job["edges"], job["segment"]
+    edges, seg_of = job.edges, job.segment
     out: dict[int, tuple[Array, Array]] = {}
     for b in _deal_blocks(edges, workers)[j]:
         lo, hi = edges[b], edges[b + 1]
@@ -218,14 +230,7 @@ def _segment_sums(
                 counted = now
 
         r = _block_sums(
-            job["case"],
-            job["system"],
-            job["times"],
-            job["rngs"][lo:hi],
-            job["n_terms"],
-            lo,
-            job["tracker"],
-            step,
+            job.case, job.system, job.times, job.rngs[lo:hi], job.n_terms, lo, job.tracker, step
         )
         if r is not None:
             g = seg_of[b]
@@ -253,27 +258,21 @@ def _deal_blocks(edges: Sequence[int], workers: int) -> list[list[int]]:
     return [sorted(d) for d in dealt]
 
 
-def _mcm_worker(j: int) -> dict[int, tuple[Array, Array]]:
-    counter = _JOB["counter"]
-
-    def tick(k: int) -> None:
-        with counter.get_lock():
-            counter.value += k
-
-    return _segment_sums(_JOB, j, _JOB["workers"], tick)
-
-
 def _parallel_segment_sums(
-    job: dict[str, Any], workers: int, progress: Callable[[int, int], None] | None
+    job: _SampleRun, workers: int, progress: Callable[[int, int], None] | None
 ) -> list[dict[int, tuple[Array, Array]]]:
     """The blocks dealt over ``workers`` forked processes by sample count; each returns its sums
     per segment, so the total equals a one-process run (up to round-off)."""
     counter = shared_counter()
-    _JOB.update(job, workers=workers, counter=counter)
-    try:
-        return map_forked(_mcm_worker, workers, counter, job["edges"][-1], progress)
-    finally:
-        _JOB.clear()
+
+    def worker(j: int) -> dict[int, tuple[Array, Array]]:
+        def tick(k: int) -> None:
+            with counter.get_lock():
+                counter.value += k
+
+        return _segment_sums(job, j, workers, tick)
+
+    return map_forked(worker, workers, counter, job.edges[-1], progress)
 
 
 def run_mcm(
@@ -335,16 +334,7 @@ def run_mcm_nested(
     edges = _block_edges(n, block_size, counts)
     # segment of every block: index of the first checkpoint at or after the block's end
     segment = [int(np.searchsorted(counts, hi)) for hi in edges[1:]]
-    job = dict(
-        case=case,
-        system=sys_,
-        times=times,
-        rngs=rngs,
-        n_terms=n_terms,
-        edges=edges,
-        segment=segment,
-        tracker=tracker,
-    )
+    job = _SampleRun(case, sys_, times, rngs, n_terms, edges, segment, tracker)
     workers = min(resolve_workers(case.analysis.workers), len(edges) - 1)
     parts: list[dict[int, tuple[Array, Array]]]
     if workers > 1 and tracker is None and fork_available():
