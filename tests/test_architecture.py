@@ -23,7 +23,7 @@ coupling    Eq. 32's operator: M, C, K, F and the contact forces of the coupled 
 response    what is computed about the response: the output definitions and their stacked
             layout, and the first-passage statistics of PEM's spectral moments (``run_pem``
             applies them to its result, decisions.md FP-12)
-solvers     the time step (``solvers.step``: operator constants, state, update), the engine,
+solvers     the one stepping loop (``solvers.stepper``) and its formulations, the engine,
             the PEM and MCM drivers, the result datasets
 studies     sweeps and source combinations over many runs
 edge        ``vbipem`` itself, ``api``, ``cli``, ``cli_input`` (what it reads),
@@ -43,7 +43,9 @@ Rules checked:
   blocks left out) has no cycle: its strongly connected components are single modules.
   Only the named module counts as imported (``from a.b import c`` imports ``a.b.c`` where
   that is a module, else ``a.b``), not the parent packages Python initialises on the way;
-- every module of the package is in the table, and every component of the table exists.
+- every module of the package is in the table, and every component of the table exists;
+- no module imports a private name (a leading underscore) of another package of vbipem,
+  and the scripts and benchmarks import none (the tests may).
 """
 
 from __future__ import annotations
@@ -415,3 +417,55 @@ def test_the_size_checks_measure_what_they_say(tmp_path: Path) -> None:
     path = tmp_path / "m.py"
     path.write_text(f"def f():\n{body}\n\n\n{nested}")
     assert _function_lengths(path) == {"f": 4, "C.m": 3, "C.m.inner": 2}
+
+
+# ---- private names ------------------------------------------------------------------------------
+def _package_of(module: str) -> str:
+    """The package a module of vbipem belongs to for the private-name rule: its first two
+    dotted parts (``vbipem.solvers``), or the module itself at the top (``vbipem.api``)."""
+    return ".".join(module.split(".")[:2])
+
+
+def _private_imports(path: Path, module: str | None) -> list[str]:
+    """``from vbipem… import _name`` in ``path`` where ``_name`` is a private name of another
+    package than ``module``'s (any vbipem package where ``module`` is None: code outside the
+    package). A private name imported under a public alias counts too."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    is_package = path.name == "__init__.py"
+    out = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        parent = _resolve(module, is_package, node) if module else (node.module or "")
+        if not (parent == ROOT or parent.startswith(ROOT + ".")):
+            continue
+        for alias in node.names:
+            name = alias.name
+            if not name.startswith("_") or name.startswith("__"):
+                continue
+            target = f"{parent}.{name}" if f"{parent}.{name}" in MODULES else parent
+            if module is not None and _package_of(target) == _package_of(module):
+                continue
+            where = path.relative_to(SRC.parent) if path.is_relative_to(SRC.parent) else path
+            out.append(f"{where}:{node.lineno}: {parent} import {name}")
+    return out
+
+
+def test_no_private_name_is_imported_across_packages() -> None:
+    """A name with a leading underscore is its package's own: other packages of vbipem, the
+    scripts and the benchmarks use public names only (the tests may reach inside)."""
+    found = [p for m, path in MODULES.items() for p in _private_imports(path, m)]
+    for folder in ("scripts", "benchmarks"):
+        for path in sorted((SRC.parent / folder).rglob("*.py")):
+            found += _private_imports(path, None)
+    assert not found, "private names imported across packages:\n" + "\n".join(found)
+
+
+def test_the_private_name_check_sees_them(tmp_path: Path) -> None:
+    path = tmp_path / "m.py"
+    path.write_text(
+        "from vbipem.solvers.mcm import _ground_grid\nfrom vbipem.solvers.mcm import run_mcm\n"
+    )
+    assert len(_private_imports(path, None)) == 1  # a script
+    assert len(_private_imports(path, "vbipem.structure.modal")) == 1  # another package
+    assert _private_imports(path, "vbipem.solvers.history") == []  # its own package
