@@ -43,7 +43,12 @@ from vbipem.coupling.directions import (  # noqa: F401  (re-exported: the solver
     seismic_components,
     seismic_directions,
 )
-from vbipem.coupling.residual import band_width_nodes, residual_order, structure_blocks
+from vbipem.coupling.residual import (
+    StructureBlocks,
+    band_width_nodes,
+    residual_order,
+    structure_blocks,
+)
 from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis
@@ -107,7 +112,9 @@ class CoupledSystem:
         default_factory=dict, init=False, repr=False, compare=False
     )
     #: the structure blocks of the last time asked (rail_model residual)
-    _blocks_cache: Any = field(default=None, init=False, repr=False, compare=False)
+    _blocks_cache: tuple[float, Array, bool, StructureBlocks] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)

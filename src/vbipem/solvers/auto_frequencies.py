@@ -166,7 +166,7 @@ class Band:
         return min(1.0, self.change / self.previous_change)
 
     def intervals(self, level: int | None = None) -> int:
-        return self.n0 * 3 ** (self.level if level is None else level)
+        return int(self.n0 * 3 ** (self.level if level is None else level))
 
     def pass_nodes(self) -> tuple[Array, float, Array]:
         """The nodes (s) the band's next level adds, their interval width h in s, and each

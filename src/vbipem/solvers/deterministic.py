@@ -87,7 +87,7 @@ class TrackProfiles(BlockDefaults):
             sc = 1.0 / self.gauge if scale is None else scale
 
             def at(a: Array) -> Array:
-                return (1 - f) * a[i] + f * a[i + 1]
+                return np.asarray((1 - f) * a[i] + f * a[i + 1], dtype=np.float64)
 
             r[dof::3] += sc * at(p)
             rd[dof::3] += sc * self.speed * at(px)
@@ -288,19 +288,23 @@ class _Merged(BlockDefaults):
     def wheel_inputs(self, t: float) -> tuple[Array, Array, Array]:
         if self._wheels is None:
             raise self._not("wheel inputs")
-        return self._wheels.wheel_inputs(t)
+        out: tuple[Array, Array, Array] = self._wheels.wheel_inputs(t)
+        return out
 
     def ground_inputs(self, t: float) -> tuple[Array, Array, Array]:
         if self._ground is None:
             raise self._not("ground inputs")
-        return self._ground.ground_inputs(t)
+        out: tuple[Array, Array, Array] = self._ground.ground_inputs(t)
+        return out
 
     def ground_at(self, times: Array, rows: NDArray[np.intp]) -> tuple[Array, Array, Array]:
         if self._ground is None:
             raise self._not("ground motions off the support grid")
-        return self._ground.ground_at(times, rows)
+        out: tuple[Array, Array, Array] = self._ground.ground_at(times, rows)
+        return out
 
     def wheel_loads(self, t: float) -> Array:
         if self._loads is None:
             raise self._not("wheel loads")
-        return self._loads.wheel_loads(t)
+        out: Array = self._loads.wheel_loads(t)
+        return out

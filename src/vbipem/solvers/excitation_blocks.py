@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from vbipem.config import Case
 from vbipem.config.run_in import RUN_IN_TAPER_S
-from vbipem.coupling.system import seismic_components, seismic_directions
+from vbipem.coupling.directions import seismic_components, seismic_directions
 from vbipem.excitation import make_coherency_model, time_psd
 from vbipem.excitation.compatible import CompatiblePSD
 from vbipem.excitation.ground import ground_psd

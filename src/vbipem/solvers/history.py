@@ -24,7 +24,8 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, seismic_directions, with_case
+from vbipem.coupling.directions import seismic_directions
+from vbipem.coupling.system import CoupledSystem, with_case
 from vbipem.errors import CaseError
 from vbipem.excitation.record import Record, record_support_motion
 from vbipem.kinematics import analysis_end, analysis_start

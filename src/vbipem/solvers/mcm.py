@@ -23,12 +23,8 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import (
-    CoupledSystem,
-    require_same_model,
-    seismic_directions,
-    with_case,
-)
+from vbipem.coupling.directions import seismic_directions
+from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths

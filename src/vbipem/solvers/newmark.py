@@ -174,7 +174,8 @@ class GeneralNewmark:
         self.product = mc_product
 
     def _back(self, z: Any) -> Block:
-        return complex_view(z, self.cplx)
+        out: Block = complex_view(z, self.cplx)
+        return out
 
     def _state(self) -> tuple[Block, Block, Block]:
         return self._back(self.x), self._back(self.v), self._back(self.acc)
