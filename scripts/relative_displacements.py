@@ -18,7 +18,7 @@ import argparse
 import time
 
 from vbipem.config import load_case
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 #: (variable, label, unit factor, unit): what the table shows
 ROWS = [
@@ -59,7 +59,7 @@ def main() -> None:
     peaks: dict[str, dict[str, float]] = {}
     for gm in ("consistent", "paper"):
         t0 = time.perf_counter()
-        ds = run_pem(base.with_overrides({"seismic.ground_motion": gm}))
+        ds = pem_driver(base.with_overrides({"seismic.ground_motion": gm}))
         wall = time.perf_counter() - t0
         peaks[gm] = {}
         for name, _, factor, _ in ROWS:

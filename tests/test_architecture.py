@@ -464,7 +464,7 @@ def test_no_private_name_is_imported_across_packages() -> None:
 def test_the_private_name_check_sees_them(tmp_path: Path) -> None:
     path = tmp_path / "m.py"
     path.write_text(
-        "from vbipem.solvers.mcm import _ground_grid\nfrom vbipem.solvers.mcm import run_mcm\n"
+        "from vbipem.solvers.mcm import _ground_grid\nfrom vbipem.solvers.mcm import mcm_driver\n"
     )
     assert len(_private_imports(path, None)) == 1  # a script
     assert len(_private_imports(path, "vbipem.structure.modal")) == 1  # another package

@@ -5,7 +5,7 @@ The mixed bridge of :mod:`tests.test_bridge_opensees_mixed` (a 40 + 64 + 40 m co
 unit held at its second support, simply supported spans of 24 and 32 m, piers of 6, 12 and
 20 m, fixed and sliding bearings), no train, the lateral seismic source reaching support j
 at τ_j = x_j / V_app with V_app = 500 m/s (Eq. 9), a stationary Clough–Penzien input (the
-modulation g = 1 from 0.01 s on). vbipem: ``run_pem`` (pseudo excitations Eqs. 42–44,
+modulation g = 1 from 0.01 s on). vbipem: ``pem_driver`` (pseudo excitations Eqs. 42–44,
 quasi-static decomposition Eqs. 34–40, Newmark steps, Σ|ỹ|² of Eq. 54), the SD at the end
 of the analysis. OpenSees: :func:`tests.crosscheck.opensees_any_bridge.
 any_bridge_lateral_wave_passage` takes the modes, modal masses, modal loads (support
@@ -32,7 +32,7 @@ from tests.test_bridge_opensees_mixed import MIXED_BRIDGE
 from vbipem.config import load_case
 from vbipem.coupling.system import build_system
 from vbipem.solvers.excitation_blocks import seismic_spectrum
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 V_APP = 500.0
 #: no train, the lateral seismic source alone, a stationary input (tests/test_pem_closed_forms)
@@ -64,7 +64,7 @@ def _compare(
             "analysis.dt_s": dt_s,
         }
     )
-    ds = run_pem(case, system=build_system(case, with_seismic=True))
+    ds = pem_driver(case, system=build_system(case, with_seismic=True))
     transfer = any_bridge_lateral_wave_passage(case, n_modes, case.analysis.dt_s)
     w = np.geomspace(*case.seismic.band_rad_s, 100_001)
     s = seismic_spectrum(case).psd(w)

@@ -27,8 +27,8 @@ from vbipem.config import CaseError
 from vbipem.config.checks import CHECK_NAMES
 from vbipem.coupling.system import build_system
 from vbipem.response.checks import check_limit, comfort_level, run_check, run_checks
-from vbipem.solvers.mcm import run_mcm
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.mcm import mcm_driver
+from vbipem.solvers.pem import pem_driver
 from vbipem.studies.combine import intensity_scale, scale_source
 
 EULER_GAMMA = 0.5772156649015329
@@ -149,10 +149,10 @@ def seismic_runs(small_case):
         }
     )
     system = build_system(case, with_seismic=True)
-    pem = run_pem(case, system=system)
+    pem = pem_driver(case, system=system)
     names = ("wheel_lateral_force", "car_lateral_acceleration")
     offset = {n: pem[f"{n}_mean"].values for n in names}
-    mcm = run_mcm(case, system=system, peaks=True, peak_offset=offset, block_size=500)
+    mcm = mcm_driver(case, system=system, peaks=True, peak_offset=offset, block_size=500)
     return case, pem, mcm
 
 
@@ -199,7 +199,7 @@ def test_check_against_mcm(seismic_runs, name, output, scale, r):
 def result_file(small_case, tmp_path_factory):
     case = small_case.with_overrides({"analysis.n_frequencies": 8, "analysis.n_modes": 20})
     path = tmp_path_factory.mktemp("check") / "r.nc"
-    run_pem(case).to_netcdf(path)
+    pem_driver(case).to_netcdf(path)
     return path
 
 
@@ -281,12 +281,12 @@ def test_check_refuses_results_without_what_it_needs(small_case, tmp_path, capsy
         {"analysis.method": "mcm", "analysis.samples": 4, "analysis.n_modes": 20}
     )
     f = tmp_path / "mcm.nc"
-    run_mcm(case).to_netcdf(f)
+    mcm_driver(case).to_netcdf(f)
     assert main(["check", str(f), "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "check deck_acceleration needs the spectral moments" in err and "MCM" in err
     assert not (tmp_path / "x").exists()
-    ds = run_pem(
+    ds = pem_driver(
         small_case.with_overrides(
             {"train.cars": [], "analysis.n_frequencies": 6, "analysis.n_modes": 10}
         )
@@ -303,8 +303,8 @@ def test_intensity_scaling_equals_a_run_at_that_intensity(small_case):
     case = small_case.with_overrides(
         {"analysis.n_frequencies": 8, "analysis.n_modes": 20, "seismic.intensity": "VI"}
     )
-    vi = run_pem(case)
-    viii = run_pem(case.with_overrides({"seismic.intensity": "VIII"}))
+    vi = pem_driver(case)
+    viii = pem_driver(case.with_overrides({"seismic.intensity": "VIII"}))
     scaled = scale_source(vi, "seismic", intensity_scale("VIII", "VI"))
     for v in ("wheel_lateral_force_lambda2", "car_lateral_acceleration_variance"):
         np.testing.assert_allclose(scaled[v].values, viii[v].values, rtol=1e-9, atol=1e-30)
@@ -378,7 +378,7 @@ def test_acceleration_means_are_the_self_weight_response(small_case):
 
     case = small_case.with_overrides({"analysis.n_frequencies": 6, "analysis.n_modes": 20})
     system = build_system(case)
-    pem = run_pem(case, system=system)
+    pem = pem_driver(case, system=system)
     det = simulate(case, self_weight=True, system=system, static_start=True)
     for name, dim in (
         ("bridge_vertical_acceleration", "span"),

@@ -35,8 +35,8 @@ from vbipem.excitation.coherency import (
 )
 from vbipem.excitation.seismic import CloughPenzien
 from vbipem.solvers.excitation_blocks import make_seismic_block, seismic_spectrum
-from vbipem.solvers.mcm import run_mcm, sample_rngs, seismic_histories
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.mcm import mcm_driver, sample_rngs, seismic_histories
+from vbipem.solvers.pem import pem_driver
 
 X10 = 30.0 * np.arange(10)  # a 10-support line, 30 m spacing, m
 OMEGA = np.geomspace(0.2 * math.pi, 100 * math.pi, 40)  # rad/s
@@ -422,7 +422,7 @@ def _with(case: Case, coherency: str, params: dict[str, float | list[float]]) ->
 @pytest.fixture(scope="module")
 def hv_strong_results(incoherent_case: Case, incoherent_system: CoupledSystem):
     case = _with(incoherent_case, "harichandran_vanmarcke_1986", HV_STRONG)
-    return run_pem(case, system=incoherent_system), run_mcm(case, system=incoherent_system)
+    return pem_driver(case, system=incoherent_system), mcm_driver(case, system=incoherent_system)
 
 
 def _at_pem_peak(p, m, var: str) -> tuple[float, float]:
@@ -452,8 +452,8 @@ def test_pem_equals_mcm_der_kiureghian_sites(
         "der_kiureghian_1996",
         {"alpha": 0.5, "v_s": 200.0, "site_omega": [5.0, 15.0, 25.0], "site_zeta": [0.2, 0.6, 0.4]},
     ).with_overrides({"analysis.samples": n, "analysis.seed": 5})
-    p = run_pem(case, system=incoherent_system)
-    m = run_mcm(case, system=incoherent_system)
+    p = pem_driver(case, system=incoherent_system)
+    m = mcm_driver(case, system=incoherent_system)
     for v in GROUPS:
         sp, sm = _at_pem_peak(p, m, v)
         assert abs(sm / sp - 1) < mc_tol(n), (v, sm / sp)
@@ -466,8 +466,8 @@ def test_incoherence_changes_the_answer(
     differs from pure wave passage (and from HV with the SMART-1 k = 5210 m) by far more than
     the MCM tolerance, in PEM and in MCM alike."""
     p_hv, m_hv = hv_strong_results
-    p_wp = run_pem(_with(incoherent_case, "wave_passage", {}), system=incoherent_system)
-    p_hv0 = run_pem(
+    p_wp = pem_driver(_with(incoherent_case, "wave_passage", {}), system=incoherent_system)
+    p_hv0 = pem_driver(
         _with(incoherent_case, "harichandran_vanmarcke_1986", {}), system=incoherent_system
     )
     tol = mc_tol(N_SAMPLES)

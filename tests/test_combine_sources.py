@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 from vbipem.studies.combine import combine_sources, intensity_scale
 
 VARS = ["bridge_lateral_acceleration", "car_vertical_acceleration", "wheel_lateral_force"]
@@ -20,10 +20,10 @@ VARS = ["bridge_lateral_acceleration", "car_vertical_acceleration", "wheel_later
 def runs(small_case):
     case = small_case.with_overrides({"analysis.t_end_s": 0.6, "analysis.n_modes": 40})
     system = build_system(case)
-    both = run_pem(case, system=system)
-    track = run_pem(case.with_overrides({"analysis.sources": ["track"]}), system=system)
-    seis = run_pem(case.with_overrides({"analysis.sources": ["seismic"]}), system=system)
-    ix = run_pem(
+    both = pem_driver(case, system=system)
+    track = pem_driver(case.with_overrides({"analysis.sources": ["track"]}), system=system)
+    seis = pem_driver(case.with_overrides({"analysis.sources": ["seismic"]}), system=system)
+    ix = pem_driver(
         case.with_overrides({"analysis.sources": ["seismic"], "seismic.intensity": "IX"}),
         system=system,
     )

@@ -14,7 +14,7 @@ import scipy.linalg
 from vbipem.coupling.system import build_system
 from vbipem.errors import CaseError
 from vbipem.solvers.results import creep_validity
-from vbipem.solvers.run import run_case
+from vbipem.solvers.run import case_driver
 from vbipem.vehicle.car import build_car
 from vbipem.vehicle.creep import car_lateral_model, profile_of_case
 
@@ -58,7 +58,7 @@ def test_a_stiff_lateral_creep_tie_is_the_hertzian_contact(creep_case):
     lateral stiffness of 10⁴ fastener stiffnesses (the laterally rigid tie of hertz_linear on
     the residual rail) and the yaw held apart, with the longitudinal elements made
     negligible, gives every SD of hertz_linear."""
-    hz = run_case(creep_case.with_overrides({"analysis.contact": "hertz_linear"}))
+    hz = case_driver(creep_case.with_overrides({"analysis.contact": "hertz_linear"}))
     case = creep_case.with_overrides(
         {
             "analysis.contact": "creep",
@@ -72,7 +72,7 @@ def test_a_stiff_lateral_creep_tie_is_the_hertzian_contact(creep_case):
     k[:, 0, 0] = 1e4 * case.track.fastener_vertical_stiffness_n_m
     k[:, 1, 1] = 1e7
     system = dataclasses.replace(system, creep_k=k, creep_c=np.zeros((nw, 2, 2)))
-    cr = run_case(case, system=system)
+    cr = case_driver(case, system=system)
     for name in ("wheel_lateral_force", "car_lateral_acceleration", "bridge_lateral_acceleration"):
         np.testing.assert_allclose(cr[name].values, hz[name].values, rtol=1e-8, atol=0)
 

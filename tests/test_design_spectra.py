@@ -178,7 +178,7 @@ def test_default_spectrum_is_the_papers(paper_case):
 
 def test_pem_explicit_spectrum_equals_default(small_case):
     """A reduced PEM run with seismic.spectrum = "clough_penzien" given equals the default."""
-    from vbipem.solvers.pem import run_pem
+    from vbipem.solvers.pem import pem_driver
 
     base = small_case.with_overrides(
         {
@@ -190,8 +190,8 @@ def test_pem_explicit_spectrum_equals_default(small_case):
             "analysis.sources": ["seismic"],
         }
     )
-    a = run_pem(base)
-    b = run_pem(base.with_overrides({"seismic.spectrum": "clough_penzien"}))
+    a = pem_driver(base)
+    b = pem_driver(base.with_overrides({"seismic.spectrum": "clough_penzien"}))
     for k in a.data_vars:
         np.testing.assert_allclose(b[k].values, a[k].values, rtol=1e-12, atol=0, err_msg=k)
 

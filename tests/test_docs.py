@@ -226,11 +226,11 @@ def docs_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder with ``results/paper.nc``: the paper case on the cheap numerics, one car."""
     from vbipem.config import load_case
     from vbipem.io import write_dataset
-    from vbipem.solvers.pem import run_pem
+    from vbipem.solvers.pem import pem_driver
 
     folder = tmp_path_factory.mktemp("docs")
     case = load_case("paper").with_overrides({**CHEAP_NUMERICS, "train.cars": ["motor"]})
-    write_dataset(run_pem(case), folder / "results" / "paper.nc")
+    write_dataset(pem_driver(case), folder / "results" / "paper.nc")
     return folder
 
 

@@ -32,7 +32,7 @@ from vbipem.excitation.track import (
     band_from_wavelengths,
     make_track_spectrum,
 )
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 CHINA_BAND = band_from_wavelengths(2.0, 200.0)  # f = 0.005–0.5 1/m, the standard's band
 GERMAN_BAND = band_from_wavelengths(1.0, 80.0)  # usual band of the German spectra
@@ -262,8 +262,8 @@ def test_pem_sd_ratio_high_over_low(small_case) -> None:
         }
     )
     system = build_system(base)
-    low = run_pem(base, system=system)
-    high = run_pem(
+    low = pem_driver(base, system=system)
+    high = pem_driver(
         base.with_overrides({"track.irregularity.spectrum": "german_high"}), system=system
     )
     ratio = math.sqrt(GERMAN_LEVELS["high"].a_v / GERMAN_LEVELS["low"].a_v)

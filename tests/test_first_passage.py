@@ -32,8 +32,8 @@ from vbipem.response.first_passage import (
     zero_upcrossing_rate,
 )
 from vbipem.solvers.deterministic import simulate
-from vbipem.solvers.mcm import PeakTracker, run_mcm
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.mcm import PeakTracker, mcm_driver
+from vbipem.solvers.pem import pem_driver
 
 Z99 = 2.5758293035489  # two-sided 99 % normal quantile
 
@@ -267,9 +267,9 @@ def fp_runs(fp_case):
         }
     )
     system = build_system(case, with_seismic=True)
-    pem = run_pem(case, system=system)
+    pem = pem_driver(case, system=system)
     names = ("wheel_left_load", "wheel_right_load", "wheel_lateral_force")
-    mcm = run_mcm(
+    mcm = mcm_driver(
         case,
         system=system,
         peaks=True,
@@ -385,8 +385,8 @@ def test_mcm_peaks_do_not_change_moments(fp_case):
     """Peak tracking is additive: same SDs with and without it; every sample's max ≥ min."""
     case = fp_case.with_overrides({"analysis.samples": 20, "analysis.n_modes": 20})
     system = build_system(case, with_seismic=True)
-    a = run_mcm(case, system=system, block_size=7)
-    b = run_mcm(case, system=system, block_size=20, peaks=True)
+    a = mcm_driver(case, system=system, block_size=7)
+    b = mcm_driver(case, system=system, block_size=20, peaks=True)
     np.testing.assert_allclose(a["wheel_lateral_force"], b["wheel_lateral_force"], rtol=1e-10)
     assert b["wheel_lateral_force_sample_max"].dims == ("sample", "wheelset")
     assert np.all(b["bridge_lateral_acceleration_sample_max"] >= 0)
@@ -417,10 +417,10 @@ def test_peak_tracker_parabolic_refinement():
 
 
 def test_result_variables_and_options(small_case):
-    """add_safety runs inside run_pem: variables, units, attributes; without the self-weight
+    """add_safety runs inside pem_driver: variables, units, attributes; without the self-weight
     column the barriers are measured from the static state."""
     case = small_case.with_overrides({"analysis.n_frequencies": 8, "analysis.n_modes": 20})
-    ds = run_pem(case)
+    ds = pem_driver(case)
     for key in ("offload", "derailment", "lateral_force"):
         p = ds[f"{key}_exceedance_probability"]
         assert p.dims == ("wheelset",) and p.attrs["units"] == "1"
@@ -429,7 +429,7 @@ def test_result_variables_and_options(small_case):
         assert ds[f"{key}_upcrossing_rate"].dims == ("time", "wheelset")
     assert ds["wheel_left_load_mean"].attrs["statistic"] == "mean"
     assert ds["lateral_force_limit"].attrs["units"] == "N"
-    off = run_pem(case.with_overrides({"safety.self_weight_mean": False}))
+    off = pem_driver(case.with_overrides({"safety.self_weight_mean": False}))
     assert "wheel_left_load_mean" not in off
     assert off["offload_exceedance_probability"].attrs["mean"] == "static state"
     np.testing.assert_allclose(off["wheel_lateral_force"], ds["wheel_lateral_force"], rtol=1e-12)
@@ -443,7 +443,7 @@ def test_result_variables_and_options(small_case):
     # at these high barriers (r ≈ 3.5) Vanmarcke's clump factor is < 1: Poisson is higher
     lam0 = total_moments(ds, "wheel_lateral_force")[0]
     assert lam0.shape == (ds.sizes["time"], ds.sizes["wheelset"])
-    poisson = run_pem(case.with_overrides({"safety.method": "poisson"}))
+    poisson = pem_driver(case.with_overrides({"safety.method": "poisson"}))
     for key in ("derailment", "lateral_force"):
         var = f"{key}_exceedance_probability"
         assert np.all(poisson[var].values > ds[var].values)
@@ -453,7 +453,7 @@ def test_no_train_no_safety(small_case):
     case = small_case.with_overrides(
         {"train.cars": [], "analysis.n_frequencies": 6, "analysis.n_modes": 10}
     )
-    ds = run_pem(case)
+    ds = pem_driver(case)
     assert "offload_exceedance_probability" not in ds
 
 
@@ -474,7 +474,7 @@ def test_exceedance_figure(small_case, tmp_path):
     from vbipem.plots import exceedance_probabilities, plot_result, probability_axis
 
     case = small_case.with_overrides({"analysis.n_frequencies": 6, "analysis.n_modes": 20})
-    ds = run_pem(case)
+    ds = pem_driver(case)
     fig = exceedance_probabilities([ds], ["pem"])
     ax = fig.axes[0]
     scale, lo, hi = probability_axis(ds["offload_exceedance_probability"].values)
@@ -503,9 +503,9 @@ def test_pem_first_passage_against_mcm_track(small_case):
         }
     )
     system = build_system(case)
-    pem = run_pem(case, system=system)
+    pem = pem_driver(case, system=system)
     names = ("wheel_left_load", "wheel_right_load", "wheel_lateral_force")
-    mcm = run_mcm(
+    mcm = mcm_driver(
         case,
         system=system,
         peaks=True,

@@ -28,7 +28,7 @@ from vbipem.errors import CaseError
 from vbipem.excitation.record import Record
 from vbipem.response.outputs import OUTPUTS, SD_VARIABLES
 from vbipem.solvers.engine import time_grid
-from vbipem.solvers.history import run_history, support_arrivals
+from vbipem.solvers.history import history_driver, support_arrivals
 from vbipem.solvers.mcm import sample_block, sample_rngs
 
 DT = 0.005
@@ -72,7 +72,7 @@ def crosscheck(fast_case):
     finally:
         mp.undo()
     rec = Record(acc, DT)
-    hist = run_history(case, rec, system=model.system)
+    hist = history_driver(case, rec, system=model.system)
     return case, model, ref, rec, hist
 
 
@@ -94,7 +94,7 @@ def test_history_is_the_mcm_sample_path_to_round_off(crosscheck):
             assert _rel(hist[name].values, r) < 1e-10, name
             compared += 1
     assert compared >= 12
-    late = run_history(case, Record(rec.acc, DT, t0=DT), system=model.system)
+    late = history_driver(case, Record(rec.acc, DT, t0=DT), system=model.system)
     for name in ("bridge_lateral_acceleration", "car_lateral_acceleration"):
         assert _rel(late[name].values, ref[name].values) > 1e-2, name
 
@@ -128,11 +128,11 @@ def test_without_a_train_the_window_ends_with_the_record(fast_case):
     record is refused before anything is built."""
     rec = Record(synthetic_record(1, 0.01, 101, 0.5), 0.01)
     bare = fast_case.with_overrides({"train.cars": [], "bridge.n_spans": 1})
-    ds = run_history(bare, rec)
+    ds = history_driver(bare, rec)
     assert ds["time"].values[-1] == pytest.approx(1.0, abs=1e-12)
     assert ds.sizes["wheelset"] == 0 and ds.attrs["sources"] == "seismic"
     with pytest.raises(CaseError, match=r"lasts 1 s.*before the analysis window ends") as exc:
-        run_history(fast_case, rec)
+        history_driver(fast_case, rec)
     assert exc.value.key == "record"
 
 
@@ -145,11 +145,11 @@ def test_what_one_record_cannot_drive_is_refused(fast_case):
         ("seismic.coherency", "luco_wong_1986"),
     ):
         with pytest.raises(CaseError) as exc:
-            run_history(fast_case.with_overrides({key: value}), rec)
+            history_driver(fast_case.with_overrides({key: value}), rec)
         assert exc.value.key == key
     coarse = Record(np.ones(50), 0.02)  # π/0.02 = 157 rad/s < the band's 100π
     with pytest.raises(CaseError, match="resolves frequencies up to") as exc:
-        run_history(fast_case, coarse)
+        history_driver(fast_case, coarse)
     assert exc.value.key == "record"
 
 
@@ -256,7 +256,7 @@ def test_a_vertical_record_moves_the_bridge_vertically_only(fast_case):
             "seismic.v_app_m_s": float("inf"),
         }
     )
-    ds = run_history(case, rec)
+    ds = history_driver(case, rec)
     d = ds["bridge_vertical_displacement"].values[:, 0]
     # round-off couples the two planes (the sections are symmetric)
     assert np.max(np.abs(ds["bridge_lateral_displacement"].values)) < 1e-12 * np.max(np.abs(d))

@@ -3,7 +3,7 @@
 Two routes from one record file to the span midpoints' lateral response of the train-less
 track–bridge structure (one span, or two spans on a pier; rails on fasteners, approaches):
 
-* vbipem (``run_history``): the record read by :func:`vbipem.excitation.record.read_record`,
+* vbipem (``history_driver``): the record read by :func:`vbipem.excitation.record.read_record`,
   copied to every support at its arrival x_j / V_app, resampled from the record's 10 ms to
   the analysis' 5 ms, integrated by the four-point rule and baseline-corrected
   (decisions.md D-140), then the modal decomposition u = R u_g + Φ q through the engine;
@@ -33,7 +33,7 @@ from tests.crosscheck.reference import require_opensees
 from vbipem.config import load_case
 from vbipem.excitation.record import read_record
 from vbipem.excitation.seismic import STANDARD_GRAVITY
-from vbipem.solvers.history import run_history
+from vbipem.solvers.history import history_driver
 
 V_APP = 500.0
 DT_RECORD = 0.01
@@ -120,7 +120,7 @@ def test_history_under_a_record_with_wave_passage_matches_opensees(tmp_path, n_s
     case = load_case("paper").with_overrides({**OVERRIDES, "bridge.n_spans": n_spans})
     acc_g = synthetic_record(11, DT_RECORD, n_samples, 0.1)
     path = write_at2(tmp_path / "synthetic.AT2", acc_g, DT_RECORD)
-    ds = run_history(case, read_record(path))
+    ds = history_driver(case, read_record(path))
     times = ds["time"].values
     x_sup = np.arange(n_spans + 1) * case.bridge.span_m
     gm = _opensees_ground(path, x_sup, times)
@@ -132,7 +132,7 @@ def test_history_under_a_record_with_wave_passage_matches_opensees(tmp_path, n_s
         a = _rel(vb_acc[:, s], ops_acc[:, s])
         print(f"span {s + 1}: displacement {d:.2e}, acceleration {a:.2e}")
         assert d < TOL and a < TOL, (s, d, a)
-    uniform = run_history(
+    uniform = history_driver(
         case.with_overrides({"seismic.v_app_m_s": float("inf")}), read_record(path)
     )
     miss = max(

@@ -16,7 +16,7 @@ import scipy.linalg as sla
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.pem import pem_blocks
-from vbipem.solvers.step import build_system, mc_apply, trapezoid_operator
+from vbipem.solvers.step import mc_apply, prepared_system, trapezoid_operator
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def system(small_case):
             "analysis.bridge_acceleration_cutoff_hz": "none",
         }
     )
-    return build_system(case)
+    return prepared_system(case)
 
 
 @pytest.mark.parametrize("t", [0.0, 0.37, 1.1])
@@ -124,7 +124,7 @@ def test_trapezoid_run_equals_general_newmark(system, formulation, damping_term)
             "analysis.seismic_damping_term": damping_term,
         }
     )
-    sys_ = build_system(case)
+    sys_ = prepared_system(case)
     wheel, ground = pem_blocks(case, sys_)
     blocks = [*wheel, *ground, self_weight_block(case, sys_)]
     fast, ref = _runs(sys_, blocks, time_grid(sys_))
@@ -165,7 +165,7 @@ def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation)
             "analysis.seismic_formulation": formulation,
         }
     )
-    sys_ = build_system(case)
+    sys_ = prepared_system(case)
     assert sys_.n_z == 12
     times = time_grid(sys_)
     wheel, ground = pem_blocks(case, sys_)
@@ -195,7 +195,7 @@ def test_residual_operator_matrix_equals_the_assembled_matrices(system, order):
             "analysis.residual_order": order,
         }
     )
-    sys_ = build_system(case)
+    sys_ = prepared_system(case)
     assert sys_.n_z == 3 * order * sys_.n_wheelsets
     dt = case.analysis.dt_s
     c1, c2 = 2.0 / dt, 4.0 / dt**2

@@ -15,12 +15,12 @@ from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
 from vbipem.solvers.mcm import (
     _block_edges,
     _deal_blocks,
-    run_mcm,
-    run_mcm_nested,
+    mcm_driver,
+    mcm_nested_driver,
     sample_rngs,
     seismic_histories,
 )
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 GROUPS = [
     "bridge_lateral_acceleration",
@@ -60,8 +60,8 @@ def test_pem_equals_mcm_within_sampling_error(mcm_case, mcm_system, source):
     peaks, |σ_MCM/σ_PEM − 1| must be below 4 standard errors (plus 2 % for the frequency
     quadrature of PEM, shown converged in docs/validation.md)."""
     case = mcm_case.with_overrides({"analysis.sources": [source]})
-    p = run_pem(case, system=mcm_system)
-    m = run_mcm(case, system=mcm_system)
+    p = pem_driver(case, system=mcm_system)
+    m = mcm_driver(case, system=mcm_system)
     tol = 4 / np.sqrt(2 * N_SAMPLES) + 0.02
     groups = GROUPS if source == "track" else [g for g in GROUPS if "vertical" not in g]
     for v in groups:
@@ -75,9 +75,9 @@ def test_same_seed_same_result_any_block_size(mcm_case, mcm_system):
     case = mcm_case.with_overrides(
         {"analysis.samples": 12, "analysis.sources": ["seismic", "track"]}
     )
-    a = run_mcm(case, system=mcm_system, block_size=5)
-    b = run_mcm(case, system=mcm_system, block_size=12)
-    c = run_mcm(case.with_overrides({"analysis.seed": 8}), system=mcm_system, block_size=12)
+    a = mcm_driver(case, system=mcm_system, block_size=5)
+    b = mcm_driver(case, system=mcm_system, block_size=12)
+    c = mcm_driver(case.with_overrides({"analysis.seed": 8}), system=mcm_system, block_size=12)
     for v in ("bridge_lateral_acceleration", "wheel_vertical_force"):
         np.testing.assert_allclose(a[v], b[v], rtol=1e-10)
         assert float(np.abs(a[v] - c[v]).max()) > 1e-3 * float(a[v].max())
@@ -90,10 +90,10 @@ def test_nested_counts_and_workers_equal_separate_runs(mcm_case, mcm_system):
     case = mcm_case.with_overrides(
         {"analysis.samples": 12, "analysis.sources": ["seismic", "track"]}
     )
-    nested = run_mcm_nested(case, [5, 12], system=mcm_system, block_size=4)
-    five = run_mcm(case.with_overrides({"analysis.samples": 5}), system=mcm_system)
-    twelve = run_mcm(case, system=mcm_system, block_size=12)
-    par = run_mcm_nested(
+    nested = mcm_nested_driver(case, [5, 12], system=mcm_system, block_size=4)
+    five = mcm_driver(case.with_overrides({"analysis.samples": 5}), system=mcm_system)
+    twelve = mcm_driver(case, system=mcm_system, block_size=12)
+    par = mcm_nested_driver(
         case.with_overrides({"analysis.workers": 2}), [5, 12], system=mcm_system, block_size=3
     )
     for v in ("bridge_lateral_acceleration", "car_lateral_acceleration", "wheel_vertical_force"):

@@ -8,7 +8,7 @@ import pytest
 
 from vbipem.coupling.system import build_system, model_differences
 from vbipem.errors import CaseError
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_another_model_is_refused(system, override, key):
     case = system.case.with_overrides(override)
     assert key in model_differences(system.case, case)
     with pytest.raises(CaseError) as exc:
-        run_pem(case, system=system)
+        pem_driver(case, system=system)
     assert exc.value.key == key
 
 
@@ -43,14 +43,14 @@ def test_wave_with_the_train_needs_longer_approach(system):
     case = system.case.with_overrides({"seismic.v_app_m_s": 500.0})
     assert any("approach" in k for k in model_differences(system.case, case))
     with pytest.raises(CaseError):
-        run_pem(case, system=system)
+        pem_driver(case, system=system)
 
 
 def test_longer_run_in_needs_longer_approach(system):
     case = system.case.with_overrides({"analysis.run_in_s": 2.0})
     assert any("approach" in k for k in model_differences(system.case, case))
     with pytest.raises(CaseError):
-        run_pem(case, system=system)
+        pem_driver(case, system=system)
 
 
 @pytest.mark.parametrize(
@@ -85,5 +85,5 @@ def test_a_residual_order_that_auto_resolves_otherwise_is_another_model(paper_ca
 def test_system_without_seismic_influence_is_refused(small_case):
     bare = build_system(small_case.with_overrides({"analysis.n_modes": 20}), with_seismic=False)
     with pytest.raises(CaseError) as exc:
-        run_pem(bare.case, system=bare)
+        pem_driver(bare.case, system=bare)
     assert exc.value.key == "analysis.sources"

@@ -20,7 +20,7 @@ from vbipem.response.on_bridge import (
     on_bridge_maxima,
 )
 from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, OUTPUTS
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 #: the car and wheelset outputs of a result, by name → (dimension, units), by hand
 EXPECTED_OUTPUTS = {
@@ -56,13 +56,13 @@ def tiny(paper_case):
 
 @pytest.fixture(scope="module")
 def pem(tiny):
-    return run_pem(tiny)
+    return pem_driver(tiny)
 
 
 @pytest.fixture(scope="module")
 def short(tiny):
     """The same train, the record cut short before the second car reaches the bridge."""
-    return run_pem(tiny.with_overrides({"analysis.t_end_s": 0.3}))
+    return pem_driver(tiny.with_overrides({"analysis.t_end_s": 0.3}))
 
 
 def by_hand_times(case) -> tuple[np.ndarray, np.ndarray]:

@@ -2,13 +2,13 @@
 production engine: the pseudo-excitation blocks of a case (``pem_blocks`` →
 ``make_seismic_block``, Eqs. 42–44), the coupled system's modal operator and seismic loads
 (Eqs. 33, 40), the block integrator of ``Engine.run`` and, for the multi-support case,
-``run_pem`` with its accumulation Σ|ỹ|² (Eq. 54).
+``pem_driver`` with its accumulation Σ|ỹ|² (Eq. 54).
 
 The SDOF closed forms need an SDOF, and the engine builds one: a one-span bridge without a
 train, reduced to its first mode (lateral bending). In the quasi-static decomposition its
 modal coordinate obeys q̈ + c q̇ + ω² q = Γ ü_g (Eq. 40) with Γ = −φᵀ(M R + M_fg) summed over
 the supports, which move together for V_app = ∞. ``Engine.run`` hands the pseudo response q̃
-of every column to its ``state`` callback, on the same Newmark path that ``run_pem`` takes
+of every column to its ``state`` callback, on the same Newmark path that ``pem_driver`` takes
 for a system without a train.
 """
 
@@ -24,7 +24,7 @@ from vbipem.coupling.system import CoupledSystem, build_system
 from vbipem.excitation import modulation
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import seismic_spectrum
-from vbipem.solvers.pem import pem_blocks, run_pem
+from vbipem.solvers.pem import pem_blocks, pem_driver
 
 #: a one-span bridge without a train, its first mode only, seismic source only
 SDOF_KEYS: dict[str, Any] = {
@@ -147,7 +147,7 @@ def test_sdof_modulated_white_noise_matches_lyapunov(sdof):
 )
 def test_multi_support_wave_passage_frequency_domain(paper_case, formulation, damping_term):
     """Two spans without a train, three supports reached at τ_j = (x_j − x_1)/V_app (Eq. 9),
-    a stationary Clough–Penzien input: run_pem's midspan SDs at the end equal the
+    a stationary Clough–Penzien input: pem_driver's midspan SDs at the end equal the
     frequency-domain integral 2∫ |y(ω)|² S(ω) dω over the band, with the modal response
     q = (Ω² − ω̂² + iω̂ C_q)⁻¹ f(ω) to the seismic load of the formulation, computed here
     directly from the system's matrices (Der Kiureghian & Neuenhofer 1992 set-up):
@@ -182,7 +182,7 @@ def test_multi_support_wave_passage_frequency_domain(paper_case, formulation, da
         }
     )
     system = build_system(case, with_seismic=True)
-    ds = run_pem(case, system=system)
+    ds = pem_driver(case, system=system)
     st, cols = system.structure, lateral_ground_columns(system)
     phi, cq = system.modes.phi, system.Cq
     oy = st.midspan_rows("y").toarray()

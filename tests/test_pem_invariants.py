@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 VARS = [
     "bridge_lateral_acceleration",
@@ -28,7 +28,7 @@ def sys_small(small_case):
 
 
 def _run(case, system, **over):
-    return run_pem(case.with_overrides(over), system=system)
+    return pem_driver(case.with_overrides(over), system=system)
 
 
 def _close(a, b, rtol=1e-9, variables=VARS):
@@ -119,8 +119,8 @@ def test_workers_split_equals_one_process(small_case):
     """Columns are independent right-hand sides: a run split over 2 forked workers gives the
     same moments (sum of the parts) and the same self-weight mean as one process."""
     case = small_case.with_overrides({"analysis.t_end_s": 0.4})
-    one = run_pem(case.with_overrides({"analysis.workers": 1}))
-    two = run_pem(case.with_overrides({"analysis.workers": 2}))
+    one = pem_driver(case.with_overrides({"analysis.workers": 1}))
+    two = pem_driver(case.with_overrides({"analysis.workers": 2}))
     assert one.attrs["workers"] == 1
     assert two.attrs["workers"] == 2
     for v in ["bridge_lateral_acceleration", "car_vertical_acceleration", "wheel_left_load"]:

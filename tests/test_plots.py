@@ -22,7 +22,7 @@ from vbipem.plots import (
     sd_curves,
     study_time_curves,
 )
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +38,8 @@ def results(paper_case, tmp_path_factory):
             "analysis.dt_s": 0.01,
         }
     )
-    a = run_pem(case)
-    b = run_pem(case.with_overrides({"seismic.intensity": "VII"}))
+    a = pem_driver(case)
+    b = pem_driver(case.with_overrides({"seismic.intensity": "VII"}))
     d = tmp_path_factory.mktemp("res")
     write_dataset(a, d / "VI.nc")
     write_dataset(b, d / "VII.nc")

@@ -22,7 +22,7 @@ from vbipem.kinematics import Kinematics
 from vbipem.response.low_pass import StepLowPass, low_pass_sos
 from vbipem.solvers.excitation_blocks import TrackPseudoBlock, make_track_blocks
 from vbipem.solvers.newmark import integrate, prewarped_frequency
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 #: a 2-DOF chain (kg, N/m, N s/m): modes near 10 and 19 rad/s, ~2–4 % damping
 M2 = np.diag([2.0, 1.0])
@@ -189,7 +189,7 @@ def test_prewarped_wheel_forces_are_converged_in_the_time_step(fast_train):
     for warp in (True, False):
         for dt in (0.002, 0.001):
             c = base.with_overrides({"analysis.dt_s": dt, "analysis.frequency_prewarp": warp})
-            ds = run_pem(c, system=with_case(system, c))
+            ds = pem_driver(c, system=with_case(system, c))
             assert ds.attrs["frequency_prewarp"] == int(warp)
             sd[warp, dt] = {k: float(ds[k].max()) for k in names}
     change = {

@@ -381,7 +381,7 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
 
     from vbipem.solvers.engine import Engine, time_grid
     from vbipem.solvers.mcm import sample_block
-    from vbipem.solvers.step import build_system
+    from vbipem.solvers.step import prepared_system
 
     base = two_spans.with_overrides(
         {
@@ -396,7 +396,7 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
         return float(np.sqrt(np.mean(np.abs(a) ** 2, axis=0)).max())
 
     ref_case = base.with_overrides({"analysis.dt_s": 5e-4, "analysis.n_modes": 10})
-    ref_sys = build_system(ref_case)
+    ref_sys = prepared_system(ref_case)
     blk = sample_block(ref_case, ref_sys, time_grid(ref_sys), [np.random.default_rng(5)])
     full = simulate_full(ref_sys, blk)
     ref = {
@@ -408,7 +408,7 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
         case = base.with_overrides(
             {"analysis.dt_s": 1e-3, "analysis.rail_model": rail, "analysis.n_modes": n}
         )
-        s = build_system(case)
+        s = prepared_system(case)
         times = time_grid(s)
         Y = np.zeros((times.size, 0, 1))
         eng = Engine(s, [sample_block(case, s, times, [np.random.default_rng(5)])])

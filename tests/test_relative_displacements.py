@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 
 #: relative displacements and the absolute ones they are taken from
 RELATIVE = {
@@ -42,7 +42,7 @@ def bridge_only(paper_case):
 @pytest.fixture(scope="module")
 def formulations(bridge_only):
     return {
-        gm: run_pem(bridge_only.with_overrides({"seismic.ground_motion": gm}))
+        gm: pem_driver(bridge_only.with_overrides({"seismic.ground_motion": gm}))
         for gm in ("consistent", "paper")
     }
 
@@ -78,8 +78,8 @@ def test_relative_displacements_vanish_for_a_rigid_bridge(bridge_only):
     rule follows the bridge's modes, of which the stiff bridge has none in the band."""
     grid = {"analysis.n_frequencies": 198, "seismic.v_app_m_s": float("inf")}
     stiff = {"bridge.girder.elastic_modulus_pa": 3.5e14, "bridge.pier.elastic_modulus_pa": 3.15e14}
-    flexible = run_pem(bridge_only.with_overrides(grid))
-    rigid = run_pem(bridge_only.with_overrides({**grid, **stiff}))
+    flexible = pem_driver(bridge_only.with_overrides(grid))
+    rigid = pem_driver(bridge_only.with_overrides({**grid, **stiff}))
     for rel, absolute in RELATIVE.items():
         np.testing.assert_allclose(_peak(rigid, absolute), _peak(flexible, absolute), rtol=0.1)
         assert np.all(_peak(flexible, rel) > 1e-3 * _peak(flexible, absolute)), rel
@@ -138,11 +138,11 @@ def test_pem_and_mcm_agree_on_the_relative_displacements(bridge_only):
     strong phase's (1 … 5.5 s) mean SD of PEM's (measured: within 1 % lateral, 4 % vertical;
     allowed 10 %, about five times the SD estimate's sampling error of 1/√(2·200) per sample
     time averaged over the phase's ~10 independent stretches)."""
-    from vbipem.solvers.mcm import run_mcm
+    from vbipem.solvers.mcm import mcm_driver
 
     case = bridge_only.with_overrides({"analysis.n_modes": 20})
-    pem = run_pem(case)
-    mcm = run_mcm(case.with_overrides({"analysis.method": "mcm", "analysis.samples": 200}))
+    pem = pem_driver(case)
+    mcm = mcm_driver(case.with_overrides({"analysis.method": "mcm", "analysis.samples": 200}))
     for name in (*RELATIVE, "pier_lateral_drift"):
         a = mcm[name].sel(time=slice(1.0, 5.5)).mean("time").values
         b = pem[name].sel(time=slice(1.0, 5.5)).mean("time").values

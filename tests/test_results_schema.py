@@ -103,7 +103,7 @@ def test_unit_power_merges_and_rejects():
 
 @pytest.fixture(scope="module")
 def result(paper_case, tmp_path_factory):
-    from vbipem.solvers.pem import run_pem
+    from vbipem.solvers.pem import pem_driver
 
     case = paper_case.with_overrides(
         {
@@ -116,7 +116,7 @@ def result(paper_case, tmp_path_factory):
             "analysis.dt_s": 0.01,
         }
     )
-    ds = run_pem(case)
+    ds = pem_driver(case)
     path = write_dataset(ds, tmp_path_factory.mktemp("schema") / "r.nc")
     return ds, read_dataset(path)
 

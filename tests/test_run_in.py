@@ -14,8 +14,8 @@ import pytest
 
 from vbipem.coupling.system import build_system
 from vbipem.solvers.excitation_blocks import run_in_taper
-from vbipem.solvers.mcm import run_mcm
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.mcm import mcm_driver
+from vbipem.solvers.pem import pem_driver
 
 
 def test_taper_is_smooth_and_consistent():
@@ -51,8 +51,8 @@ def track_case(small_case):
 
 
 def test_run_in_removes_the_start_spike(track_case):
-    cold = run_pem(track_case)
-    warm = run_pem(track_case.with_overrides({"analysis.run_in_s": 0.5}))
+    cold = pem_driver(track_case)
+    warm = pem_driver(track_case.with_overrides({"analysis.run_in_s": 0.5}))
     assert warm.sizes["time"] == cold.sizes["time"] and float(warm.time[0]) == 0.0
     early, late = slice(0.0, 0.1), slice(0.5, None)
     c = cold["car_lateral_acceleration"].isel(car=0)
@@ -72,9 +72,11 @@ def test_run_in_removes_the_start_spike(track_case):
 def test_pem_equals_mcm_with_run_in(track_case):
     case = track_case.with_overrides({"analysis.run_in_s": 0.3, "analysis.t_end_s": 0.4})
     system = build_system(case)
-    pem = run_pem(case, system=system)
+    pem = pem_driver(case, system=system)
     n = 400
-    mcm = run_mcm(case.with_overrides({"analysis.samples": n, "analysis.seed": 5}), system=system)
+    mcm = mcm_driver(
+        case.with_overrides({"analysis.samples": n, "analysis.seed": 5}), system=system
+    )
     tol = 4.0 / np.sqrt(2 * n) + 0.02
     for v in ["car_lateral_acceleration", "wheel_vertical_force", "bridge_vertical_acceleration"]:
         p = pem[v].max("time").values
@@ -97,9 +99,9 @@ def test_seismic_only_skips_the_run_in_exactly(small_case, monkeypatch):
         }
     )
     system = build_system(case, with_seismic=True)
-    skipped = run_pem(case, system=system)
+    skipped = pem_driver(case, system=system)
     monkeypatch.setattr(excitation_blocks.SeismicPseudoBlock, "at_rest_before_zero", False)
-    integrated = run_pem(case, system=system)
+    integrated = pem_driver(case, system=system)
     for v in ["bridge_lateral_acceleration", "car_lateral_acceleration", "wheel_lateral_force"]:
         assert float(skipped[v].max()) > 0.0
         np.testing.assert_allclose(skipped[v].values, integrated[v].values, rtol=1e-9, atol=0)
@@ -207,7 +209,7 @@ def test_default_run_in_starts_the_window_in_the_stationary_state(approach_case)
     system = build_system(approach_case.with_overrides({"analysis.run_in_s": 25.0}))
     sd = {}
     for run_in in (default, 25.0, 1.0):
-        ds = run_pem(approach_case.with_overrides({"analysis.run_in_s": run_in}), system=system)
+        ds = pem_driver(approach_case.with_overrides({"analysis.run_in_s": run_in}), system=system)
         sd[run_in] = {v: ds[v].isel(time=0).values for v in STATIONARY_OUTPUTS}
         if run_in == default:
             assert ds.attrs["run_in_s"] == approach_case.run_in_s > 10.0
@@ -238,10 +240,10 @@ def test_mcm_runs_the_same_run_in_as_pem(approach_case, monkeypatch):
     monkeypatch.setattr(engine, "run_in_steps", spy)
     case = approach_case.with_overrides({"analysis.t_end_s": 0.01})
     system = build_system(case)
-    run_pem(case, system=system)
+    pem_driver(case, system=system)
     pem_seen = list(seen)
     seen.clear()
-    run_mcm(case.with_overrides({"analysis.samples": 2, "analysis.seed": 1}), system=system)
+    mcm_driver(case.with_overrides({"analysis.samples": 2, "analysis.seed": 1}), system=system)
     expected = round(case.run_in_s / case.analysis.dt_s)
     assert expected > 2000
     for k0, runs in [*pem_seen, *seen]:

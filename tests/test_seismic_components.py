@@ -19,8 +19,8 @@ from vbipem.solvers.excitation_blocks import (
     seismic_spectrum,
     vertical_spectrum,
 )
-from vbipem.solvers.mcm import run_mcm, sample_rngs, seismic_histories
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.mcm import mcm_driver, sample_rngs, seismic_histories
+from vbipem.solvers.pem import pem_driver
 
 LATERAL = [
     "bridge_lateral_acceleration",
@@ -73,10 +73,10 @@ def pem_runs(tiny_case, tiny_system):
 
     def run(**kw):
         over = {f"seismic.{k}": v for k, v in kw.items()}
-        return run_pem(tiny_case.with_overrides(over), system=tiny_system)
+        return pem_driver(tiny_case.with_overrides(over), system=tiny_system)
 
     return {
-        "default": run_pem(tiny_case, system=tiny_system),
+        "default": pem_driver(tiny_case, system=tiny_system),
         "lateral": run(direction="lateral"),
         "vertical": run(direction="vertical"),
         "both_0": run(direction="lateral+vertical"),
@@ -157,11 +157,11 @@ def test_correlated_components_linear_in_rho(pem_runs):
 
 def test_vertical_ratio_scales_vertical_sds(tiny_case, tiny_system):
     """(f) vertical-only SDs are proportional to ``seismic.vertical_ratio`` (S_v = r² S_h)."""
-    a = run_pem(
+    a = pem_driver(
         tiny_case.with_overrides({"seismic.direction": "vertical", "seismic.vertical_ratio": 0.5}),
         system=tiny_system,
     )
-    b = run_pem(
+    b = pem_driver(
         tiny_case.with_overrides({"seismic.direction": "vertical", "seismic.vertical_ratio": 1.0}),
         system=tiny_system,
     )
@@ -222,8 +222,8 @@ def test_pem_equals_mcm_correlated_components(tiny_case, tiny_system):
             "analysis.seed": 5,
         }
     )
-    p = run_pem(case, system=tiny_system)
-    m = run_mcm(case, system=tiny_system, n_terms=1000)
+    p = pem_driver(case, system=tiny_system)
+    m = mcm_driver(case, system=tiny_system, n_terms=1000)
     tol = 4 / np.sqrt(2 * N_SAMPLES) + 0.03
     names = [
         "bridge_lateral_acceleration",
@@ -248,7 +248,7 @@ def test_independent_components_add_incoherent(tiny_case, tiny_system):
         {"seismic.coherency": "harichandran_vanmarcke_1986", "analysis.n_frequencies": 8}
     )
     runs = {
-        d: _variances(run_pem(base.with_overrides({"seismic.direction": d}), system=tiny_system))
+        d: _variances(pem_driver(base.with_overrides({"seismic.direction": d}), system=tiny_system))
         for d in ("lateral", "vertical", "lateral+vertical")
     }
     blk = make_seismic_block(

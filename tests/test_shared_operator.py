@@ -12,7 +12,7 @@ import pytest
 
 from vbipem.forked import fork_available, map_forked
 from vbipem.solvers import accumulate
-from vbipem.solvers.pem import run_pem
+from vbipem.solvers.pem import pem_driver
 from vbipem.solvers.shared_operator import OperatorRing
 
 pytestmark = pytest.mark.skipif(not fork_available(), reason="needs fork")
@@ -81,10 +81,10 @@ def test_a_shared_operator_run_equals_workers_that_compute_their_own(small_case,
         return ring
 
     monkeypatch.setattr(accumulate, "_operator_ring", counted)
-    shared = run_pem(case)
+    shared = pem_driver(case)
     assert made and all(r is not None for r in made)
     monkeypatch.setattr(accumulate, "SHARE_OPERATOR", False)
-    own = run_pem(case)
+    own = pem_driver(case)
     assert made[-1] is None
     for v in ("wheel_lateral_force", "offload_factor", "bridge_lateral_acceleration"):
         np.testing.assert_array_equal(shared[v].values, own[v].values)

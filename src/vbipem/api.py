@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from vbipem.coupling.system import CoupledSystem
     from vbipem.excitation.record import Record
     from vbipem.kinematics import Kinematics
-    from vbipem.solvers.model import Model as _SolverModel
+    from vbipem.solvers.model import SolverModel as _SolverModel
 
 log = logging.getLogger(__name__)
 
@@ -65,7 +65,7 @@ def _announce(case: Case) -> None:
 
 
 def _run(case: Case, progress: Progress, system: CoupledSystem | None = None) -> xr.Dataset:
-    from vbipem.solvers.run import run_case as solve
+    from vbipem.solvers.run import case_driver as solve
 
     _announce(case)
     with _progress(progress, case) as cb:
@@ -115,8 +115,8 @@ def _mcm(
     _announce(case)
     with _progress(progress, case) as cb:
         if nested is None:
-            return mcm.run_mcm(case, system=system, progress=cb, **options)
-        return mcm.run_mcm_nested(case, list(nested), system=system, progress=cb, **options)
+            return mcm.mcm_driver(case, system=system, progress=cb, **options)
+        return mcm.mcm_nested_driver(case, list(nested), system=system, progress=cb, **options)
 
 
 @overload
@@ -207,14 +207,14 @@ def _simulate(
     from vbipem.solvers.deterministic import simulate
     from vbipem.solvers.engine import time_grid
     from vbipem.solvers.mcm import sample_block, sample_rngs
-    from vbipem.solvers.step import build_system, prepare
+    from vbipem.solvers.step import prepare, prepared_system
 
     if sample < 0:
         raise ValueError(f"sample must be >= 0, got {sample}")
     seed = case.analysis.seed if seed is None else seed
     # the system of the case as an MCM run takes it, so that the sample is the run's column
     if system is None:
-        sys_ = build_system(case)
+        sys_ = prepared_system(case)
     else:
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)
     times = time_grid(sys_)
@@ -306,7 +306,7 @@ def run_history(
         case a single record cannot drive (the key is named).
     """
     from vbipem.excitation.record import Record, read_record
-    from vbipem.solvers.history import run_history as solve
+    from vbipem.solvers.history import history_driver as solve
 
     rec = record if isinstance(record, Record) else read_record(record, units, scale)
     log.info("history: %s under record %s", case_label(case), rec.path)
@@ -448,7 +448,7 @@ def build_model(case: Case, progress: bool | None = None) -> Model:
     stderr, as the runs show them (:mod:`vbipem.progress`); ``None`` (the default) where a
     person is watching (a terminal, Jupyter)."""
     from vbipem import progress as bars
-    from vbipem.solvers.model import build_model as build
+    from vbipem.solvers.model import build_solver_model as build
 
     enabled = bars.interactive() if progress is None else bool(progress)
     with bars.bar(f"model of {case.name}", "steps", enabled):

@@ -67,10 +67,10 @@ def reference_sds(base: Case) -> dict[str, float]:
 
     from vbipem.response.low_pass import low_pass_sos
     from vbipem.solvers.pem import pem_blocks
-    from vbipem.solvers.step import build_system
+    from vbipem.solvers.step import prepared_system
 
     ref_case = base.with_overrides({"analysis.dt_s": DT_REF, "analysis.n_modes": 10})
-    ref_sys = build_system(ref_case)
+    ref_sys = prepared_system(ref_case)
     # the pseudo-excitation runs at prewarped frequencies (D-48): the filter matched to them
     sos = low_pass_sos(CUTOFF_HZ, DT_REF, prewarped_input=ref_case.analysis.frequency_prewarp)
     names = (*OUTPUTS, "wheel_left_load", "wheel_right_load")

@@ -22,7 +22,7 @@ from vbipem.response.outputs import OUTPUTS
 from vbipem.solvers.blocks import BlockDefaults
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import COMPONENT_DOF, run_in_taper
-from vbipem.solvers.step import build_system
+from vbipem.solvers.step import prepared_system
 
 Array = NDArray[np.float64]
 
@@ -227,7 +227,7 @@ def simulate(
         Variables of the result schema with an extra ``run`` dimension, plus the modal
         coordinates ``q`` (time, mode, run) — total response of all given excitations.
     """
-    sys_ = system if system is not None else build_system(case, with_seismic=ground is not None)
+    sys_ = system if system is not None else prepared_system(case, with_seismic=ground is not None)
     tt = time_grid(sys_) if times is None else times
     blocks: list[Any] = []
     m = 1

@@ -36,7 +36,7 @@ from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import wave_path
 from vbipem.solvers.mcm import _ground_grid, sample_block, sample_rngs
 from vbipem.solvers.results import _coordinates, _global_attrs, _on_bridge_intervals
-from vbipem.solvers.step import build_system, prepare
+from vbipem.solvers.step import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -152,7 +152,7 @@ def ground_block(
 
 def track_block(case: Case, system: CoupledSystem, times: Array) -> TrackProfiles | None:
     """The irregularity of Monte-Carlo sample 0 of ``analysis.seed`` (the same profiles
-    :func:`vbipem.solvers.mcm.run_mcm` draws for its first sample), or ``None`` without the
+    :func:`vbipem.solvers.mcm.mcm_driver` draws for its first sample), or ``None`` without the
     track source or a train."""
     if "track" not in case.analysis.sources or not system.n_wheelsets:
         return None
@@ -160,7 +160,7 @@ def track_block(case: Case, system: CoupledSystem, times: Array) -> TrackProfile
     return next((b for b in blk.blocks if isinstance(b, TrackProfiles)), None)
 
 
-def run_history(
+def history_driver(
     case: Case,
     record: Record,
     system: CoupledSystem | None = None,
@@ -183,7 +183,7 @@ def run_history(
     run = history_case(case, record)
     check_window(run, record)
     if system is None:
-        sys_ = build_system(run, with_seismic=True)
+        sys_ = prepared_system(run, with_seismic=True)
     else:
         sys_ = with_case(prepare(system, run.analysis.dt_s), run)
     times = time_grid(sys_)

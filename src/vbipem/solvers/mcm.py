@@ -41,7 +41,7 @@ from vbipem.solvers.excitation_blocks import (
     wave_path,
 )
 from vbipem.solvers.results import build_dataset
-from vbipem.solvers.step import build_system, prepare
+from vbipem.solvers.step import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -271,7 +271,7 @@ def _parallel_segment_sums(
     return map_forked(worker, workers, counter, job.edges[-1], progress)
 
 
-def run_mcm(
+def mcm_driver(
     case: Case,
     system: CoupledSystem | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -294,10 +294,12 @@ def run_mcm(
     processes; the result does not change.
     """
     n = case.analysis.samples
-    return run_mcm_nested(case, [n], system, progress, block_size, n_terms, peaks, peak_offset)[n]
+    return mcm_nested_driver(case, [n], system, progress, block_size, n_terms, peaks, peak_offset)[
+        n
+    ]
 
 
-def run_mcm_nested(
+def mcm_nested_driver(
     case: Case,
     counts: Sequence[int],
     system: CoupledSystem | None = None,
@@ -310,7 +312,7 @@ def run_mcm_nested(
     """Monte Carlo with the ensemble statistics of the first N samples for every N in
     ``counts`` (the largest is the number run; ``case.analysis.samples`` is ignored).
 
-    Sample i is the same whatever the count, so the result for N equals ``run_mcm`` with
+    Sample i is the same whatever the count, so the result for N equals ``mcm_driver`` with
     ``analysis.samples = N``: one run of the largest count gives a whole convergence study.
     """
     t0 = _time.perf_counter()
@@ -320,7 +322,7 @@ def run_mcm_nested(
     n = counts[-1]
     # a prebuilt system runs this case: its window, time step and run-in (with_case, D-34)
     if system is None:
-        sys_ = build_system(case)
+        sys_ = prepared_system(case)
     else:  # the step's constants stay with the caller's system for reuse
         require_same_model(system, case)
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)

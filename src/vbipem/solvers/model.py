@@ -3,7 +3,7 @@
 The structure, its modal basis, the train and the constant part of Eq. 32's operator depend
 only on the model keys of a case; the random inputs (track irregularity, seismic intensity,
 apparent velocity …), the method, the time step and the time window do not (decisions.md
-D-34, :data:`vbipem.coupling.system.MODEL_FREE_KEYS`). A :class:`Model` keeps what was built
+D-34, :data:`vbipem.coupling.system.MODEL_FREE_KEYS`). A :class:`SolverModel` keeps what was built
 so that each further run costs only its time stepping; a case that implies another model is
 refused (:func:`vbipem.coupling.system.require_same_model`).
 """
@@ -15,17 +15,17 @@ from typing import TYPE_CHECKING
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, require_same_model
 from vbipem.kinematics import Kinematics
-from vbipem.solvers.step import build_system
+from vbipem.solvers.step import prepared_system
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
 
     import xarray as xr
 
-__all__ = ["Model", "build_model"]
+__all__ = ["SolverModel", "build_solver_model"]
 
 
-class Model:
+class SolverModel:
     """The case a model was built from and its prepared coupled system (D-34).
 
     Parameters
@@ -34,7 +34,7 @@ class Model:
         The case the model was built from (the default case of its runs).
     system
         Its coupled system, with the time step's constants for ``case.analysis.dt_s``
-        (:func:`vbipem.solvers.step.build_system`).
+        (:func:`vbipem.solvers.step.prepared_system`).
     """
 
     def __init__(self, case: Case, system: CoupledSystem) -> None:
@@ -81,15 +81,15 @@ class Model:
         self, case: Case | None = None, progress: Callable[[int, int], None] | None = None
     ) -> xr.Dataset:
         """Run ``case`` (default the model's) by its ``analysis.method`` on the model's system
-        (:func:`vbipem.solvers.run.run_case`); the result equals a run of ``case`` built
+        (:func:`vbipem.solvers.run.case_driver`); the result equals a run of ``case`` built
         afresh."""
-        from vbipem.solvers.run import run_case
+        from vbipem.solvers.run import case_driver
 
-        return run_case(self.case_for(case), progress=progress, system=self._system)
+        return case_driver(self.case_for(case), progress=progress, system=self._system)
 
 
-def build_model(case: Case) -> Model:
+def build_solver_model(case: Case) -> SolverModel:
     """Build the model of ``case`` once: structure, modes, train and the operator's constant
-    part (:func:`vbipem.solvers.step.build_system`). Seismic runs need a model built from a
+    part (:func:`vbipem.solvers.step.prepared_system`). Seismic runs need a model built from a
     case with the seismic source (its quasi-static influence matrix)."""
-    return Model(case, build_system(case))
+    return SolverModel(case, prepared_system(case))

@@ -28,7 +28,7 @@ from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.frequency_rule import FixedCounts, fixed_counts
 from vbipem.solvers.results import build_dataset
-from vbipem.solvers.step import build_system, prepare
+from vbipem.solvers.step import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -56,7 +56,7 @@ def pem_blocks(
     return wheel, ground
 
 
-def run_pem(
+def pem_driver(
     case: Case,
     system: CoupledSystem | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -83,7 +83,7 @@ def run_pem(
         require_same_model(system, case)
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)
     else:
-        sys_ = build_system(case)
+        sys_ = prepared_system(case)
     t_build = _time.perf_counter() - t0
     blocks: list[Any] = []
     times = time_grid(sys_)

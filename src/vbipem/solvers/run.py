@@ -13,18 +13,18 @@ if TYPE_CHECKING:
     from vbipem.coupling.system import CoupledSystem
 
 
-def run_case(
+def case_driver(
     case: Case,
     progress: Callable[[int, int], None] | None = None,
     system: CoupledSystem | None = None,
 ) -> xr.Dataset:
-    """Run ``case`` by ``analysis.method``: PEM (:func:`vbipem.solvers.pem.run_pem`) or
-    MCM (:func:`vbipem.solvers.mcm.run_mcm`, ``analysis.samples`` and ``analysis.seed``),
+    """Run ``case`` by ``analysis.method``: PEM (:func:`vbipem.solvers.pem.pem_driver`) or
+    MCM (:func:`vbipem.solvers.mcm.mcm_driver`, ``analysis.samples`` and ``analysis.seed``),
     on ``system`` where given (built from a case of the same model, decisions.md D-34)."""
     if case.analysis.method == "mcm":
-        from vbipem.solvers.mcm import run_mcm
+        from vbipem.solvers.mcm import mcm_driver
 
-        return run_mcm(case, system=system, progress=progress)
-    from vbipem.solvers.pem import run_pem
+        return mcm_driver(case, system=system, progress=progress)
+    from vbipem.solvers.pem import pem_driver
 
-    return run_pem(case, system=system, progress=progress)
+    return pem_driver(case, system=system, progress=progress)

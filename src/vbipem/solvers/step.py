@@ -43,9 +43,9 @@ __all__ = [
     "SteppedEngine",
     "TrapezoidConstants",
     "TrapezoidOperator",
-    "build_system",
     "mc_apply",
     "prepare",
+    "prepared_system",
     "trapezoid_constants",
     "trapezoid_operator",
     "uses_trapezoid",
@@ -341,7 +341,7 @@ def prepare(system: CoupledSystem, dt: float | None = None) -> CoupledSystem:
     return system
 
 
-def build_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
+def prepared_system(case: Case, with_seismic: bool | None = None) -> CoupledSystem:
     """The coupled system of ``case`` (:func:`vbipem.coupling.system.build_system`) with the
     time step's constants built (:func:`prepare`): what the solvers' drivers run."""
     return prepare(build_coupled_system(case, with_seismic=with_seismic))

@@ -245,13 +245,13 @@ def _run_point(
     ``overwrite``; a full disk raises :class:`vbipem.errors.WriteError`."""
     from vbipem.config import case_from_dict
     from vbipem.io import Reservation
-    from vbipem.solvers.run import run_case
+    from vbipem.solvers.run import case_driver
 
     if share:
         share_cores()
     case = case_from_dict(tomllib.loads(case_toml)).with_overrides(overrides)
     with Reservation(path, overwrite=overwrite) as slot:
-        ds = run_case(case, progress=progress)
+        ds = case_driver(case, progress=progress)
         ds.attrs["sweep_overrides"] = repr(overrides)
         slot.write(ds)
     return path
