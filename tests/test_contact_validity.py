@@ -11,7 +11,7 @@ import pytest
 from scipy.stats import norm
 
 import vbipem
-from vbipem.solvers.results import UNLOADING_PROBABILITY_LIMIT, contact_validity
+from vbipem.response.results import UNLOADING_PROBABILITY_LIMIT, contact_validity
 
 
 def test_unloading_probability_is_the_gaussian_tail():

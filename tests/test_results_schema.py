@@ -17,7 +17,7 @@ import xarray as xr
 
 from vbipem.io import read_dataset, write_dataset
 from vbipem.response.outputs import OUTPUTS, SD_VARIABLES
-from vbipem.solvers.results import moment_units, unit_power, unit_product, variance_units
+from vbipem.response.results import moment_units, unit_power, unit_product, variance_units
 from vbipem.studies.sweep import sweep_points, write_index
 
 #: by hand: unit → (variance, λ1, λ2) units

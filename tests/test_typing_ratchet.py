@@ -21,7 +21,7 @@ PACKAGE = ROOT / "src" / "vbipem"
 #: packages under mypy's strict options
 STRICT = ("vbipem.solvers.*", "vbipem.coupling.*")
 #: at most this many ``Any`` per package
-MAX_ANY = {"solvers": 226, "coupling": 2}
+MAX_ANY = {"solvers": 209, "coupling": 2}
 #: the strict options of mypy's ``--strict`` that an override can set
 STRICT_OPTIONS = (
     "disallow_untyped_defs",

@@ -31,11 +31,11 @@ from vbipem.excitation.record import Record, record_support_motion
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.response.first_passage import lateral_force_limit
 from vbipem.response.outputs import DIRECT_SD, OFFLOAD_FACTOR_NAME, OUTPUTS, offload_factor
+from vbipem.response.results import on_bridge_intervals, result_attrs, result_coordinates
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, simulate
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import wave_path
 from vbipem.solvers.mcm import _ground_grid, sample_block, sample_rngs
-from vbipem.solvers.results import _coordinates, _global_attrs, _on_bridge_intervals
 from vbipem.solvers.step import prepare, prepared_system
 
 log = logging.getLogger(__name__)
@@ -240,12 +240,12 @@ def history_dataset(
         pbar,
         {"units": "N", "long_name": "mean static wheel load P̄ of the wheelset"},
     )
-    data.update(_on_bridge_intervals(system, len(case.train.cars)))
+    data.update(on_bridge_intervals(system, len(case.train.cars)))
     data.update(safety_peaks(case, times, offload, data["wheel_lateral_force"][1], pbar))
     sources = ["seismic", *(["track"] if with_track else [])]
-    coords = _coordinates(case, times, nw, [])
+    coords = result_coordinates(case, times, nw, [])
     coords.pop("source")
-    attrs = _global_attrs(case, system, "history", {})
+    attrs = result_attrs(case, system, "history", {})
     attrs.update(
         {
             "sources": ",".join(sources),

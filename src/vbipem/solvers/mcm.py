@@ -31,6 +31,7 @@ from vbipem.excitation.track import band_from_wavelengths
 from vbipem.forked import fork_available, map_forked, resolve_workers, shared_counter
 from vbipem.kinematics import rail_kernel_reach_m
 from vbipem.response.outputs import OUTPUTS, OutputLayout, case_layout
+from vbipem.response.results import build_dataset
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import (
@@ -40,7 +41,6 @@ from vbipem.solvers.excitation_blocks import (
     track_spectrum,
     wave_path,
 )
-from vbipem.solvers.results import build_dataset
 from vbipem.solvers.step import prepare, prepared_system
 
 log = logging.getLogger(__name__)
@@ -284,7 +284,7 @@ def mcm_driver(
 
     ``case.analysis.samples`` samples with seed ``case.analysis.seed``; every chosen source is
     sampled in the same columns (the total response). Returns the result-file schema
-    (:func:`vbipem.solvers.results.build_dataset`) with ``method = "mcm"``; the per-source
+    (:func:`vbipem.response.results.build_dataset`) with ``method = "mcm"``; the per-source
     variance variables carry one source, ``"all"``.
     With ``peaks=True`` it also returns, per sample, the maximum and minimum over time of
     every output plus ``peak_offset`` (output name → (n_t, n) array, e.g. the self-weight

@@ -21,13 +21,13 @@ from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
 from vbipem.forked import resolve_workers
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import case_layout
+from vbipem.response.results import build_dataset
 from vbipem.solvers.accumulate import accumulate_split, moment_groups
 from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto, sources_of
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.frequency_rule import FixedCounts, fixed_counts
-from vbipem.solvers.results import build_dataset
 from vbipem.solvers.step import prepare, prepared_system
 
 log = logging.getLogger(__name__)

@@ -137,10 +137,10 @@ def build_dataset(
     data = {
         **_sd_variables(sd, lay, pbar),
         **_variance_variables(variance, moments, lay),
-        **_on_bridge_intervals(system, len(case.train.cars)),
+        **on_bridge_intervals(system, len(case.train.cars)),
     }
-    coords = _coordinates(case, times, nw, sources)
-    attrs = _global_attrs(case, system, method, extra_attrs)
+    coords = result_coordinates(case, times, nw, sources)
+    attrs = result_attrs(case, system, method, extra_attrs)
     attrs.update(contact_validity(data["offload_factor"][1], attrs.get("warnings")))
     if system.contact == "creep":
         attrs.update(creep_validity(case, attrs.get("warnings")))
@@ -238,7 +238,7 @@ def _layout_coordinates(case: Case) -> dict[str, Any]:
     }
 
 
-def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
+def result_coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
     return {
         "time": (
             "time",
@@ -342,7 +342,7 @@ def _variance_variables(
     return data
 
 
-def _global_attrs(
+def result_attrs(
     case: Case, system: CoupledSystem, method: str, extra_attrs: dict[str, Any]
 ) -> dict[str, Any]:
     v_app = case.seismic.v_app_m_s
@@ -393,7 +393,7 @@ def _global_attrs(
 # ---- the time each car and wheelset is on the bridge (decisions.md D-35) ---------------------
 
 
-def _on_bridge_intervals(system: CoupledSystem, n_cars: int) -> dict[str, Any]:
+def on_bridge_intervals(system: CoupledSystem, n_cars: int) -> dict[str, Any]:
     """Entry and exit times of every wheelset and car (the bridge: first to last support)."""
     xs = system.structure.x_supports
     entry, exit_ = bridge_entry_exit_times(
