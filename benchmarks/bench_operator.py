@@ -4,7 +4,7 @@ alternating on the same matrices (so that both forms share the machine's load).
     python benchmarks/bench_operator.py [--case paper] [--times 40] [--rounds 3]
                                         [--json benchmarks/out/operator.json]
 
-- the inverse of A = K + c1 C + c2 M (``solvers/step_residual.py``): ``scipy.linalg.inv``
+- the inverse of A = K + c1 C + c2 M (``solvers/residual_trapezoid.py``): ``scipy.linalg.inv``
   (LAPACK getrf + getri) against ``numpy.linalg.inv`` (a solve of A X = I);
 - the residual matrices (``coupling.residual.residual_matrices``) with the band's pair blocks
   as batched matrix products (``ResidualBand.pair_blocks``) against a three-operand einsum;

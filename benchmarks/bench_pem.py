@@ -65,7 +65,7 @@ def matvec_time(n: int, repeats: int = 200) -> float:
 
 def step_flops(system: Any, n_real_cols: int) -> float:
     """Flops of one integrator step as implemented: the damping-free trapezoidal step of
-    perfect contact (solvers.step.ModalTrapezoid, solvers.step.trapezoid_operator).
+    perfect contact (solvers.modal_trapezoid: ModalTrapezoid, trapezoid_operator).
 
     Per step: the operator T (n + r + n_o) × (n + r) from the Woodbury and Schur pieces (the
     rank-r products −U_c Q and the vehicle Schur complement), r = 3 N_w contact rows. Per

@@ -29,7 +29,7 @@ from vbipem.solvers.accumulate import accumulate_split
 from vbipem.solvers.auto_frequencies import counted, cut_bands, sources_of
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
-from vbipem.solvers.step import prepared_system
+from vbipem.solvers.modal_trapezoid import prepared_system
 
 #: (every k-th level-2 interval, offset, weight in units of the level-2 weight) per level
 LEVELS = {"L2": (1, 0, 1.0), "L1": (3, 1, 3.0), "L0": (9, 4, 9.0), "L-1": (27, 13, 27.0)}

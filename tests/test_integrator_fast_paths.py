@@ -15,8 +15,8 @@ import scipy.linalg as sla
 
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import Engine, time_grid
+from vbipem.solvers.modal_trapezoid import mc_apply, prepared_system, trapezoid_operator
 from vbipem.solvers.pem import pem_blocks
-from vbipem.solvers.step import mc_apply, prepared_system, trapezoid_operator
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +150,7 @@ def test_trapezoid_run_equals_general_newmark_mcm(system):
 
 @pytest.mark.parametrize("formulation", ["decomposition", "absolute"])
 def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation):
-    """The residual rail's damping-free trapezoidal step (solvers.step_residual: the whole
+    """The residual rail's damping-free trapezoidal step (solvers.residual_trapezoid: the whole
     operator inverted per step, the load from the block-diagonal structure blocks and the
     wheel rows) = the general Newmark path on the same system: PEM blocks of both sources
     plus the self-weight column, with a run-in, and MCM samples; every output to round-off."""

@@ -381,7 +381,7 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
 
     from vbipem.solvers.engine import Engine, time_grid
     from vbipem.solvers.mcm import sample_block
-    from vbipem.solvers.step import prepared_system
+    from vbipem.solvers.modal_trapezoid import prepared_system
 
     base = two_spans.with_overrides(
         {

@@ -207,7 +207,7 @@ def _simulate(
     from vbipem.solvers.deterministic import simulate
     from vbipem.solvers.engine import time_grid
     from vbipem.solvers.mcm import sample_block, sample_rngs
-    from vbipem.solvers.step import prepare, prepared_system
+    from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
     if sample < 0:
         raise ValueError(f"sample must be >= 0, got {sample}")

@@ -66,8 +66,8 @@ def reference_sds(base: Case) -> dict[str, float]:
     from tests.crosscheck.full_fe import simulate_full
 
     from vbipem.response.low_pass import low_pass_sos
+    from vbipem.solvers.modal_trapezoid import prepared_system
     from vbipem.solvers.pem import pem_blocks
-    from vbipem.solvers.step import prepared_system
 
     ref_case = base.with_overrides({"analysis.dt_s": DT_REF, "analysis.n_modes": 10})
     ref_sys = prepared_system(ref_case)

@@ -338,7 +338,7 @@ class OperatorMatrix:
     once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s), B_s), :meth:`assemble` (A, the
     structure blocks of t, B_s); B_s = (K_w + c1 C_w + c2 M_w)
     W_s + (C_w + 2 c1 M_w) Ẇ_s + M_w Ẅ_s is the inner factor of the contact product, the
-    wheel rows of the step's load (``solvers.step_residual``)."""
+    wheel rows of the step's load (``solvers.residual_trapezoid``)."""
 
     def __init__(self, system: CoupledSystem, c1: float, c2: float) -> None:
         if system.keeps_wheelsets or not system.n_z:

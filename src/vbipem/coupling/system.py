@@ -21,7 +21,7 @@ f_q is the inertial seismic load on the structure (Eq. 40 / 39) or, in the absol
 formulation, −Φᵀ(K_fg u_g + C_fg u̇_g + M_fg ü_g). The operator's constant part (structure in
 modal coordinates, vehicles) is built once; only the wheel-local W, Ẇ, Ẅ change per step.
 
-This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.step`).
+This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.stepper`).
 """
 
 from __future__ import annotations

@@ -19,8 +19,8 @@ import numpy as np
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.engine import Engine, describe_run_in, run_in_steps
+from vbipem.solvers.residual_trapezoid import operator_layout, uses_trapezoid_residual
 from vbipem.solvers.shared_operator import OperatorRing
-from vbipem.solvers.step_residual import operator_layout, uses_trapezoid_residual
 
 log = logging.getLogger(__name__)
 #: the stages of a run before its first time step, for the progress display

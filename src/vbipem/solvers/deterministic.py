@@ -22,7 +22,7 @@ from vbipem.response.outputs import OUTPUTS
 from vbipem.solvers.blocks import BlockDefaults
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import COMPONENT_DOF, run_in_taper
-from vbipem.solvers.step import prepared_system
+from vbipem.solvers.modal_trapezoid import prepared_system
 
 Array = NDArray[np.float64]
 

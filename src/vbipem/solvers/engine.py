@@ -2,10 +2,11 @@
 
 PEM and MCM differ only by their blocks (pseudo-excitations vs samples) and by how the
 per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else is shared: the
-operator of Eq. 32 (:mod:`vbipem.coupling.system`), the time step (:mod:`vbipem.solvers.step`:
-the damping-free trapezoidal step of D-30 under perfect contact with a train, otherwise the
-general Newmark integrator) and the output definitions (:mod:`vbipem.response.outputs`),
-which this module evaluates from the blocks' inputs and the state.
+operator of Eq. 32 (:mod:`vbipem.coupling.system`), the time stepping
+(:mod:`vbipem.solvers.stepper`: the damping-free trapezoidal steps of D-30 under perfect
+contact with a train, otherwise the general Newmark rule) and the output definitions
+(:mod:`vbipem.response.outputs`), which this module evaluates from the blocks' inputs and
+the state.
 """
 
 from __future__ import annotations
@@ -30,14 +31,14 @@ from vbipem.response.relative import relative_rows
 from vbipem.solvers.approach import ApproachGround
 from vbipem.solvers.blocks import ExcitationBlock
 from vbipem.solvers.inputs import Excitation, StepInputs
+from vbipem.solvers.modal_trapezoid import ModalTrapezoid, mc_apply, uses_trapezoid
 from vbipem.solvers.newmark import GeneralNewmark
-from vbipem.solvers.shared_operator import OperatorRing
-from vbipem.solvers.step import ModalTrapezoid, mc_apply, uses_trapezoid
-from vbipem.solvers.step_residual import (
+from vbipem.solvers.residual_trapezoid import (
     ResidualOperator,
     ResidualTrapezoid,
     uses_trapezoid_residual,
 )
+from vbipem.solvers.shared_operator import OperatorRing
 from vbipem.solvers.stepper import SharedSteps, StepGrid, run_steps
 from vbipem.vehicle.wheel_loads import wheel_pair
 
@@ -558,7 +559,7 @@ class Engine:
     ) -> tuple[GeneralNewmark, Callable[[int, Any], None]]:
         """The general path: :class:`~vbipem.solvers.newmark.GeneralNewmark` on the engine's
         M, C, K and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w
-        (:func:`~vbipem.solvers.step.mc_apply`) where the operator changes with the train
+        (:func:`~vbipem.solvers.modal_trapezoid.mc_apply`) where the operator changes with the train
         under perfect contact; a structure without a train has a constant operator,
         factorised once. The second item turns the window's states into ``reduce``'s
         outputs (and ``state``'s raw blocks)."""

@@ -36,7 +36,7 @@ from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, simulat
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import wave_path
 from vbipem.solvers.mcm import _ground_grid, sample_block, sample_rngs
-from vbipem.solvers.step import prepare, prepared_system
+from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 

@@ -41,7 +41,7 @@ from vbipem.solvers.excitation_blocks import (
     track_spectrum,
     wave_path,
 )
-from vbipem.solvers.step import prepare, prepared_system
+from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, require_same_model
 from vbipem.kinematics import Kinematics
-from vbipem.solvers.step import prepared_system
+from vbipem.solvers.modal_trapezoid import prepared_system
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
@@ -34,7 +34,7 @@ class SolverModel:
         The case the model was built from (the default case of its runs).
     system
         Its coupled system, with the time step's constants for ``case.analysis.dt_s``
-        (:func:`vbipem.solvers.step.prepared_system`).
+        (:func:`vbipem.solvers.modal_trapezoid.prepared_system`).
     """
 
     def __init__(self, case: Case, system: CoupledSystem) -> None:
@@ -90,6 +90,6 @@ class SolverModel:
 
 def build_solver_model(case: Case) -> SolverModel:
     """Build the model of ``case`` once: structure, modes, train and the operator's constant
-    part (:func:`vbipem.solvers.step.prepared_system`). Seismic runs need a model built from a
-    case with the seismic source (its quasi-static influence matrix)."""
+    part (:func:`vbipem.solvers.modal_trapezoid.prepared_system`). Seismic runs need a model
+    built from a case with the seismic source (its quasi-static influence matrix)."""
     return SolverModel(case, prepared_system(case))

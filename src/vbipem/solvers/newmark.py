@@ -20,8 +20,8 @@ and C are a constant part plus wheel-local terms), which replaces two dense prod
 
 This is the general path. For perfect contact with a train on the structure the engine runs
 the same average-acceleration step in a damping-free form instead
-(:class:`vbipem.solvers.step.ModalTrapezoid`, decisions.md D-30), which needs no product with
-the dense damping matrix.
+(:class:`vbipem.solvers.modal_trapezoid.ModalTrapezoid`, decisions.md D-30), which needs no
+product with the dense damping matrix.
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.frequency_rule import FixedCounts, fixed_counts
-from vbipem.solvers.step import prepare, prepared_system
+from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 

@@ -6,9 +6,9 @@ only, not on the columns), the load of the current state (:meth:`~Formulation.lo
 solve, which returns the step's outputs where they are wanted (:meth:`~Formulation.solve`),
 and the state's update (:meth:`~Formulation.advance`). The formulations:
 
-- :class:`vbipem.solvers.step.ModalTrapezoid`: the damping-free trapezoidal step of the
+- :class:`vbipem.solvers.modal_trapezoid.ModalTrapezoid`: the damping-free trapezoidal step of the
   modal rail under perfect contact (decisions.md D-30);
-- :class:`vbipem.solvers.step_residual.ResidualTrapezoid`: the same step of the residual
+- :class:`vbipem.solvers.residual_trapezoid.ResidualTrapezoid`: the same step of the residual
   rail (D-30, D-39);
 - :class:`vbipem.solvers.newmark.GeneralNewmark`: Newmark's rule on any M, C, K, F (the
   contact models with wheelset DOFs, a structure without a train, the raw state).

@@ -1,7 +1,7 @@
 """The damping-free trapezoidal step of the residual rail model under perfect contact
 (decisions.md D-30, D-39).
 
-The same step as :class:`vbipem.solvers.step.ModalTrapezoid`, a formulation of the one
+The same step as :class:`vbipem.solvers.modal_trapezoid.ModalTrapezoid`, a formulation of the one
 stepping loop (:func:`vbipem.solvers.stepper.run_steps`): the state is carried as
 s = x + Δt/2 ẋ, p = 2/Δt ẋ + ẍ, and each step solves A y = F + M p − K s with
 A = K + c2 M + c1 C, after which x = s + y, ẋ = c1 y, ẍ = c2 y − p, s ← s + 2 y,
@@ -50,7 +50,7 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
 
     from vbipem.coupling.system import CoupledSystem
-    from vbipem.solvers.step import SteppedEngine
+    from vbipem.solvers.modal_trapezoid import SteppedEngine
     from vbipem.vehicle import TrainModel
 
 __all__ = [
