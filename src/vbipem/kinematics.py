@@ -56,7 +56,9 @@ def wheelset_positions(x_w0: ArrayLike, speed_m_s: float, t: float | ArrayLike) 
     t
         Time, s: a scalar gives (n_w,), an array of shape (n_t,) gives (n_t, n_w).
     """
-    return np.asarray(x_w0, dtype=float) + speed_m_s * np.asarray(t, dtype=float)[..., None]
+    # a time beyond any run (a case value the size check refuses) overflows to ±inf quietly
+    with np.errstate(over="ignore"):
+        return np.asarray(x_w0, dtype=float) + speed_m_s * np.asarray(t, dtype=float)[..., None]
 
 
 def analysis_end(
