@@ -15,8 +15,8 @@ import scipy.linalg as sla
 
 from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import Engine, time_grid
+from vbipem.solvers.modal_trapezoid import mc_apply, prepared_system, trapezoid_operator
 from vbipem.solvers.pem import pem_blocks
-from vbipem.solvers.step import build_system, mc_apply, trapezoid_operator
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def system(small_case):
             "analysis.bridge_acceleration_cutoff_hz": "none",
         }
     )
-    return build_system(case)
+    return prepared_system(case)
 
 
 @pytest.mark.parametrize("t", [0.0, 0.37, 1.1])
@@ -59,14 +59,14 @@ def test_fast_step_equals_plain_lu_newmark(system):
     a0, a1, a2 = 4 / dt**2, 2 / dt, 4 / dt
     ref_eng = Engine(sys_, [*wheel, *ground])
     c0 = ref_eng.inputs(0, 0.0)
-    x = np.zeros(c0["F"].shape, complex)
+    x = np.zeros(c0.F.shape, complex)
     v = np.zeros_like(x)
-    a = np.linalg.solve(c0["M"], c0["F"])
+    a = np.linalg.solve(c0.M, c0.F)
     ref = [ref_eng.outputs(0, 0.0, x, v, a)]
     for k in range(1, times.size):
         c = ref_eng.inputs(k, k * dt)
-        lu = sla.lu_factor(c["K"] + a0 * c["M"] + a1 * c["C"])
-        rhs = c["F"] + c["M"] @ (a0 * x + a2 * v + a) + c["C"] @ (a1 * x + v)
+        lu = sla.lu_factor(c.K + a0 * c.M + a1 * c.C)
+        rhs = c.F + c.M @ (a0 * x + a2 * v + a) + c.C @ (a1 * x + v)
         xn = sla.lu_solve(lu, rhs)
         an = a0 * (xn - x) - a2 * v - a
         v = v + 0.5 * dt * (a + an)
@@ -124,7 +124,7 @@ def test_trapezoid_run_equals_general_newmark(system, formulation, damping_term)
             "analysis.seismic_damping_term": damping_term,
         }
     )
-    sys_ = build_system(case)
+    sys_ = prepared_system(case)
     wheel, ground = pem_blocks(case, sys_)
     blocks = [*wheel, *ground, self_weight_block(case, sys_)]
     fast, ref = _runs(sys_, blocks, time_grid(sys_))
@@ -150,7 +150,7 @@ def test_trapezoid_run_equals_general_newmark_mcm(system):
 
 @pytest.mark.parametrize("formulation", ["decomposition", "absolute"])
 def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation):
-    """The residual rail's damping-free trapezoidal step (solvers.step_residual: the whole
+    """The residual rail's damping-free trapezoidal step (solvers.residual_trapezoid: the whole
     operator inverted per step, the load from the block-diagonal structure blocks and the
     wheel rows) = the general Newmark path on the same system: PEM blocks of both sources
     plus the self-weight column, with a run-in, and MCM samples; every output to round-off."""
@@ -165,7 +165,7 @@ def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation)
             "analysis.seismic_formulation": formulation,
         }
     )
-    sys_ = build_system(case)
+    sys_ = prepared_system(case)
     assert sys_.n_z == 12
     times = time_grid(sys_)
     wheel, ground = pem_blocks(case, sys_)
@@ -195,7 +195,7 @@ def test_residual_operator_matrix_equals_the_assembled_matrices(system, order):
             "analysis.residual_order": order,
         }
     )
-    sys_ = build_system(case)
+    sys_ = prepared_system(case)
     assert sys_.n_z == 3 * order * sys_.n_wheelsets
     dt = case.analysis.dt_s
     c1, c2 = 2.0 / dt, 4.0 / dt**2

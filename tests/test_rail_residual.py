@@ -365,13 +365,14 @@ def test_a_residual_order_that_does_not_apply_is_refused(tmp_path, sets):
 def test_wheel_forces_match_the_full_finite_element_model(two_spans):
     """One motor car at 210 km/h over two spans, one irregularity sample, elastic contact:
     the residual model (40 bridge modes, dt = 1 ms) against the full finite-element model
-    in physical coordinates (:func:`vbipem.solvers.full_fe.simulate_full`, dt = 0.5 ms): the RMS
+    in physical coordinates (:func:`tests.crosscheck.full_fe.simulate_full`, dt = 0.5 ms): the RMS
     of the vertical wheel force within 2 %, of the car body's vertical acceleration within
     0.5 %. The paper's modal rail (500 modes) is more than 5 % off the same reference."""
+    from tests.crosscheck.full_fe import simulate_full
+
     from vbipem.solvers.engine import Engine, time_grid
-    from vbipem.solvers.full_fe import simulate_full
     from vbipem.solvers.mcm import sample_block
-    from vbipem.solvers.step import build_system
+    from vbipem.solvers.modal_trapezoid import prepared_system
 
     base = two_spans.with_overrides(
         {
@@ -386,7 +387,7 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
         return float(np.sqrt(np.mean(np.abs(a) ** 2, axis=0)).max())
 
     ref_case = base.with_overrides({"analysis.dt_s": 5e-4, "analysis.n_modes": 10})
-    ref_sys = build_system(ref_case)
+    ref_sys = prepared_system(ref_case)
     blk = sample_block(ref_case, ref_sys, time_grid(ref_sys), [np.random.default_rng(5)])
     full = simulate_full(ref_sys, blk)
     ref = {
@@ -398,7 +399,7 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
         case = base.with_overrides(
             {"analysis.dt_s": 1e-3, "analysis.rail_model": rail, "analysis.n_modes": n}
         )
-        s = build_system(case)
+        s = prepared_system(case)
         times = time_grid(s)
         Y = np.zeros((times.size, 0, 1))
         eng = Engine(s, [sample_block(case, s, times, [np.random.default_rng(5)])])
@@ -588,8 +589,7 @@ def test_the_residual_output_rows_are_those_of_the_explicit_shapes(all_pairs_sys
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(res, "RESIDUAL_COUPLING_M", 30.0)
         t = 0.8
-        sys_.matrices_at(t)
-        P, Pd, Pdd = res.output_rows(sys_, t)
+        P, Pd, Pdd = res.output_rows(sys_, t, res.structure_blocks_at(sys_, t))
         Kr = res.residual_matrices(sys_, t, *sys_.contact_rows(t, sys_.modes.phi)[:2]).K
     st, phi, om = sys_.structure, sys_.modes.phi, sys_.modes.omega
     lu = st.k_factor()

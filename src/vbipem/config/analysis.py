@@ -290,10 +290,8 @@ class AnalysisParams(_Model):
         f"that is a count); n_modes = auto with this unset keeps those below "
         f"{DEFAULT_MODE_BAND_HZ:g} Hz.",
     )
-    #: "auto": the selection to frequency_tolerance (D-46); "rule": a fixed grid per source
-    #: of the count the grid rule asks for (the longest input lag, the lightest modal
-    #: damping, the window; D-63, the paper preset's setting); an integer: a fixed grid of
-    #: that many per source, kept as given and warned about where the rule asks for more
+    #: "auto": selected to frequency_tolerance (D-46); "rule": the grid rule's count (D-63);
+    #: an integer: that many per source, warned about where the rule asks for more
     n_frequencies: Annotated[Int, Field(ge=2, le=100000)] | Literal["auto", "rule"] = Field(
         default="auto",
         description="Frequency points per source of the PSD integral: auto (chosen per "
@@ -316,9 +314,7 @@ class AnalysisParams(_Model):
         "the train length, uniform above), log or uniform; the seismic source's is hybrid on "
         "its support lags (log for a wave at V_app = inf).",
     )
-    #: processes one PEM or MCM run splits its columns (samples) over: "auto" one per usable
-    #: core up to 4 (one inside a sweep's process pool or Dask workers), or a count
-    #: (1 = in-process); on the residual rail they share the per-step operator (D-23)
+    #: processes a run splits its columns (samples) over; they share the operator (D-23)
     workers: Annotated[Int, Field(ge=1, le=256)] | Literal["auto"] = Field(
         default="auto",
         description="Processes one run splits its frequency columns (or samples) over: auto "
@@ -332,12 +328,15 @@ class AnalysisParams(_Model):
         "(dask:tcp://HOST:PORT, or dask:local:N for N worker processes on this machine); "
         "unset = this machine's analysis.workers.",
     )
-    #: seconds the train runs on the left approach before t = 0, from rest, with the track
-    #: input tapered in over the first second (C² smootherstep; the weight acts from −T), so
-    #: that t = 0 finds it in its stationary state; outputs are kept for t ≥ 0 only; the
-    #: "auto" left approach grows by v·T. "auto": sized from the slowest vehicle mode's decay
-    #: (config/run_in.py, docs/decisions.md D-69, D-70; docs/validation.md "Run-in"); a
-    #: number: as given; 0 = start at rest.
+    #: vbipem.forked.blas_threads decides "auto" (decisions.md D-240)
+    blas_threads: Annotated[Int, Field(ge=1, le=256)] | Literal["auto"] = Field(
+        default="auto",
+        description="BLAS threads of each process's time stepping: auto (VBIPEM_THREADS if "
+        "set, else the cores per process where there are at least 3, else 1) or a count.",
+    )
+    #: seconds the train runs on the left approach before t = 0, from rest, the track input
+    #: tapered in over the first second, outputs kept for t ≥ 0; "auto": from the slowest
+    #: vehicle mode's decay (config/run_in.py, D-69, D-70; validation.md "Run-in")
     run_in_s: Annotated[FiniteFloat, Field(ge=0, le=60)] | Literal["auto"] = Field(
         default="auto",
         description="Time the train runs before t = 0 from rest, the irregularity tapered in "

@@ -73,7 +73,7 @@ def analysis_window_s(case: Case) -> float:
     return analysis_end(case) - analysis_start(case)
 
 
-def _frequencies(n: int | str, band: tuple[float, float]) -> float:
+def frequency_count_estimate(n: int | str, band: tuple[float, float]) -> float:
     """Frequency nodes of one source: the count, or for ``"auto"`` and ``"rule"`` the pilot
     pass's least (the rule's count needs the modes' damping; this is an estimate)."""
     if n in ("auto", "rule"):
@@ -151,12 +151,12 @@ def analysis_size(case: Case) -> AnalysisSize:
     columns = 0.0
     if a.method == "pem":
         if track_on:
-            columns += _frequencies(a.n_frequencies, _track_band(case)) * len(
+            columns += frequency_count_estimate(a.n_frequencies, _track_band(case)) * len(
                 case.track.irregularity.components
             )
         if seismic_on:
             n_dirs = 2 if case.seismic.direction == "lateral+vertical" else 1
-            columns += _frequencies(a.n_frequencies, case.seismic.band_rad_s) * n_dirs
+            columns += frequency_count_estimate(a.n_frequencies, case.seismic.band_rad_s) * n_dirs
     n_sources = int(track_on) + int(seismic_on)
     return AnalysisSize(
         window_s=window,

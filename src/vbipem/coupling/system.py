@@ -21,7 +21,7 @@ f_q is the inertial seismic load on the structure (Eq. 40 / 39) or, in the absol
 formulation, −Φᵀ(K_fg u_g + C_fg u̇_g + M_fg ü_g). The operator's constant part (structure in
 modal coordinates, vehicles) is built once; only the wheel-local W, Ẇ, Ẅ change per step.
 
-This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.step`).
+This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.stepper`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,12 @@ from vbipem.coupling.directions import (  # noqa: F401  (re-exported: the solver
     seismic_components,
     seismic_directions,
 )
-from vbipem.coupling.residual import band_width_nodes, residual_order, structure_blocks
+from vbipem.coupling.residual import (
+    StructureBlocks,
+    band_width_nodes,
+    residual_order,
+    structure_blocks,
+)
 from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis
@@ -98,9 +103,6 @@ class CoupledSystem:
     creep_k: Array | None = None
     creep_c: Array | None = None
     _gamma: Array = field(init=False, repr=False)
-    #: what an integrator keeps from one run to the next (the trapezoidal step's constants
-    #: for one Δt, :mod:`vbipem.solvers.step`); kept by dataclasses.replace, never read here
-    integrator_cache: Any = field(default=None, repr=False, compare=False)
     #: the interpolation coefficients of the last time asked (contact_rows_stacked)
     _coef_cache: tuple[tuple[float, float], Array, NDArray[np.intp]] | None = field(
         default=None, init=False, repr=False, compare=False
@@ -110,7 +112,9 @@ class CoupledSystem:
         default_factory=dict, init=False, repr=False, compare=False
     )
     #: the structure blocks of the last time asked (rail_model residual)
-    _blocks_cache: Any = field(default=None, init=False, repr=False, compare=False)
+    _blocks_cache: tuple[float, Array, bool, StructureBlocks] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         self._gamma = gamma_matrix(self.gauge)
@@ -533,6 +537,7 @@ MODEL_FREE_KEYS = (
     "analysis.samples",
     "analysis.seed",
     "analysis.workers",
+    "analysis.blas_threads",
     "analysis.n_frequencies",
     "analysis.track_grid",
     "analysis.dt_s",

@@ -2,10 +2,11 @@
 
 PEM and MCM differ only by their blocks (pseudo-excitations vs samples) and by how the
 per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else is shared: the
-operator of Eq. 32 (:mod:`vbipem.coupling.system`), the time step (:mod:`vbipem.solvers.step`:
-the damping-free trapezoidal step of D-30 under perfect contact with a train, otherwise the
-general Newmark integrator) and the output definitions (:mod:`vbipem.response.outputs`),
-which this module evaluates from the blocks' inputs and the state.
+operator of Eq. 32 (:mod:`vbipem.coupling.system`), the time stepping
+(:mod:`vbipem.solvers.stepper`: the damping-free trapezoidal steps of D-30 under perfect
+contact with a train, otherwise the general Newmark rule) and the output definitions
+(:mod:`vbipem.response.outputs`), which this module evaluates from the blocks' inputs and
+the state.
 """
 
 from __future__ import annotations
@@ -17,19 +18,29 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from threadpoolctl import threadpool_limits
 
 from vbipem.config import Case
-from vbipem.coupling.residual import has_structure_blocks, output_rows
+from vbipem.coupling.residual import StructureBlocks, output_rows, structure_blocks_at
 from vbipem.coupling.system import CoupledSystem
+from vbipem.forked import blas_threads, resolve_workers
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.linalg import rmatmul
 from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import case_layout
 from vbipem.response.relative import relative_rows
 from vbipem.solvers.approach import ApproachGround
-from vbipem.solvers.step import run_newmark, run_trapezoid, uses_trapezoid
-from vbipem.solvers.step_residual import run_trapezoid_residual, uses_trapezoid_residual
+from vbipem.solvers.blocks import ExcitationBlock
+from vbipem.solvers.inputs import Excitation, StepInputs
+from vbipem.solvers.modal_trapezoid import ModalTrapezoid, mc_apply, uses_trapezoid
+from vbipem.solvers.newmark import GeneralNewmark
+from vbipem.solvers.residual_trapezoid import (
+    ResidualOperator,
+    ResidualTrapezoid,
+    uses_trapezoid_residual,
+)
+from vbipem.solvers.shared_operator import OperatorRing
+from vbipem.solvers.stepper import SharedSteps, StepGrid, run_steps
+from vbipem.vehicle.wheel_loads import wheel_pair
 
 log = logging.getLogger(__name__)
 
@@ -51,12 +62,12 @@ def time_grid(system: CoupledSystem) -> Array:
     return np.asarray(t_first + np.arange(n_steps + 1) * dt, dtype=np.float64)
 
 
-def run_in_steps(case: Case, blocks: Sequence[Any], dt: float) -> int:
+def run_in_steps(case: Case, blocks: Sequence[ExcitationBlock], dt: float) -> int:
     """Steps integrated before the window starts: ``analysis.run_in_s / dt``, or 0 when
     every block is at rest before the window (seismic blocks: ``at_rest_before_zero``: the
     window starts before anything seismic moves, D-36) and the system starts at rest there
     anyway."""
-    if all(getattr(b, "at_rest_before_zero", False) for b in blocks):
+    if all(b.at_rest_before_zero for b in blocks):
         return 0
     return round(case.run_in_s / dt)
 
@@ -74,27 +85,30 @@ def describe_run_in(case: Case) -> str:
 class Engine:
     """Drives blocks of columns through the coupled system and evaluates all outputs.
 
-    A block is a set of integrator columns with a ``name``, a column count ``m`` and any of
-    ``wheel_inputs(t)`` (effective irregularity r, ṙ, r̈ at the wheelsets, each 3 N_w × m),
-    ``ground_inputs(t)`` (support motions u_g, u̇_g, ü_g, each n_g × m: n_b rows per seismic
-    component, direction-major, in the order of the block's ``directions`` — ground DOF
-    offsets y = 1, z = 2 — or of ``system.seismic_directions`` if it has none) and
-    ``wheel_loads(t)`` (contact forces carried with the wheelsets, e.g. the static loads of
-    the self-weight, 3 N_w × m); ``complex = False`` marks real blocks (MCM).
+    A block (:class:`vbipem.solvers.blocks.ExcitationBlock`) is a set of integrator columns
+    with a ``name`` and a column count ``m`` that drives the wheelsets (effective
+    irregularity r, ṙ, r̈, each 3 N_w × m), the supports (ground motions u_g, u̇_g, ü_g, each
+    n_g × m: n_b rows per seismic component, direction-major, in the order of the block's
+    ``directions`` — ground DOF offsets y = 1, z = 2 — or of ``system.seismic_directions``
+    if it has none) and/or carries wheel loads (contact forces carried with the wheelsets,
+    e.g. the static loads of the self-weight, 3 N_w × m), as its flags say; ``complex =
+    False`` marks real blocks (MCM).
     """
 
-    def __init__(self, system: CoupledSystem, blocks: Sequence[Any], fast: bool = True) -> None:
+    def __init__(
+        self, system: CoupledSystem, blocks: Sequence[ExcitationBlock], fast: bool = True
+    ) -> None:
         #: use the damping-free trapezoidal step where it applies (perfect contact, a train
         #: on the structure, no raw state wanted); False forces the general Newmark path
         self.fast = fast
         #: (ring, worker) where forked workers share the per-step operator (accumulate)
-        self.operator_share: Any = None
+        self.operator_share: tuple[OperatorRing, int] | None = None
         self.sys = system
         self.blocks = list(blocks)
         self.m = sum(b.m for b in self.blocks)
-        self.has_ground = any(hasattr(b, "ground_inputs") for b in self.blocks)
-        self.has_loads = any(hasattr(b, "wheel_loads") for b in self.blocks)
-        self.complex = any(getattr(b, "complex", True) for b in self.blocks)
+        self.has_ground = any(b.drives_ground for b in self.blocks)
+        self.has_loads = any(b.carries_loads for b in self.blocks)
+        self.complex = any(b.complex for b in self.blocks)
         self.load_cols, self.seismic_idx = self._column_groups()
         case = system.case
         st = system.structure
@@ -102,15 +116,8 @@ class Engine:
         self.formulation = case.analysis.seismic_formulation
         self.damping_term = case.analysis.seismic_damping_term
         nb = system.n_supports
-        found = {
-            tuple(int(d) for d in dirs)
-            for b in self.blocks
-            if hasattr(b, "ground_inputs") and (dirs := getattr(b, "directions", None)) is not None
-        }
-        if len(found) > 1:
-            raise ValueError(f"ground blocks drive different seismic directions: {sorted(found)}")
         #: ground DOF offsets of the ground inputs (y 1, z 2), direction-major rows
-        self.directions = found.pop() if found else tuple(system.seismic_directions)
+        self.directions = self._ground_directions()
         # ground partition: support j's DOF in direction d is column 3 j + d
         self.ground_cols = np.concatenate([np.arange(nb) * 3 + d for d in self.directions])
         # output rows of the bridge, in modal and ground coordinates
@@ -159,9 +166,21 @@ class Engine:
         self.body_z = np.asarray(tr.body_vertical_v_index, dtype=int)
         self.layout = case_layout(case, system)
         self._cache_k = -1
-        self._cache: dict[str, Any] = {}
+        self._cache: StepInputs | None = None
         self._constant: tuple[Any, ...] | None = None
         self._ex_buf: tuple[Any, Any, Any] | None = None
+
+    def _ground_directions(self) -> tuple[int, ...]:
+        """The seismic directions the ground blocks drive (one set for all of them), or the
+        system's where they do not say."""
+        found = {
+            tuple(int(d) for d in dirs)
+            for b in self.blocks
+            if b.drives_ground and (dirs := b.directions) is not None
+        }
+        if len(found) > 1:
+            raise ValueError(f"ground blocks drive different seismic directions: {sorted(found)}")
+        return found.pop() if found else tuple(self.sys.seismic_directions)
 
     def _absolute_rows(self, st: Any) -> tuple[Any, Any, tuple[Any, Any] | None]:
         """The absolute output rows (free part) in y and z: span midpoints, pier tops, deck
@@ -187,9 +206,9 @@ class Engine:
         seismic: list[Any] = []
         col = 0
         for b in self.blocks:
-            if hasattr(b, "wheel_loads"):
+            if b.carries_loads:
                 load_cols.append(slice(col, col + b.m))
-            if hasattr(b, "ground_inputs"):
+            if b.drives_ground:
                 seismic.append(np.arange(col, col + b.m))
             col += b.m
         sc = np.concatenate(seismic) if seismic else np.zeros(0, dtype=int)
@@ -203,15 +222,15 @@ class Engine:
         instead of at rest: those of the blocks that ask for it (``static_start``: the
         train's weight on a track already deflected under it, D-42); complex column j is
         real columns 2j, 2j + 1."""
-        mask = self.block_columns("static_start")
+        mask = self.block_columns(lambda b: b.static_start)
         return np.repeat(mask, 2) if self.complex else mask
 
-    def block_columns(self, flag: str) -> NDArray[np.bool_]:
-        """The columns (of the m) of the blocks whose attribute ``flag`` is true."""
+    def block_columns(self, which: Callable[[ExcitationBlock], bool]) -> NDArray[np.bool_]:
+        """The columns (of the m) of the blocks for which ``which`` is true."""
         mask = np.zeros(self.m, dtype=bool)
         col = 0
         for b in self.blocks:
-            if getattr(b, flag, False):
+            if which(b):
                 mask[col : col + b.m] = True
             col += b.m
         return mask
@@ -229,17 +248,13 @@ class Engine:
             self.directions,
             fastener_x=sys_.structure.fastener_x,
         )
-        missing = [
-            b.name
-            for b in self.blocks
-            if hasattr(b, "ground_inputs") and not hasattr(b, "ground_at")
-        ]
+        missing = [b.name for b in self.blocks if b.drives_ground and not b.ground_off_grid]
         if ag is not None and missing:
             raise ValueError(f"ground blocks without ground_at (approach ground): {missing}")
         return ag
 
     # ---- per-step evaluation ---------------------------------------------------------------
-    def excitation(self, t: float, reuse: bool = False) -> dict[str, Any]:
+    def excitation(self, t: float, reuse: bool = False) -> Excitation:
         """The blocks' inputs at time t: effective irregularities r_e, ṙ_e, r̈_e at the
         wheelsets (3 N_w × m: track input plus, in the decomposition, the quasi-static rail
         motion W_g u_g; also stacked as ``r3``, 3 × 3 N_w × m), support motions u_g, u̇_g, ü_g,
@@ -269,19 +284,17 @@ class Engine:
         r, rd, rdd = r3[0], r3[1], r3[2]
         ug, ugd, ugdd = ug3[0], ug3[1], ug3[2]
         approach = self.approach.state(t) if self.approach is not None else None
-        approach_blocks: list[tuple[Any, slice]] = []
+        approach_blocks: list[tuple[ExcitationBlock, slice]] = []
         col = 0
         for b in self.blocks:
             sl = slice(col, col + b.m)
-            if hasattr(b, "wheel_inputs_into"):
+            if b.drives_wheels:
                 b.wheel_inputs_into(t, r[:, sl], rd[:, sl], rdd[:, sl])
-            elif hasattr(b, "wheel_inputs"):
-                r[:, sl], rd[:, sl], rdd[:, sl] = b.wheel_inputs(t)
-            if hasattr(b, "ground_inputs"):
+            if b.drives_ground:
                 ug[:, sl], ugd[:, sl], ugdd[:, sl] = b.ground_inputs(t)
                 if approach is not None:
                     approach_blocks.append((b, sl))
-            if loads is not None and hasattr(b, "wheel_loads"):
+            if loads is not None and b.carries_loads:
                 loads[:, sl] = b.wheel_loads(t)
             col += b.m
         # contact "creep": the rails' own velocity inside ṙ_e, not seen by the creepage (D-205)
@@ -307,11 +320,17 @@ class Engine:
                 fg = rmatmul(self.Lk, g0) + rmatmul(self.Lc, g1) + rmatmul(self.Lm, g2)
             if fg.shape[1] == self.m:
                 fq = fg
-        out = dict(r=r, rd=rd, rdd=rdd, r3=r3, ug=ug, ugd=ugd, ugdd=ugdd, fq=fq, fg=fg)
-        return out | dict(loads=loads, rd_conv=None if rdm is None else rd - rdm)
+        rd_conv = None if rdm is None else rd - rdm
+        return Excitation(r, rd, rdd, r3, ug, ugd, ugdd, fq, fg, loads, rd_conv)
 
     def _approach_into(
-        self, t: float, approach: Any, blocks: list[tuple[Any, slice]], r3: Any, ug3: Any, rdm: Any
+        self,
+        t: float,
+        approach: Any,
+        blocks: list[tuple[ExcitationBlock, slice]],
+        r3: Any,
+        ug3: Any,
+        rdm: Any,
     ) -> None:
         """The approach ground's correction of each ground block's wheel inputs (in place);
         ``rdm`` (or None) receives the rails' own velocity in it (contact "creep")."""
@@ -322,8 +341,10 @@ class Engine:
             material = None if rdm is None else rdm[:, sl]
             self.approach.add_to(t, b, ground, wheel, approach, material=material)
 
-    def inputs(self, k: int, t: float) -> dict[str, Any]:
-        if k == self._cache_k:
+    def inputs(self, k: int, t: float) -> StepInputs:
+        """Eq. 32's matrices, contact rows and load at step k (time t), kept until another
+        step is asked (the general path asks for them more than once per step)."""
+        if k == self._cache_k and self._cache is not None:
             return self._cache
         sys_ = self.sys
         kres = sys_.residual_stiffness(t) if sys_.keeps_wheelsets and sys_.n_wheelsets else None
@@ -334,10 +355,10 @@ class Engine:
         else:
             M, C, K, (W, Wd, Wdd) = self._constant
         ex = self.excitation(t)
-        r, rd, rdd, fq, loads = ex["r"], ex["rd"], ex["rdd"], ex["fq"], ex["loads"]
-        if fq is None and ex["fg"] is not None:  # f_g on the seismic columns only
-            fq = np.zeros((ex["fg"].shape[0], self.m), dtype=np.result_type(ex["fg"], r))
-            fq[:, self.seismic_idx] = ex["fg"]
+        r, rd, rdd, fq, loads = ex.r, ex.rd, ex.rdd, ex.fq, ex.loads
+        if fq is None and ex.fg is not None:  # f_g on the seismic columns only
+            fq = np.zeros((ex.fg.shape[0], self.m), dtype=np.result_type(ex.fg, r))
+            fq[:, self.seismic_idx] = ex.fg
         dtype = complex if self.complex else float
         static_corr = sys_.keeps_wheelsets
         if loads is not None and not static_corr:
@@ -349,12 +370,12 @@ class Engine:
             if fq is not None:  # f_q on the modal rows of the structure coordinates
                 fl[fl.shape[0] - fq.shape[0] :] += fq
             fq = fl
-        F = sys_.forcing_from(W, r, rd, rdd, fq, kres, rd_conv=ex.get("rd_conv"))
+        F = sys_.forcing_from(W, r, rd, rdd, fq, kres, rd_conv=ex.rd_conv)
         if loads is not None and static_corr:
             # the static contact loads push the wheelsets onto the rails' residual springs
             F[sys_.n_v : sys_.s_offset] -= loads
         self._cache_k = k
-        self._cache = dict(ex, M=M, C=C, K=K, W=W, Wd=Wd, Wdd=Wdd, F=F, kres=kres)
+        self._cache = StepInputs(ex, M, C, K, W, Wd, Wdd, F, kres)
         return self._cache
 
     def outputs(self, k: int, t: float, x: Any, v: Any, a: Any) -> Any:
@@ -371,13 +392,21 @@ class Engine:
             a_yz = a_yz + rmatmul(P, zdd) + rmatmul(2.0 * Pd, zd) + rmatmul(Pdd, z)
         Fc = None
         if sys_.n_wheelsets:
+            ex = c.ex
             Fc = sys_.contact_force(
-                *(c["W"], c["Wd"], c["Wdd"], x, v, a, c["r"], c["rd"], c["rdd"], c["kres"]),
-                rd_conv=c.get("rd_conv"),
+                *(c.W, c.Wd, c.Wdd, x, v, a, ex.r, ex.rd, ex.rdd, c.kres),
+                rd_conv=ex.rd_conv,
             )
-            if c["loads"] is not None and sys_.contact == "perfect":
-                Fc = Fc + c["loads"]  # under the static correction Fc already is the total
-        return self.stack(c, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+            if ex.loads is not None and sys_.contact == "perfect":
+                Fc = Fc + ex.loads  # under the static correction Fc already is the total
+        return self.stack(c.ex, d_yz, a_yz, a[self.body_y], a[self.body_z], Fc)
+
+    @property
+    def threads(self) -> int:
+        """BLAS threads of the time stepping: ``analysis.blas_threads`` for the run's
+        processes (:func:`vbipem.forked.blas_threads`)."""
+        an = self.sys.case.analysis
+        return blas_threads(an.blas_threads, resolve_workers(an.workers))
 
     @property
     def residual_outputs(self) -> bool:
@@ -386,12 +415,13 @@ class Engine:
         band = self.sys.residual
         return bool(self.sys.n_z) and band is not None and band.outputs is not None
 
-    def residual_output_rows(self, t: float) -> tuple[Any, Any, Any]:
-        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t (building the
-        structure blocks of t if the last ones built are of another time)."""
-        if not has_structure_blocks(self.sys, t):
-            self.sys.matrices_at(t)
-        P, Pd, Pdd = output_rows(self.sys, t)
+    def residual_output_rows(
+        self, t: float, blocks: StructureBlocks | None = None
+    ) -> tuple[Any, Any, Any]:
+        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t from the
+        structure blocks of t (``blocks``, or those :func:`structure_blocks_at` gives)."""
+        blk = structure_blocks_at(self.sys, t) if blocks is None else blocks
+        P, Pd, Pdd = output_rows(self.sys, t, blk)
         # the relative rows of Oyz: the midspan's residual motion, the girder ends' and
         # pier tops' left out (decisions.md D-67)
         ny, ns = self.n_out_y, self.n_spans_out
@@ -403,9 +433,7 @@ class Engine:
 
         return rows(P), rows(Pd), rows(Pdd)
 
-    def stack(
-        self, c: dict[str, Any], d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any
-    ) -> Any:
+    def stack(self, c: Excitation, d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any) -> Any:
         """The output block from the bridge rows Oyz q, Oyz q̈ (modal part; the relative
         displacements' rows last, their accelerations unused), the car-body
         accelerations and the total contact forces (3 N_w × m); adds the quasi-static
@@ -418,10 +446,10 @@ class Engine:
         ay, az = a_yz[:ny], a_yz[ny:nyz]
         if self.has_ground:  # the ground's part of the relative rows
             gi = self.seismic_idx
-            drel[:, gi] += rmatmul(self.Orel_g, c["ug"][:, gi])
+            drel[:, gi] += rmatmul(self.Orel_g, c.ug[:, gi])
         if self.has_ground and self.Oyz_g is not None:  # decomposition, or points by an abutment
             gi = self.seismic_idx
-            ug, ugdd = c["ug"][:, gi], c["ugdd"][:, gi]
+            ug, ugdd = c.ug[:, gi], c.ugdd[:, gi]
             oy, oz = self.Oyz_g
             dy[:, gi] += rmatmul(oy, ug)
             dz[:, gi] += rmatmul(oz, ug)
@@ -450,8 +478,7 @@ class Engine:
             fy, fz, mx = Fc[0::3], Fc[1::3], Fc[2::3]
             Y[L["wheel_lateral_force"]] = fy
             Y[L["wheel_vertical_force"]] = fz
-            Y[L["wheel_left_load"]] = 0.5 * fz + mx / self.sys.gauge
-            Y[L["wheel_right_load"]] = 0.5 * fz - mx / self.sys.gauge
+            Y[L["wheel_left_load"]], Y[L["wheel_right_load"]] = wheel_pair(fz, mx, self.sys.gauge)
         return Y
 
     # ---- run ------------------------------------------------------------------------------
@@ -465,7 +492,7 @@ class Engine:
         if cut is None:
             return reduce
         rows = bridge_acceleration_rows(self.layout.slices)
-        warped = self.block_columns("prewarped")  # run at prewarped frequencies (D-48)
+        warped = self.block_columns(lambda b: b.prewarped)  # prewarped frequencies (D-48)
         if not warped.any():
             filters = [StepLowPass(cut, dt, rows)]
         else:  # prewarped columns through the filter matched to them, others not
@@ -502,27 +529,71 @@ class Engine:
         dt = float(times[1] - times[0]) if times.size > 1 else self.sys.case.analysis.dt_s
         k0 = run_in_steps(self.sys.case, self.blocks, dt)
         reduce = self._band_limited(reduce, dt)
-        n_steps = times.size - 1 + k0
-
-        def observe(k: int, x: Any, v: Any, a: Any) -> None:
-            if k < k0:
-                return
-            reduce(k - k0, self.outputs(k, self.t0 + (k - k0) * dt, x, v, a))
-            if state is not None:
-                state(k - k0, x, v, a)
+        grid = StepGrid(self.t0, dt, times.size - 1 + k0, k0)
 
         def tick(k: int) -> None:
             if steps is not None:
-                steps(k, n_steps)
+                steps(k, grid.n_steps)
             if progress is not None and k > k0:
                 progress(k - k0)
 
-        if self.fast and uses_trapezoid_residual(self.sys) and state is None:
-            with threadpool_limits(limits=1, user_api="blas"):
-                run_trapezoid_residual(self, n_steps, k0, dt, reduce, tick)
-            return
-        if self.fast and uses_trapezoid(self.sys) and state is None:
-            with threadpool_limits(limits=1, user_api="blas"):
-                run_trapezoid(self, n_steps, k0, dt, reduce, tick)
-            return
-        run_newmark(self, n_steps, k0, dt, observe, tick)
+        threads = self.threads
+        if self.fast and state is None and uses_trapezoid_residual(self.sys):
+            form = ResidualTrapezoid(self, grid)
+            share = None
+            if self.operator_share is not None:
+                ring, worker = self.operator_share
+                share = SharedSteps(ring, worker, ResidualOperator.arrays, ResidualOperator.of)
+            run_steps(form, grid, reduce, tick, share, threads)
+        elif self.fast and state is None and uses_trapezoid(self.sys):
+            run_steps(ModalTrapezoid(self, grid), grid, reduce, tick, threads=threads)
+        else:
+            form_g, observed = self._general(grid, reduce, state)
+            run_steps(form_g, grid, observed, tick, threads=threads)
+
+    def _general(
+        self,
+        grid: StepGrid,
+        reduce: Callable[[int, Any], None],
+        state: Callable[[int, Any, Any, Any], None] | None,
+    ) -> tuple[GeneralNewmark, Callable[[int, Any], None]]:
+        """The general path: :class:`~vbipem.solvers.newmark.GeneralNewmark` on the engine's
+        M, C, K and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w
+        (:func:`~vbipem.solvers.modal_trapezoid.mc_apply`) where the operator changes with the train
+        under perfect contact; a structure without a train has a constant operator,
+        factorised once. The second item turns the window's states into ``reduce``'s
+        outputs (and ``state``'s raw blocks)."""
+        sys_ = self.sys
+        constant = sys_.n_wheelsets == 0
+        engine = self
+
+        class _Step:
+            def matrices(self, k: int) -> tuple[Array, Array, Array]:
+                c = engine.inputs(k, grid.time(k))
+                return c.M, c.C, c.K
+
+            def forcing(self, k: int) -> Any:
+                return engine.inputs(k, grid.time(k)).F
+
+        def structured(k: int, u: Array, w: Array) -> Array:
+            c = engine.inputs(k, grid.time(k))
+            return mc_apply(sys_, c.W, c.Wd, u, w)
+
+        # the structured M u + C w pays when the operator changes (a train on the bridge)
+        use_mc = not constant and sys_.contact == "perfect" and sys_.n_z == 0
+        form = GeneralNewmark(
+            _Step(),
+            grid.dt,
+            constant_operator=constant,
+            static_start=self.static_start(),
+            mc_product=structured if use_mc else None,
+        )
+
+        def observed(k: int, xva: tuple[Any, Any, Any]) -> None:
+            x, v, a = xva
+            ks = k + grid.k0
+            reduce(k, self.outputs(ks, grid.time(ks), x, v, a))
+            if state is not None:
+                state(k, x, v, a)
+
+        return form, observed

@@ -24,18 +24,19 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import CoupledSystem, seismic_directions, with_case
+from vbipem.coupling.directions import seismic_directions
+from vbipem.coupling.system import CoupledSystem, with_case
 from vbipem.errors import CaseError
 from vbipem.excitation.record import Record, record_support_motion
 from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.response.first_passage import lateral_force_limit
-from vbipem.response.outputs import DIRECT_SD, OFFLOAD_FACTOR_NAME, OUTPUTS
+from vbipem.response.outputs import DIRECT_SD, OFFLOAD_FACTOR_NAME, OUTPUTS, offload_factor
+from vbipem.response.results import on_bridge_intervals, result_attrs, result_coordinates
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, simulate
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import wave_path
 from vbipem.solvers.mcm import _ground_grid, sample_block, sample_rngs
-from vbipem.solvers.results import _coordinates, _global_attrs, _on_bridge_intervals
-from vbipem.solvers.step import build_system, prepare
+from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -151,7 +152,7 @@ def ground_block(
 
 def track_block(case: Case, system: CoupledSystem, times: Array) -> TrackProfiles | None:
     """The irregularity of Monte-Carlo sample 0 of ``analysis.seed`` (the same profiles
-    :func:`vbipem.solvers.mcm.run_mcm` draws for its first sample), or ``None`` without the
+    :func:`vbipem.solvers.mcm.mcm_driver` draws for its first sample), or ``None`` without the
     track source or a train."""
     if "track" not in case.analysis.sources or not system.n_wheelsets:
         return None
@@ -159,7 +160,7 @@ def track_block(case: Case, system: CoupledSystem, times: Array) -> TrackProfile
     return next((b for b in blk.blocks if isinstance(b, TrackProfiles)), None)
 
 
-def run_history(
+def history_driver(
     case: Case,
     record: Record,
     system: CoupledSystem | None = None,
@@ -182,7 +183,7 @@ def run_history(
     run = history_case(case, record)
     check_window(run, record)
     if system is None:
-        sys_ = build_system(run, with_seismic=True)
+        sys_ = prepared_system(run, with_seismic=True)
     else:
         sys_ = with_case(prepare(system, run.analysis.dt_s), run)
     times = time_grid(sys_)
@@ -224,7 +225,7 @@ def history_dataset(
         )
     pl = data["wheel_left_load"][1]
     pr = data["wheel_right_load"][1]
-    offload = np.maximum(-pl, -pr) / pbar[None, :] if nw else np.zeros((times.size, 0))
+    offload = offload_factor(-pl, -pr, pbar)
     data["offload_factor"] = (
         ("time", "wheelset"),
         offload,
@@ -239,12 +240,12 @@ def history_dataset(
         pbar,
         {"units": "N", "long_name": "mean static wheel load P̄ of the wheelset"},
     )
-    data.update(_on_bridge_intervals(system, len(case.train.cars)))
+    data.update(on_bridge_intervals(system, len(case.train.cars)))
     data.update(safety_peaks(case, times, offload, data["wheel_lateral_force"][1], pbar))
     sources = ["seismic", *(["track"] if with_track else [])]
-    coords = _coordinates(case, times, nw, [])
+    coords = result_coordinates(case, times, nw, [])
     coords.pop("source")
-    attrs = _global_attrs(case, system, "history", {})
+    attrs = result_attrs(case, system, "history", {})
     attrs.update(
         {
             "sources": ",".join(sources),

@@ -15,6 +15,7 @@ import logging
 import math
 import time as _time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -22,18 +23,15 @@ import xarray as xr
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.system import (
-    CoupledSystem,
-    require_same_model,
-    seismic_directions,
-    with_case,
-)
+from vbipem.coupling.directions import seismic_directions
+from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import DEFAULT_N_TERMS, support_histories, track_profiles
 from vbipem.excitation.track import band_from_wavelengths
 from vbipem.forked import fork_available, map_forked, resolve_workers, shared_counter
 from vbipem.kinematics import rail_kernel_reach_m
 from vbipem.response.outputs import OUTPUTS, OutputLayout, case_layout
+from vbipem.response.results import build_dataset
 from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
 from vbipem.solvers.engine import Engine, time_grid
 from vbipem.solvers.excitation_blocks import (
@@ -43,8 +41,7 @@ from vbipem.solvers.excitation_blocks import (
     track_spectrum,
     wave_path,
 )
-from vbipem.solvers.results import build_dataset
-from vbipem.solvers.step import build_system, prepare
+from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -190,21 +187,32 @@ def _block_sums(
     return s1, s2
 
 
-#: the work of a parallel MCM run, inherited by forked workers (never pickled)
-_JOB: dict[str, Any] = {}
+@dataclass(frozen=True)
+class _SampleRun:
+    """The work of an MCM run: the samples' generators, the block edges (sample indices)
+    and the checkpoint segment of every block; forked workers inherit it (never pickled)."""
+
+    case: Case
+    system: CoupledSystem
+    times: Array
+    rngs: list[np.random.Generator]
+    n_terms: int
+    edges: list[int]
+    segment: list[int]
+    tracker: PeakTracker | None
 
 
 def _segment_sums(
-    job: Mapping[str, Any], j: int, workers: int, tick: Callable[[int], None]
+    job: _SampleRun, j: int, workers: int, tick: Callable[[int], None]
 ) -> dict[int, tuple[Array, Array]]:
-    """Worker j's blocks of ``job["edges"]`` (:func:`_deal_blocks`), their sums added per
+    """Worker j's blocks of ``job.edges`` (:func:`_deal_blocks`), their sums added per
     segment (the samples between two consecutive checkpoints): memory grows with the
     checkpoints, not the samples.
 
     ``tick(k)`` counts k more samples done. A block's samples advance together, so a block
     of m samples counts m·i/n samples after i of its n time steps (the run-in's included:
     the work done, in samples): the count moves with the steps however large the block."""
-    edges, seg_of = job["edges"], job["segment"]
+    edges, seg_of = job.edges, job.segment
     out: dict[int, tuple[Array, Array]] = {}
     for b in _deal_blocks(edges, workers)[j]:
         lo, hi = edges[b], edges[b + 1]
@@ -218,14 +226,7 @@ def _segment_sums(
                 counted = now
 
         r = _block_sums(
-            job["case"],
-            job["system"],
-            job["times"],
-            job["rngs"][lo:hi],
-            job["n_terms"],
-            lo,
-            job["tracker"],
-            step,
+            job.case, job.system, job.times, job.rngs[lo:hi], job.n_terms, lo, job.tracker, step
         )
         if r is not None:
             g = seg_of[b]
@@ -253,30 +254,24 @@ def _deal_blocks(edges: Sequence[int], workers: int) -> list[list[int]]:
     return [sorted(d) for d in dealt]
 
 
-def _mcm_worker(j: int) -> dict[int, tuple[Array, Array]]:
-    counter = _JOB["counter"]
-
-    def tick(k: int) -> None:
-        with counter.get_lock():
-            counter.value += k
-
-    return _segment_sums(_JOB, j, _JOB["workers"], tick)
-
-
 def _parallel_segment_sums(
-    job: dict[str, Any], workers: int, progress: Callable[[int, int], None] | None
+    job: _SampleRun, workers: int, progress: Callable[[int, int], None] | None
 ) -> list[dict[int, tuple[Array, Array]]]:
     """The blocks dealt over ``workers`` forked processes by sample count; each returns its sums
     per segment, so the total equals a one-process run (up to round-off)."""
     counter = shared_counter()
-    _JOB.update(job, workers=workers, counter=counter)
-    try:
-        return map_forked(_mcm_worker, workers, counter, job["edges"][-1], progress)
-    finally:
-        _JOB.clear()
+
+    def worker(j: int) -> dict[int, tuple[Array, Array]]:
+        def tick(k: int) -> None:
+            with counter.get_lock():
+                counter.value += k
+
+        return _segment_sums(job, j, workers, tick)
+
+    return map_forked(worker, workers, counter, job.edges[-1], progress)
 
 
-def run_mcm(
+def mcm_driver(
     case: Case,
     system: CoupledSystem | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -289,7 +284,7 @@ def run_mcm(
 
     ``case.analysis.samples`` samples with seed ``case.analysis.seed``; every chosen source is
     sampled in the same columns (the total response). Returns the result-file schema
-    (:func:`vbipem.solvers.results.build_dataset`) with ``method = "mcm"``; the per-source
+    (:func:`vbipem.response.results.build_dataset`) with ``method = "mcm"``; the per-source
     variance variables carry one source, ``"all"``.
     With ``peaks=True`` it also returns, per sample, the maximum and minimum over time of
     every output plus ``peak_offset`` (output name → (n_t, n) array, e.g. the self-weight
@@ -299,10 +294,12 @@ def run_mcm(
     processes; the result does not change.
     """
     n = case.analysis.samples
-    return run_mcm_nested(case, [n], system, progress, block_size, n_terms, peaks, peak_offset)[n]
+    return mcm_nested_driver(case, [n], system, progress, block_size, n_terms, peaks, peak_offset)[
+        n
+    ]
 
 
-def run_mcm_nested(
+def mcm_nested_driver(
     case: Case,
     counts: Sequence[int],
     system: CoupledSystem | None = None,
@@ -315,7 +312,7 @@ def run_mcm_nested(
     """Monte Carlo with the ensemble statistics of the first N samples for every N in
     ``counts`` (the largest is the number run; ``case.analysis.samples`` is ignored).
 
-    Sample i is the same whatever the count, so the result for N equals ``run_mcm`` with
+    Sample i is the same whatever the count, so the result for N equals ``mcm_driver`` with
     ``analysis.samples = N``: one run of the largest count gives a whole convergence study.
     """
     t0 = _time.perf_counter()
@@ -325,7 +322,7 @@ def run_mcm_nested(
     n = counts[-1]
     # a prebuilt system runs this case: its window, time step and run-in (with_case, D-34)
     if system is None:
-        sys_ = build_system(case)
+        sys_ = prepared_system(case)
     else:  # the step's constants stay with the caller's system for reuse
         require_same_model(system, case)
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)
@@ -335,16 +332,7 @@ def run_mcm_nested(
     edges = _block_edges(n, block_size, counts)
     # segment of every block: index of the first checkpoint at or after the block's end
     segment = [int(np.searchsorted(counts, hi)) for hi in edges[1:]]
-    job = dict(
-        case=case,
-        system=sys_,
-        times=times,
-        rngs=rngs,
-        n_terms=n_terms,
-        edges=edges,
-        segment=segment,
-        tracker=tracker,
-    )
+    job = _SampleRun(case, sys_, times, rngs, n_terms, edges, segment, tracker)
     workers = min(resolve_workers(case.analysis.workers), len(edges) - 1)
     parts: list[dict[int, tuple[Array, Array]]]
     if workers > 1 and tracker is None and fork_available():

@@ -21,6 +21,7 @@ from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
 from vbipem.forked import resolve_workers
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import case_layout
+from vbipem.response.results import build_dataset
 from vbipem.solvers.accumulate import accumulate_split, moment_groups
 from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto, sources_of
 from vbipem.solvers.cluster import reach_cluster
@@ -28,8 +29,7 @@ from vbipem.solvers.deterministic import self_weight_block
 from vbipem.solvers.engine import time_grid
 from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
 from vbipem.solvers.frequency_rule import FixedCounts, fixed_counts
-from vbipem.solvers.results import build_dataset
-from vbipem.solvers.step import build_system, prepare
+from vbipem.solvers.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +57,7 @@ def pem_blocks(
     return wheel, ground
 
 
-def run_pem(
+def pem_driver(
     case: Case,
     system: CoupledSystem | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -85,7 +85,7 @@ def run_pem(
         require_same_model(system, case)
         sys_ = with_case(prepare(system, case.analysis.dt_s), case)
     else:
-        sys_ = build_system(case)
+        sys_ = prepared_system(case)
     t_build = _time.perf_counter() - t0
     blocks: list[Any] = []
     times = time_grid(sys_)

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from vbipem.config import Case
-from vbipem.config.size import _frequencies, analysis_size
+from vbipem.config.size import analysis_size, frequency_count_estimate
 from vbipem.coupling.residual import residual_order
 from vbipem.errors import CaseError
 from vbipem.forked import resolve_workers, usable_cores
@@ -244,7 +244,7 @@ def column_counts(case: Case, structure: Structure, window_s: float) -> tuple[di
             )  # fmt: skip
             per = rule.count()
         else:
-            per = int(_frequencies(n, (lo, hi)))
+            per = int(frequency_count_estimate(n, (lo, hi)))
         out.update({f"track_{c}": per for c in comps})
     if seismic:
         lo, hi = case.seismic.band_rad_s
@@ -256,7 +256,7 @@ def column_counts(case: Case, structure: Structure, window_s: float) -> tuple[di
             )  # fmt: skip
             per = rule.count()
         else:
-            per = int(_frequencies(n, (lo, hi)))
+            per = int(frequency_count_estimate(n, (lo, hi)))
         out["seismic"] = per * dirs
     return out, n == "auto"
 

@@ -34,6 +34,7 @@ from vbipem.response.outputs import (
     OFFLOAD_FACTOR_NAME,
     OUTPUTS,
     OutputLayout,
+    offload_factor,
     on_bridge_interval_names,
     output_layout,
 )
@@ -136,13 +137,13 @@ def build_dataset(
     data = {
         **_sd_variables(sd, lay, pbar),
         **_variance_variables(variance, moments, lay),
-        **_on_bridge_intervals(system, len(case.train.cars)),
+        **on_bridge_intervals(system, len(case.train.cars)),
     }
-    coords = _coordinates(case, times, nw, sources)
+    coords = result_coordinates(case, times, nw, sources)
     if system.structure.pier_top_raw is not None:  # an imported bridge: its own piers
         dim, _, attrs_h = coords["pier_height_m"]
         coords["pier_height_m"] = (dim, system.structure.pier_heights, attrs_h)
-    attrs = _global_attrs(case, system, method, extra_attrs)
+    attrs = result_attrs(case, system, method, extra_attrs)
     attrs.update(contact_validity(data["offload_factor"][1], attrs.get("warnings")))
     if system.contact == "creep":
         attrs.update(creep_validity(case, attrs.get("warnings")))
@@ -240,7 +241,7 @@ def _layout_coordinates(case: Case) -> dict[str, Any]:
     }
 
 
-def _coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
+def result_coordinates(case: Case, times: Array, nw: int, sources: list[str]) -> dict[str, Any]:
     return {
         "time": (
             "time",
@@ -303,7 +304,7 @@ def _sd_variables(sd: Array, lay: OutputLayout, pbar: Array) -> dict[str, Any]:
     sl, sr = sd[:, lay.slices["wheel_left_load"]], sd[:, lay.slices["wheel_right_load"]]
     data["offload_factor"] = (
         ("time", "wheelset"),
-        np.maximum(sl, sr) / pbar[None, :] if pbar.size else np.zeros((sd.shape[0], 0)),
+        offload_factor(sl, sr, pbar),
         {
             "units": "1",
             "long_name": f"standard deviation of {OFFLOAD_FACTOR_NAME}",
@@ -344,7 +345,7 @@ def _variance_variables(
     return data
 
 
-def _global_attrs(
+def result_attrs(
     case: Case, system: CoupledSystem, method: str, extra_attrs: dict[str, Any]
 ) -> dict[str, Any]:
     v_app = case.seismic.v_app_m_s
@@ -398,7 +399,7 @@ def _global_attrs(
 # ---- the time each car and wheelset is on the bridge (decisions.md D-35) ---------------------
 
 
-def _on_bridge_intervals(system: CoupledSystem, n_cars: int) -> dict[str, Any]:
+def on_bridge_intervals(system: CoupledSystem, n_cars: int) -> dict[str, Any]:
     """Entry and exit times of every wheelset and car (the bridge: first to last support)."""
     xs = system.structure.x_supports
     entry, exit_ = bridge_entry_exit_times(
