@@ -174,6 +174,10 @@ def test_histories_off_the_grid_interpolate_consistently():
         gh.ground_at(np.array([3.0]), np.zeros(1, dtype=np.intp))
 
 
+# slow: PEM against MCM on the travelling approach ground stays in the default suite through
+# tests/test_pem_mcm_travelling_wave.py (a wave with the train); this one is the wave against
+# the train over a long stationary record
+@pytest.mark.slow
 def test_pem_and_mcm_agree_on_the_travelling_approach(doppler_case):
     """MCM draws the abutment's motion and shifts it along the approach by interpolation;
     PEM shifts each harmonic exactly. Averaged over the last 4 s of the stationary record

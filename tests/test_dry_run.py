@@ -94,6 +94,9 @@ def test_a_run_beyond_the_machines_memory_is_refused_with_its_estimate(
     assert list(tmp_path.iterdir()) == []
 
 
+# slow: the same refusal of `vbipem run` is in the default suite (tests/test_cli_output.py,
+# tests/test_cluster_columns.py); this is the dry run's path to it
+@pytest.mark.slow
 def test_an_unreachable_scheduler_exits_2_within_seconds(tmp_path, capsys):
     out = tmp_path / "r.nc"
     t0 = time.perf_counter()
