@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import pytest
+from threadpoolctl import threadpool_limits
 
 from vbipem.config import load_case
+
+#: the suite runs one process per core (pytest-xdist, pyproject's addopts): each holds BLAS
+#: at one thread, as the stepping loop does for a run's workers (decisions.md D-240), so
+#: that the processes do not oversubscribe the cores (12 % of the wall time on 2 cores)
+_ONE_BLAS_THREAD = threadpool_limits(limits=1, user_api="blas")
 
 
 @pytest.fixture(scope="session")
