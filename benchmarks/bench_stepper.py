@@ -8,14 +8,14 @@ machine load.
 ``--other`` and ``--this`` are commits (each checked out as a temporary git worktree, so
 that editing the working tree during the run changes neither) or paths of ``src``
 directories; without ``--this`` the measured side is the ``src`` of the checkout this script
-belongs to. Every round runs the case on
-the modal rail and on the residual rail (``analysis.rail_model``) in each checkout, one
-process each; the cost per step is the wall time between the first and the last progress
-tick of the time window divided by the steps between them (the build, the blocks and the
-result dataset left out), and each side's best over the rounds is reported with the ratio
-(this checkout / the other). The case is the paper case reduced to four spans and two cars
-with a fixed grid of 100 frequencies per source, on one worker: paper-like operator sizes in
-a run of a minute.
+belongs to. Every round runs the case on the modal rail and on the residual rail
+(``analysis.rail_model``) in each checkout, one process each; the cost per step is the wall
+time between the first and the last progress tick of the time window divided by the steps
+between them (the build, the blocks and the result dataset left out), and the wall time of
+the whole run (the build included); each side's best over the rounds is reported with the
+ratios (this checkout / the other). The case is the paper case reduced to four spans and two
+cars with a fixed grid of 100 frequencies per source, on one worker: paper-like operator
+sizes in a run of a minute.
 """
 
 from __future__ import annotations
@@ -119,8 +119,13 @@ def main(argv: list[str] | None = None) -> None:
                         res = _run(src, case)
                         key = f"{rail}_{side}_per_step_s"
                         best[key] = min(best.get(key, float("inf")), res["per_step_s"])
+                        wkey = f"{rail}_{side}_wall_s"
+                        best[wkey] = min(best.get(wkey, float("inf")), res["wall_s"])
                         best[f"{rail}_steps"] = res["steps"]
-                        print(f"round {r + 1} {rail:8s} {side:5s} {res['per_step_s']:.5f} s/step")
+                        print(
+                            f"round {r + 1} {rail:8s} {side:5s} {res['per_step_s']:.5f} s/step,"
+                            f" {res['wall_s']:.1f} s in all"
+                        )
         finally:
             for wt in made:
                 subprocess.run(
@@ -129,6 +134,7 @@ def main(argv: list[str] | None = None) -> None:
     res: dict[str, Any] = {"other": args.other, "this": args.this or "src", "case": over, **best}
     for rail in RAILS:
         res[f"{rail}_ratio"] = best[f"{rail}_this_per_step_s"] / best[f"{rail}_other_per_step_s"]
+        res[f"{rail}_wall_ratio"] = best[f"{rail}_this_wall_s"] / best[f"{rail}_other_wall_s"]
     report(res, args.json)
 
 

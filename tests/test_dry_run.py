@@ -62,6 +62,20 @@ def test_the_sizes_are_those_of_the_run(measured):
 
 
 @pytest.mark.filterwarnings("ignore")
+def test_the_mcm_time_estimate_holds_within_a_factor_of_three(reduced):
+    """MCM: the estimate (the steps on a block of real sample columns, the build and the
+    samples' track-profile synthesis, D-264) is within a factor of 3 of the measured wall
+    time of the run (the FFTs of the profiles are most of a small case's run)."""
+    case = reduced.with_overrides({"analysis.method": "mcm", "analysis.samples": 24})
+    est = sizing.estimate_run(case)
+    t0 = time.perf_counter()
+    vbipem.run_mcm(case, seed=3)
+    wall = time.perf_counter() - t0
+    assert wall / 3 < est.total_s < 3 * wall, (est.total_s, est.synthesis_s, wall)
+    assert est.synthesis_s > 0.0
+
+
+@pytest.mark.filterwarnings("ignore")
 def test_the_time_estimate_holds_within_a_factor_of_three(measured):
     """The estimate (kernels timed here × the calibrated overhead, the build's constants) is
     within a factor of 3 of the measured wall time of the run (D-264)."""

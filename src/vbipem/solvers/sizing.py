@@ -30,10 +30,13 @@ from vbipem.config import Case
 from vbipem.config.size import analysis_size, frequency_count_estimate
 from vbipem.coupling.residual import residual_order
 from vbipem.errors import CaseError
+from vbipem.excitation import band_from_wavelengths
+from vbipem.excitation.samples import series_grid
 from vbipem.forked import resolve_workers, usable_cores
 from vbipem.kinematics import Kinematics
 from vbipem.solvers.excitation_blocks import lag_crossover, seismic_lag_span_s, track_band_rad_s
 from vbipem.solvers.frequency_rule import SourceRule
+from vbipem.solvers.mcm import DEFAULT_TERMS, PROFILE_STEP_PER_WAVELENGTH
 from vbipem.structure import build_structure
 from vbipem.structure.modal import count_modes_below
 from vbipem.structure.model import Structure
@@ -96,6 +99,8 @@ class RunSize:
     step_s: float
     memory_bytes: float
     machine_memory_bytes: float
+    #: MCM: the samples' track profiles, synthesised by FFT (:func:`synthesis_time`), s
+    synthesis_s: float = 0.0
 
     @property
     def n_columns(self) -> int:
@@ -103,7 +108,7 @@ class RunSize:
 
     @property
     def total_s(self) -> float:
-        return self.build_s + self.passes * self.steps * self.step_s
+        return self.build_s + self.synthesis_s + self.passes * self.steps * self.step_s
 
     def as_dict(self) -> dict[str, Any]:
         out = asdict(self)
@@ -126,7 +131,8 @@ class RunSize:
             f"steps: {self.steps:,} ({self.run_in_steps:,} of them the run-in), "
             f"{self.workers} worker(s)",
             f"time: about {_duration(self.total_s)} (build {_duration(self.build_s)}, "
-            f"{1e3 * self.step_s:.3g} ms per step; kernels here: inverse "
+            + (f"samples' synthesis {_duration(self.synthesis_s)}, " if self.synthesis_s else "")
+            + f"{1e3 * self.step_s:.3g} ms per step; kernels here: inverse "
             f"{1e3 * self.kernel_inverse_s:.3g} ms, product {1e3 * self.kernel_product_s:.3g} ms)",
             f"memory: about {_gib(self.memory_bytes)} of {_gib(self.machine_memory_bytes)} "
             "available",
@@ -184,6 +190,24 @@ def kernel_times(n: int, real_columns: int) -> tuple[float, float]:
     t_inv = _best(lambda: sla.inv(a, check_finite=False))
     t_prod = _best(lambda: a @ b)
     return t_inv, t_prod
+
+
+def synthesis_time(case: Case, structure: Structure, steps: int, workers: int) -> float:
+    """MCM: the time, s, to synthesise the samples' track profiles, three FFTs (r, r', r'')
+    per component and sample on the profile grid of :func:`vbipem.solvers.mcm.sample_block`
+    (the largest part of a sample's excitation), one FFT timed here at the grid's length."""
+    a = case.analysis
+    if a.method != "mcm" or "track" not in a.sources or not case.train.cars:
+        return 0.0
+    irr = case.track.irregularity
+    kin = Kinematics.from_case(case, structure.x_supports).with_window(case)
+    h = irr.wavelength_m[0] * PROFILE_STEP_PER_WAVELENGTH
+    reach = float(np.ptp(np.asarray(kin.x_w0))) + kin.speed_m_s * steps * a.dt_s + 2.0
+    n_x = int(np.ceil(reach / h)) + 1
+    _, _, n_fft = series_grid(band_from_wavelengths(*irr.wavelength_m), h, DEFAULT_TERMS, n_x)
+    row = np.ones(n_fft, dtype=np.complex128)
+    per_fft = _best(lambda: np.fft.ifft(row))
+    return per_fft * 3 * len(irr.components) * a.samples / max(workers, 1)
 
 
 def _rail_cut_on_hz(case: Case) -> float:
@@ -302,6 +326,7 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
             BAND_S_PER_NODE_DOF * order * nodes * structure.n_free / min(workers, usable_cores())
         )
     memory = _memory_bytes(case, structure, n_modes, n, m, workers, steps, order, rail_dofs)
+    synthesis = synthesis_time(case, structure, steps, workers) if measure else 0.0
     return RunSize(
         method=a.method,
         samples=int(a.samples) if a.method == "mcm" else 0,
@@ -324,6 +349,7 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         step_s=step_s,
         memory_bytes=memory,
         machine_memory_bytes=machine_memory_bytes(),
+        synthesis_s=synthesis,
     )
 
 
