@@ -32,8 +32,8 @@ def main() -> None:
     args = p.parse_args()
     from distributed import LocalCluster
 
-    from vbipem.solvers.cluster import close_all, shippable
-    from vbipem.solvers.modal_trapezoid import prepared_system as build_system
+    from vbipem.solvers.columns.dask_columns import close_all, shippable
+    from vbipem.solvers.integration.modal_trapezoid import prepared_system as build_system
 
     case = vbipem.load_case("paper").with_overrides(
         dict(parse_set_option(s) for s in [*BASE, f"bridge.n_spans={args.spans}"])

@@ -28,7 +28,7 @@ from _report import report
 
 import vbipem
 from vbipem.excitation.seismic import arrival_phase, modulated_motion, pseudo_ground_motion
-from vbipem.solvers.excitation_blocks import make_seismic_block
+from vbipem.solvers.blocks.source_blocks import make_seismic_block
 from vbipem.structure.mesh import build_mesh
 
 

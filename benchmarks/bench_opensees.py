@@ -44,7 +44,7 @@ import numpy as np
 
 # uses the test helpers of tests/crosscheck and solver internals by design, not the public API
 from vbipem.config import load_case, parse_set_option
-from vbipem.solvers.engine import time_grid
+from vbipem.solvers.columns.engine import time_grid
 
 # the OpenSees model and the vbipem side of the cross-check are test code, in tests/crosscheck
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))

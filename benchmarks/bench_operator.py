@@ -4,12 +4,12 @@ alternating on the same matrices (so that both forms share the machine's load).
     python benchmarks/bench_operator.py [--case paper] [--times 40] [--rounds 3]
                                         [--json benchmarks/out/operator.json]
 
-- the inverse of A = K + c1 C + c2 M (``solvers/residual_trapezoid.py``): ``scipy.linalg.inv``
-  (LAPACK getrf + getri) against ``numpy.linalg.inv`` (a solve of A X = I);
-- the residual matrices (``coupling.residual.residual_matrices``) with the band's pair blocks
-  as batched matrix products (``ResidualBand.pair_blocks``) against a three-operand einsum;
-- A itself, assembled directly (``coupling.residual.OperatorMatrix``: one contact product)
-  against K + c1 C + c2 M from ``CoupledSystem.matrices_at`` (both build the step's
+- the inverse of A = K + c1 C + c2 M (``solvers/integration/residual_trapezoid.py``):
+  ``scipy.linalg.inv`` (LAPACK getrf + getri) against ``numpy.linalg.inv`` (a solve of A X = I);
+- the residual matrices (``coupling.residual_coordinates.residual_matrices``) with the band's pair
+  blocks as batched matrix products (``ResidualBand.pair_blocks``) against a three-operand einsum;
+- A itself, assembled directly (``coupling.residual_coordinates.OperatorMatrix``: one contact
+  product) against K + c1 C + c2 M from ``CoupledSystem.matrices_at`` (both build the step's
   structure blocks and contact rows).
 
 One BLAS thread (as the engine). Prints medians and minima (ms) and the largest relative
@@ -28,9 +28,9 @@ from _report import report
 from threadpoolctl import threadpool_limits
 
 import vbipem
-from vbipem.coupling.residual import OperatorMatrix, residual_matrices
-from vbipem.solvers.engine import time_grid
-from vbipem.structure.residual import ResidualBand
+from vbipem.coupling.residual_coordinates import OperatorMatrix, residual_matrices
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.structure.residual_band import ResidualBand
 
 
 def einsum_pair_blocks(

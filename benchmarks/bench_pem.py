@@ -32,12 +32,12 @@ import vbipem
 from vbipem.compare import differences
 from vbipem.config import parse_set_option
 from vbipem.forked import resolve_workers
-from vbipem.solvers.auto_frequencies import NEGLIGIBLE
+from vbipem.solvers.sizing.auto_frequencies import NEGLIGIBLE
 
 
 def best_product_time(n: int, m: int, repeats: int, threads: int | None = 1) -> float:
     """Best time (s) of a real (n × n) @ (n × m) product in this process, on ``threads`` BLAS
-    threads (1: what the integrator uses, vbipem.solvers.newmark), after one warm-up."""
+    threads (1: what the integrator uses, vbipem.solvers.integration.newmark), after one warm-up."""
     rng = np.random.default_rng(0)
     a = rng.standard_normal((n, n))
     b = rng.standard_normal((n, m))
@@ -65,7 +65,7 @@ def matvec_time(n: int, repeats: int = 200) -> float:
 
 def step_flops(system: Any, n_real_cols: int) -> float:
     """Flops of one integrator step as implemented: the damping-free trapezoidal step of
-    perfect contact (solvers.modal_trapezoid: ModalTrapezoid, trapezoid_operator).
+    perfect contact (solvers.integration.modal_trapezoid: ModalTrapezoid, trapezoid_operator).
 
     Per step: the operator T (n + r + n_o) × (n + r) from the Woodbury and Schur pieces (the
     rank-r products −U_c Q and the vehicle Schur complement), r = 3 N_w contact rows. Per

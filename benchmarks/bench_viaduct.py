@@ -35,7 +35,7 @@ CHILD = """
 import json, resource, sys, time
 import vbipem
 from vbipem.config import load_case, parse_set_option
-from vbipem.solvers.sizing import estimate_run
+from vbipem.solvers.sizing.run_estimate import estimate_run
 case = load_case("paper").with_overrides(dict(parse_set_option(s) for s in sys.argv[1:]))
 t0 = time.perf_counter()
 est = estimate_run(case)

@@ -7,7 +7,7 @@ table restated as expected peak ground accelerations.
 For EN 1998-1 type 1 ground B (a_gR = 0.25 g), type 2 ground D (0.10 g, γ_I = 1.2),
 GB 50011 (design basic acceleration 0.20 g, frequent earthquake, site II, group 2) and a
 user's table: the compatible PSD of each (``vbipem.excitation.ground_psd``), ground-motion
-samples from the MCM engine's synthesis (``vbipem.solvers.mcm.seismic_histories``, one
+samples from the MCM engine's synthesis (``vbipem.solvers.drivers.mcm.seismic_histories``, one
 support, seed 3, independent of the corrective pass's), their 5 %-damped response spectra
 (exact piecewise-linear oscillator) and the mean against the target. Writes
 ``earthquake_ec8.png``, ``earthquake_gb50011.png`` (target, mean of the samples, ±10 %,
@@ -36,7 +36,7 @@ from vbipem.excitation import (
 )
 from vbipem.excitation.compatible import Envelope
 from vbipem.excitation.seismic import INTENSITY_PGA_G, STANDARD_GRAVITY
-from vbipem.solvers.mcm import sample_rngs, seismic_histories
+from vbipem.solvers.drivers.mcm import sample_rngs, seismic_histories
 
 CASES = {
     "EC8 type 1, ground B, a_gR = 0.25 g": {

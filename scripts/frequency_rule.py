@@ -120,14 +120,14 @@ def run_case(name: str, old: bool) -> dict[str, Any]:
     row["rule_worst"] = max(row["rule_vs_fine"].values())
     print(json.dumps(row), file=sys.stderr, flush=True)
     if old:
-        from vbipem.solvers import pem
-        from vbipem.solvers.frequency_rule import FixedCounts
+        from vbipem.solvers.drivers import pem
+        from vbipem.solvers.sizing.frequency_rule import FixedCounts
 
         def old_counts(case: Any, system: Any, times: Any) -> FixedCounts:
             return FixedCounts({"track": 200, "seismic": 200}, {}, [])
 
         def old_seismic(case: Any, x: Any, n: int, kind: str = "log") -> Any:
-            from vbipem.solvers.excitation_blocks import make_seismic_block
+            from vbipem.solvers.blocks.source_blocks import make_seismic_block
 
             return make_seismic_block(case, x, n, "log")
 

@@ -23,7 +23,7 @@ from typing import Any
 
 import vbipem
 from vbipem.compare import differences
-from vbipem.solvers.auto_frequencies import NEGLIGIBLE
+from vbipem.solvers.sizing.auto_frequencies import NEGLIGIBLE
 
 
 def difference(ds: Any, ref: Any) -> dict[str, float]:
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", default=None, help="folder for every run's netCDF result (<grid>.nc)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    logging.getLogger("vbipem.solvers.accumulate").setLevel(logging.WARNING)
+    logging.getLogger("vbipem.solvers.columns.accumulate").setLevel(logging.WARNING)
     over: dict[str, Any] = {
         "seismic.v_app_m_s": args.v_app,
         "bridge.n_spans": args.spans,

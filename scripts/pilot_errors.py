@@ -25,11 +25,11 @@ import numpy as np
 import vbipem
 from vbipem.forked import resolve_workers
 from vbipem.response.outputs import OUTPUTS, output_layout
-from vbipem.solvers.accumulate import accumulate_split
-from vbipem.solvers.auto_frequencies import counted, cut_bands, sources_of
-from vbipem.solvers.deterministic import self_weight_block
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.modal_trapezoid import prepared_system
+from vbipem.solvers.columns.accumulate import accumulate_split
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.deterministic import self_weight_block
+from vbipem.solvers.integration.modal_trapezoid import prepared_system
+from vbipem.solvers.sizing.auto_frequencies import counted, cut_bands, sources_of
 
 #: (every k-th level-2 interval, offset, weight in units of the level-2 weight) per level
 LEVELS = {"L2": (1, 0, 1.0), "L1": (3, 1, 3.0), "L0": (9, 4, 9.0), "L-1": (27, 13, 27.0)}
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
-    logging.getLogger("vbipem.solvers.accumulate").setLevel(logging.WARNING)
+    logging.getLogger("vbipem.solvers.columns.accumulate").setLevel(logging.WARNING)
     over: dict[str, Any] = {"train.speed_kmh": args.speed, "analysis.n_frequencies": "auto"}
     for s in args.sets:
         key, value = s.split("=", 1)

@@ -18,7 +18,7 @@ import argparse
 import time
 
 from vbipem.config import load_case
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 #: (variable, label, unit factor, unit): what the table shows
 ROWS = [

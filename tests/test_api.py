@@ -54,7 +54,7 @@ def _close(a, b, rtol: float) -> None:
 
 def _block_recorder(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
     """(first sample, samples) of every block integrated from now on."""
-    from vbipem.solvers import mcm
+    from vbipem.solvers.drivers import mcm
 
     blocks: list[tuple[int, int]] = []
     inner = mcm._block_sums

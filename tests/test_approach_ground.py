@@ -1,6 +1,6 @@
 """The seismic input as the train feels it: the approach ground at its own arrival time, the
 direction of travel of the wave, and the window that starts before the wave reaches the
-bridge (solvers.approach, kinematics.analysis_start, decisions.md D-36)."""
+bridge (solvers.blocks.approach_ground, kinematics.analysis_start, decisions.md D-36)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from tests._cli import cli
 import vbipem
 from vbipem.config import load_case
 from vbipem.kinematics import analysis_start, rail_kernel_reach_m, start_positions
-from vbipem.solvers.deterministic import GroundHistories
-from vbipem.solvers.excitation_blocks import make_seismic_block
+from vbipem.solvers.blocks.source_blocks import make_seismic_block
+from vbipem.solvers.drivers.deterministic import GroundHistories
 
 V_APP, SPEED = 30.0, 20.0  # m/s: Doppler factors 1 ∓ V/V_app = 1/3 and 5/3
 

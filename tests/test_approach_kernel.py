@@ -1,10 +1,9 @@
-"""The approach–abutment joint by the rail's own mechanics (solvers.approach, decisions.md
-D-190): the static influence g of one fastener's base displacement on the rail, against
-Hetényi's closed form and against direct finite-element solves written here; the correction
-c = Σ_j g(x − x_j) D_j at the wheels with its time derivatives along the path; its
-independence of the rail mesh; and the full structure (rails on fasteners on the girder and
-on the approach ground, each approach fastener a ground input of its own) under a harmonic
-travelling wave."""
+"""The approach–abutment joint by the rail's own mechanics (solvers.blocks.approach_ground,
+decisions.md D-190): the static influence g of one fastener's base displacement on the rail, against
+Hetényi's closed form and against direct finite-element solves written here; the correction c = Σ_j
+g(x − x_j) D_j at the wheels with its time derivatives along the path; its independence of the rail
+mesh; and the full structure (rails on fasteners on the girder and on the approach ground, each
+approach fastener a ground input of its own) under a harmonic travelling wave."""
 
 from __future__ import annotations
 
@@ -16,7 +15,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from vbipem.kinematics import RAIL_KERNEL_TOLERANCE, Kinematics, rail_kernel_reach_m
-from vbipem.solvers.approach import ApproachGround, case_kernel, rail_constants, rail_kernel
+from vbipem.solvers.blocks.approach_ground import (
+    ApproachGround,
+    case_kernel,
+    rail_constants,
+    rail_kernel,
+)
 from vbipem.structure import build_structure
 
 EI_LATERAL = 2.0e11 * 5.24e-6  # N m², the paper's rail in its horizontal plane
@@ -308,8 +312,8 @@ def _full_fe_seismic(case, model, own_seats: bool):
     contact force SD (n_t, n_w), N."""
     import tests.crosscheck.full_fe as full
 
-    from vbipem.solvers.engine import time_grid
-    from vbipem.solvers.pem import pem_blocks
+    from vbipem.solvers.columns.engine import time_grid
+    from vbipem.solvers.drivers.pem import pem_blocks
 
     system = model.system
     blk = pem_blocks(case, system)[1][0]

@@ -23,8 +23,8 @@ coupling    Eq. 32's operator: M, C, K, F and the contact forces of the coupled 
 response    what is computed about the response: the output definitions and their stacked
             layout, and the first-passage statistics of PEM's spectral moments (``run_pem``
             applies them to its result, decisions.md D-331)
-solvers     the one stepping loop (``solvers.stepper``) and its formulations, the engine,
-            the PEM and MCM drivers, the result datasets
+solvers     the one stepping loop (``solvers.integration.stepper``) and its formulations, the
+            engine, the PEM and MCM drivers, the result datasets
 studies     sweeps and source combinations over many runs
 edge        ``vbipem`` itself, ``api``, ``cli``, ``cli_input`` (what it reads),
             ``cli_signals``, ``__main__``, ``compare``, ``plots``, ``progress``
@@ -322,8 +322,8 @@ def test_the_cycle_finder_finds_cycles() -> None:
 @pytest.mark.parametrize(
     ("module", "target", "bad"),
     [
-        ("vbipem.coupling.system", "vbipem.solvers.engine", True),
-        ("vbipem.solvers.engine", "vbipem.coupling.system", False),
+        ("vbipem.coupling.system", "vbipem.solvers.columns.engine", True),
+        ("vbipem.solvers.columns.engine", "vbipem.coupling.system", False),
         ("vbipem.structure.modal", "vbipem.vehicle.train", True),
         ("vbipem.config", "vbipem.kinematics", False),
         ("vbipem.kinematics", "vbipem.config", True),
@@ -464,8 +464,9 @@ def test_no_private_name_is_imported_across_packages() -> None:
 def test_the_private_name_check_sees_them(tmp_path: Path) -> None:
     path = tmp_path / "m.py"
     path.write_text(
-        "from vbipem.solvers.mcm import _ground_grid\nfrom vbipem.solvers.mcm import mcm_driver\n"
+        "from vbipem.solvers.drivers.mcm import _ground_grid\n"
+        "from vbipem.solvers.drivers.mcm import mcm_driver\n"
     )
     assert len(_private_imports(path, None)) == 1  # a script
     assert len(_private_imports(path, "vbipem.structure.modal")) == 1  # another package
-    assert _private_imports(path, "vbipem.solvers.history") == []  # its own package
+    assert _private_imports(path, "vbipem.solvers.drivers.history") == []  # its own package

@@ -17,7 +17,7 @@ import pytest
 from tests._cli import cli
 
 import vbipem
-from vbipem.solvers import auto_frequencies as af
+from vbipem.solvers.sizing import auto_frequencies as af
 
 LOW, HIGH = 1.0, 300.0
 LAG_S = 2.0  # the oscillation period in ω is 2π / 2 s = 3.1 rad/s
@@ -350,7 +350,7 @@ def test_bad_frequency_and_worker_settings_are_refused(tmp_path, sets, key):
 def test_auto_pilot_is_counted_in_the_size_estimate(paper_case):
     """The size check counts the pilot's least ln(ω_hi/ω_lo)/step nodes of every source."""
     from vbipem.config import analysis_size
-    from vbipem.solvers.excitation_blocks import track_band_rad_s
+    from vbipem.solvers.blocks.source_blocks import track_band_rad_s
 
     auto = analysis_size(paper_case.with_overrides({"analysis.n_frequencies": "auto"}))
     fixed = analysis_size(paper_case.with_overrides({"analysis.n_frequencies": 2}))

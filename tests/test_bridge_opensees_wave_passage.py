@@ -31,8 +31,8 @@ from tests.test_bridge_opensees_mixed import MIXED_BRIDGE
 
 from vbipem.config import load_case
 from vbipem.coupling.system import build_system
-from vbipem.solvers.excitation_blocks import seismic_spectrum
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.blocks.source_blocks import seismic_spectrum
+from vbipem.solvers.drivers.pem import pem_driver
 
 V_APP = 500.0
 #: no train, the lateral seismic source alone, a stationary input (tests/test_pem_closed_forms)

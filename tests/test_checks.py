@@ -27,8 +27,8 @@ from vbipem.config import CaseError
 from vbipem.config.checks import CHECK_NAMES
 from vbipem.coupling.system import build_system
 from vbipem.response.checks import check_limit, comfort_level, run_check, run_checks
-from vbipem.solvers.mcm import mcm_driver
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.mcm import mcm_driver
+from vbipem.solvers.drivers.pem import pem_driver
 from vbipem.studies.combine import intensity_scale, scale_source
 
 EULER_GAMMA = 0.5772156649015329
@@ -377,7 +377,7 @@ def test_acceleration_means_are_the_self_weight_response(small_case):
     """The means the deck and comfort checks add (D-102) are those of a separate
     deterministic self-weight run (simulate, static start), bridge accelerations low-passed
     alike; units m s-2 on the element dimension."""
-    from vbipem.solvers.deterministic import simulate
+    from vbipem.solvers.drivers.deterministic import simulate
 
     case = small_case.with_overrides({"analysis.n_frequencies": 6, "analysis.n_modes": 20})
     system = build_system(case)

@@ -242,7 +242,7 @@ def test_a_bridge_basis_stopping_at_the_rail_modes_is_no_warning(tmp_path):
         "--out", str(out),
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if "vbipem.structure.residual" in ln]
+    lines = [ln for ln in r.stderr.splitlines() if "vbipem.structure.residual_band" in ln]
     stop = [ln for ln in lines if "bridge modes lie below" in ln]
     assert stop and all(ln.startswith("INFO ") for ln in stop), r.stderr
     assert not [ln for ln in lines if ln.startswith("WARNING")], r.stderr

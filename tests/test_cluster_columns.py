@@ -28,7 +28,7 @@ SD = (
 
 @pytest.fixture(scope="module")
 def cluster():
-    from vbipem.solvers import cluster as cl
+    from vbipem.solvers.columns import dask_columns as cl
 
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None

@@ -34,9 +34,9 @@ from vbipem.excitation.coherency import (
     retained_eigenpairs,
 )
 from vbipem.excitation.seismic import CloughPenzien
-from vbipem.solvers.excitation_blocks import make_seismic_block, seismic_spectrum
-from vbipem.solvers.mcm import mcm_driver, sample_rngs, seismic_histories
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.blocks.source_blocks import make_seismic_block, seismic_spectrum
+from vbipem.solvers.drivers.mcm import mcm_driver, sample_rngs, seismic_histories
+from vbipem.solvers.drivers.pem import pem_driver
 
 X10 = 30.0 * np.arange(10)  # a 10-support line, 30 m spacing, m
 OMEGA = np.geomspace(0.2 * math.pi, 100 * math.pi, 40)  # rad/s

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 from vbipem.studies.combine import combine_sources, intensity_scale
 
 VARS = ["bridge_lateral_acceleration", "car_vertical_acceleration", "wheel_lateral_force"]

@@ -15,7 +15,7 @@ import vbipem
 from vbipem.coupling.system import build_system
 from vbipem.errors import CaseError
 from vbipem.response.results import creep_validity
-from vbipem.solvers.run import case_driver
+from vbipem.solvers.drivers.case_runner import case_driver
 from vbipem.vehicle.car import build_car
 from vbipem.vehicle.creep import car_lateral_model, profile_of_case
 

@@ -11,7 +11,7 @@ from tests._beams import PointTrain, girder_case
 
 from vbipem.coupling.system import CoupledSystem
 from vbipem.kinematics import Kinematics
-from vbipem.solvers.deterministic import simulate
+from vbipem.solvers.drivers.deterministic import simulate
 from vbipem.structure import build_structure, modal_basis
 
 G = 9.80665
@@ -127,7 +127,7 @@ def test_newmark_second_order_time_varying():
     §9.1.2) also with time-varying M, C, K as in Eq. 32: a 2-DOF Mathieu-type system
     (m(t) ẍ + c ẋ + k(t) x = f(t), smooth coefficients) against DOP853 at tight tolerance;
     the fitted slope of log(error) against log(dt) is ≈ 2."""
-    from vbipem.solvers.newmark import integrate
+    from vbipem.solvers.integration.newmark import integrate
 
     def mck(t):
         m = np.diag([1.0 + 0.3 * np.sin(1.3 * t), 2.0])

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from vbipem.coupling.system import build_system
-from vbipem.solvers.deterministic import GroundHistories, simulate
-from vbipem.solvers.engine import time_grid
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.deterministic import GroundHistories, simulate
 
 VARS = [
     "bridge_lateral_displacement",

@@ -4,7 +4,7 @@ checks (docs/earthquake.md, decisions.md D-120 … D-127).
 The proofs are two independent routes to one answer: the PSD is found from an analytical
 peak model (vbipem.excitation.compatible), the check computes the response spectra of
 ground-motion samples drawn by the MCM engine's own synthesis
-(:func:`vbipem.solvers.mcm.seismic_histories`) with an exact piecewise-linear oscillator
+(:func:`vbipem.solvers.drivers.mcm.seismic_histories`) with an exact piecewise-linear oscillator
 (:func:`vbipem.excitation.response_spectrum`) and compares their mean with the target.
 """
 
@@ -34,8 +34,8 @@ from vbipem.excitation import (
 from vbipem.excitation.compatible import Envelope
 from vbipem.excitation.design_spectra import GB50011_TG_S
 from vbipem.excitation.seismic import STANDARD_GRAVITY
-from vbipem.solvers.excitation_blocks import seismic_block_at, vertical_spectrum
-from vbipem.solvers.mcm import sample_rngs, seismic_histories
+from vbipem.solvers.blocks.source_blocks import seismic_block_at, vertical_spectrum
+from vbipem.solvers.drivers.mcm import sample_rngs, seismic_histories
 
 G = STANDARD_GRAVITY
 BAND = (0.2 * math.pi, 100.0 * math.pi)
@@ -178,7 +178,7 @@ def test_default_spectrum_is_the_papers(paper_case):
 
 def test_pem_explicit_spectrum_equals_default(small_case):
     """A reduced PEM run with seismic.spectrum = "clough_penzien" given equals the default."""
-    from vbipem.solvers.pem import pem_driver
+    from vbipem.solvers.drivers.pem import pem_driver
 
     base = small_case.with_overrides(
         {

@@ -9,9 +9,9 @@ import pytest
 
 from vbipem.config import G_ACC
 from vbipem.coupling.system import build_system
-from vbipem.solvers.deterministic import simulate
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.mcm import sample_block, sample_rngs
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.deterministic import simulate
+from vbipem.solvers.drivers.mcm import sample_block, sample_rngs
 
 
 @pytest.fixture(scope="module")

@@ -248,7 +248,7 @@ def docs_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A folder with ``results/paper.nc``: the paper case on the cheap numerics, one car."""
     from vbipem.config import load_case
     from vbipem.io import write_dataset
-    from vbipem.solvers.pem import pem_driver
+    from vbipem.solvers.drivers.pem import pem_driver
 
     folder = tmp_path_factory.mktemp("docs")
     case = load_case("paper").with_overrides({**CHEAP_NUMERICS, "train.cars": ["motor"]})

@@ -10,7 +10,7 @@ import pytest
 
 import vbipem
 from vbipem import cli
-from vbipem.solvers import sizing
+from vbipem.solvers.sizing import run_estimate as sizing
 
 #: one span, one motor car, both sources, few frequencies: runs in a few seconds
 REDUCED = {

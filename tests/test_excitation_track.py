@@ -154,7 +154,7 @@ def test_track_pseudo_excitation_lags_and_derivatives(t: float) -> None:
     τ_l = (x_1 − x_l)/V (Eqs. 50–51); ṙ and r̈ are its time derivatives, taper included during
     the run-in (checked by central differences)."""
     from vbipem.kinematics import Kinematics
-    from vbipem.solvers.excitation_blocks import TrackPseudoBlock
+    from vbipem.solvers.blocks.source_blocks import TrackPseudoBlock
 
     x_w0 = np.array([0.0, -2.5, -17.5, -20.0])
     omega = np.array([3.0, 11.0, 40.0])

@@ -32,7 +32,7 @@ from vbipem.excitation.track import (
     band_from_wavelengths,
     make_track_spectrum,
 )
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 CHINA_BAND = band_from_wavelengths(2.0, 200.0)  # f = 0.005–0.5 1/m, the standard's band
 GERMAN_BAND = band_from_wavelengths(1.0, 80.0)  # usual band of the German spectra

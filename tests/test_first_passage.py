@@ -31,9 +31,9 @@ from vbipem.response.first_passage import (
     upcrossing_rate,
     zero_upcrossing_rate,
 )
-from vbipem.solvers.deterministic import simulate
-from vbipem.solvers.mcm import PeakTracker, mcm_driver
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.deterministic import simulate
+from vbipem.solvers.drivers.mcm import PeakTracker, mcm_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 Z99 = 2.5758293035489  # two-sided 99 % normal quantile
 

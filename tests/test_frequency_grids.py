@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from vbipem.config import load_case
-from vbipem.solvers.excitation_blocks import (
+from vbipem.solvers.blocks.source_blocks import (
     frequency_grid,
     hybrid_grid,
     track_band_rad_s,
@@ -81,8 +81,8 @@ SEISMIC_BAND = (0.2 * np.pi, 100.0 * np.pi)
 
 
 def _rule(lag: float, window: float = 30.0):
-    from vbipem.solvers.excitation_blocks import lag_crossover
-    from vbipem.solvers.frequency_rule import SourceRule
+    from vbipem.solvers.blocks.source_blocks import lag_crossover
+    from vbipem.solvers.sizing.frequency_rule import SourceRule
 
     return SourceRule("seismic", *SEISMIC_BAND, lag, 0.02, window, "hybrid", lag_crossover(lag))
 
@@ -142,9 +142,9 @@ def test_the_preset_grid_rule_resolves_a_slow_wave_and_a_count_below_the_rule_wa
     import logging
 
     import vbipem
-    from vbipem.solvers import pem
-    from vbipem.solvers.excitation_blocks import make_seismic_block
-    from vbipem.solvers.frequency_rule import FixedCounts
+    from vbipem.solvers.blocks.source_blocks import make_seismic_block
+    from vbipem.solvers.drivers import pem
+    from vbipem.solvers.sizing.frequency_rule import FixedCounts
 
     model = vbipem.build_model(slow_wave_case)
     sized = model.run_pem(slow_wave_case, progress=False)
@@ -169,7 +169,7 @@ def test_the_preset_grid_rule_resolves_a_slow_wave_and_a_count_below_the_rule_wa
     # a count of the case's own below the rule's, the former preset's 200 included: kept as
     # given, and warned about
     low = 200
-    logger = logging.getLogger("vbipem.solvers.frequency_rule")
+    logger = logging.getLogger("vbipem.solvers.sizing.frequency_rule")
     seen: list[str] = []
     handler = logging.Handler()
     handler.emit = lambda rec: seen.append(rec.getMessage())  # type: ignore[method-assign]

@@ -27,9 +27,9 @@ from vbipem.cli import main
 from vbipem.errors import CaseError
 from vbipem.excitation.record import Record
 from vbipem.response.outputs import OUTPUTS, SD_VARIABLES
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.history import history_driver, support_arrivals
-from vbipem.solvers.mcm import sample_block, sample_rngs
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.history import history_driver, support_arrivals
+from vbipem.solvers.drivers.mcm import sample_block, sample_rngs
 
 DT = 0.005
 #: a short, quickly decaying modulation: the whole sample fits a 2.2 s window

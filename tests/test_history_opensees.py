@@ -33,7 +33,7 @@ from tests.crosscheck.reference import require_opensees
 from vbipem.config import load_case
 from vbipem.excitation.record import read_record
 from vbipem.excitation.seismic import STANDARD_GRAVITY
-from vbipem.solvers.history import history_driver
+from vbipem.solvers.drivers.history import history_driver
 
 V_APP = 500.0
 DT_RECORD = 0.01

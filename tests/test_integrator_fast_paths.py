@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from vbipem.solvers.deterministic import self_weight_block
-from vbipem.solvers.engine import Engine, time_grid
-from vbipem.solvers.modal_trapezoid import mc_apply, prepared_system, trapezoid_operator
-from vbipem.solvers.pem import pem_blocks
+from vbipem.solvers.columns.engine import Engine, time_grid
+from vbipem.solvers.drivers.deterministic import self_weight_block
+from vbipem.solvers.drivers.pem import pem_blocks
+from vbipem.solvers.integration.modal_trapezoid import mc_apply, prepared_system, trapezoid_operator
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +135,7 @@ def test_trapezoid_run_equals_general_newmark(system, formulation, damping_term)
 
 def test_trapezoid_run_equals_general_newmark_mcm(system):
     """The same on real MCM sample blocks (track profiles and ground histories)."""
-    from vbipem.solvers.mcm import sample_block
+    from vbipem.solvers.drivers.mcm import sample_block
 
     case = system.case.with_overrides({"analysis.t_end_s": 0.15, "analysis.run_in_s": 0.05})
     sys_ = dataclasses.replace(system, case=case)
@@ -150,11 +150,11 @@ def test_trapezoid_run_equals_general_newmark_mcm(system):
 
 @pytest.mark.parametrize("formulation", ["decomposition", "absolute"])
 def test_residual_rail_trapezoid_run_equals_general_newmark(system, formulation):
-    """The residual rail's damping-free trapezoidal step (solvers.residual_trapezoid: the whole
-    operator inverted per step, the load from the block-diagonal structure blocks and the
-    wheel rows) = the general Newmark path on the same system: PEM blocks of both sources
-    plus the self-weight column, with a run-in, and MCM samples; every output to round-off."""
-    from vbipem.solvers.mcm import sample_block
+    """The residual rail's damping-free trapezoidal step (solvers.integration.residual_trapezoid:
+    the whole operator inverted per step, the load from the block-diagonal structure blocks and the
+    wheel rows) = the general Newmark path on the same system: PEM blocks of both sources plus the
+    self-weight column, with a run-in, and MCM samples; every output to round-off."""
+    from vbipem.solvers.drivers.mcm import sample_block
 
     case = system.case.with_overrides(
         {
@@ -186,7 +186,7 @@ def test_residual_operator_matrix_equals_the_assembled_matrices(system, order):
     vehicle blocks combined once) equals the sum of matrices_at's M, C, K, with the same
     contact rows, at times when the wheelsets stand on different rail elements, with one
     and with two residual vectors per wheelset DOF."""
-    from vbipem.coupling.residual import OperatorMatrix
+    from vbipem.coupling.residual_coordinates import OperatorMatrix
 
     case = system.case.with_overrides(
         {

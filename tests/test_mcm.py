@@ -11,8 +11,8 @@ from scipy.integrate import quad
 from vbipem.coupling.system import build_system
 from vbipem.excitation.samples import track_profiles
 from vbipem.excitation.track import band_from_wavelengths
-from vbipem.solvers.excitation_blocks import seismic_spectrum, track_spectrum
-from vbipem.solvers.mcm import (
+from vbipem.solvers.blocks.source_blocks import seismic_spectrum, track_spectrum
+from vbipem.solvers.drivers.mcm import (
     _block_edges,
     _deal_blocks,
     mcm_driver,
@@ -20,7 +20,7 @@ from vbipem.solvers.mcm import (
     sample_rngs,
     seismic_histories,
 )
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 GROUPS = [
     "bridge_lateral_acceleration",

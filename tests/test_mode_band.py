@@ -114,7 +114,7 @@ def test_ten_and_thirty_spans_solved_reach_the_same_top_frequency(paper):
     """The eigen solutions themselves (2–5 min on the two-core machine): under the preset's
     band the top mode of ten and of thirty spans lie within 0.5 % of each other and below
     the band."""
-    from vbipem.structure.residual import bridge_modes
+    from vbipem.structure.residual_band import bridge_modes
 
     tops = []
     for n in (10, 30):

@@ -9,7 +9,7 @@ import pytest
 
 import vbipem
 from vbipem.errors import CaseError
-from vbipem.solvers.pem import pem_blocks
+from vbipem.solvers.drivers.pem import pem_blocks
 
 
 @pytest.fixture(scope="module")

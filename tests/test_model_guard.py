@@ -8,7 +8,7 @@ import pytest
 
 from vbipem.coupling.system import build_system, model_differences
 from vbipem.errors import CaseError
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,7 @@ from vbipem.response.on_bridge import (
     on_bridge_maxima,
 )
 from vbipem.response.outputs import ON_BRIDGE_OUTPUTS, OUTPUTS
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 #: the car and wheelset outputs of a result, by name → (dimension, units), by hand
 EXPECTED_OUTPUTS = {

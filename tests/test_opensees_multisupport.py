@@ -80,7 +80,7 @@ from tests.crosscheck.reference import (
     require_opensees,
 )
 
-from vbipem.solvers.engine import time_grid
+from vbipem.solvers.columns.engine import time_grid
 from vbipem.structure import build_structure
 
 #: max|vbipem − OpenSees| / max|OpenSees| allowed with all modes, (displacement,

@@ -22,9 +22,9 @@ from scipy.integrate import quad, solve_ivp
 
 from vbipem.coupling.system import CoupledSystem, build_system
 from vbipem.excitation import modulation
-from vbipem.solvers.engine import Engine, time_grid
-from vbipem.solvers.excitation_blocks import seismic_spectrum
-from vbipem.solvers.pem import pem_blocks, pem_driver
+from vbipem.solvers.blocks.source_blocks import seismic_spectrum
+from vbipem.solvers.columns.engine import Engine, time_grid
+from vbipem.solvers.drivers.pem import pem_blocks, pem_driver
 
 #: a one-span bridge without a train, its first mode only, seismic source only
 SDOF_KEYS: dict[str, Any] = {

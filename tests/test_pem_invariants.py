@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vbipem.coupling.system import build_system
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 VARS = [
     "bridge_lateral_acceleration",

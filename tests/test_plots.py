@@ -22,7 +22,7 @@ from vbipem.plots import (
     sd_curves,
     study_time_curves,
 )
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 
 @pytest.fixture(scope="module")

@@ -20,9 +20,9 @@ import scipy.signal as ss
 from vbipem.coupling.system import build_system, with_case
 from vbipem.kinematics import Kinematics
 from vbipem.response.low_pass import StepLowPass, low_pass_sos
-from vbipem.solvers.excitation_blocks import TrackPseudoBlock, make_track_blocks
-from vbipem.solvers.newmark import integrate, prewarped_frequency
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.blocks.source_blocks import TrackPseudoBlock, make_track_blocks
+from vbipem.solvers.drivers.pem import pem_driver
+from vbipem.solvers.integration.newmark import integrate, prewarped_frequency
 
 #: a 2-DOF chain (kg, N/m, N s/m): modes near 10 and 19 rad/s, ~2–4 % damping
 M2 = np.diag([2.0, 1.0])

@@ -19,7 +19,7 @@ from vbipem.structure import (
     residual_flexibility,
     residual_mass_flexibility,
 )
-from vbipem.structure.residual import bridge_modes, rail_energy_fraction, residual_band
+from vbipem.structure.residual_band import bridge_modes, rail_energy_fraction, residual_band
 
 
 @pytest.fixture(scope="module")
@@ -140,12 +140,12 @@ def _contact_rows(system, t):
 
 @pytest.mark.slow
 def test_the_second_residual_vector_is_the_rayleigh_ritz_projection(two_spans):
-    """The order-2 blocks that :mod:`vbipem.coupling.residual` assembles from the band and the
-    modal rows equal the Rayleigh–Ritz matrices of M, C, K on the explicit vectors
-    [ψ₁ K_r, (ψ₂ − ψ₁ K_r D) σ], ψ₁ = R Aᵀ, ψ₂ = R C ψ₁, R = K⁻¹ − Φ Ω⁻² Φᵀ (sparse solves);
-    the second vectors leave the contact points still. (The coupling distance is raised to
-    30 m so that every wheelset pair of the car is kept, as the explicit vectors keep it.)"""
-    from vbipem.coupling import residual as res
+    """The order-2 blocks that :mod:`vbipem.coupling.residual_coordinates` assembles from the band
+    and the modal rows equal the Rayleigh–Ritz matrices of M, C, K on the explicit vectors [ψ₁ K_r,
+    (ψ₂ − ψ₁ K_r D) σ], ψ₁ = R Aᵀ, ψ₂ = R C ψ₁, R = K⁻¹ − Φ Ω⁻² Φᵀ (sparse solves); the second
+    vectors leave the contact points still. (The coupling distance is raised to 30 m so that every
+    wheelset pair of the car is kept, as the explicit vectors keep it.)"""
+    from vbipem.coupling import residual_coordinates as res
     from vbipem.coupling.system import build_system
 
     with pytest.MonkeyPatch.context() as mp:
@@ -198,8 +198,8 @@ def test_the_second_residual_vector_makes_the_damped_receptance_exact(order_two_
     50 Hz, docs/validation.md)."""
     import dataclasses
 
-    from vbipem.coupling.residual import structure_blocks
-    from vbipem.structure.residual import residual_band
+    from vbipem.coupling.residual_coordinates import structure_blocks
+    from vbipem.structure.residual_band import residual_band
 
     sys2 = order_two_system
     band1 = residual_band(sys2.structure, sys2.modes, sys2.residual.width, order=1)
@@ -317,7 +317,7 @@ def test_auto_residual_order_follows_the_fasteners_loss_factor_at_the_bands_top(
     crosses it at V = 0.7 λ_min k/(2π c) = 61.84 m/s = 222.6 km/h with λ_min = 1.11 m: one
     vector for the paper case at 210 km/h, two from 223 km/h; undamped fasteners never need
     the damping's direction; an explicit order is kept."""
-    from vbipem.coupling.residual import residual_order
+    from vbipem.coupling.residual_coordinates import residual_order
 
     def order(**sets):
         return residual_order(paper_case.with_overrides(sets))
@@ -370,9 +370,9 @@ def test_wheel_forces_match_the_full_finite_element_model(two_spans):
     0.5 %. The paper's modal rail (500 modes) is more than 5 % off the same reference."""
     from tests.crosscheck.full_fe import simulate_full
 
-    from vbipem.solvers.engine import Engine, time_grid
-    from vbipem.solvers.mcm import sample_block
-    from vbipem.solvers.modal_trapezoid import prepared_system
+    from vbipem.solvers.columns.engine import Engine, time_grid
+    from vbipem.solvers.drivers.mcm import sample_block
+    from vbipem.solvers.integration.modal_trapezoid import prepared_system
 
     base = two_spans.with_overrides(
         {
@@ -513,7 +513,7 @@ def all_pairs_system(two_spans):
     """The two-span system (40 bridge modes) with its residual band as wide as a 30 m
     coupling distance needs: the explicit shapes below keep every wheelset pair, so the
     tests compare with the coupling distance raised to 30 m (set again while they run)."""
-    from vbipem.coupling import residual as res
+    from vbipem.coupling import residual_coordinates as res
     from vbipem.coupling.system import build_system
 
     with pytest.MonkeyPatch.context() as mp:
@@ -526,11 +526,11 @@ def all_pairs_system(two_spans):
 
 def test_the_moving_shapes_terms_are_those_of_the_explicit_shapes(all_pairs_system):
     """The terms of the residual shapes' motion (decisions.md D-47) that
-    :func:`vbipem.coupling.residual.convective_terms` takes from the band, against the
+    :func:`vbipem.coupling.residual_coordinates.convective_terms` takes from the band, against the
     explicit shapes ψ(t) = R Aᵀ (A R Aᵀ)⁻¹ (R = K⁻¹ − Φ Ω⁻² Φᵀ, sparse solves) and their rate
     by a central difference in time: 2 ψᵀMψ̇ on ż, ψᵀCψ̇ − ψ̇ᵀMψ̇ on z, Φᵀ C ψ̇ in the
     modal rows. (Coupling distance raised to 30 m, as the explicit shapes keep every pair.)"""
-    from vbipem.coupling import residual as res
+    from vbipem.coupling import residual_coordinates as res
 
     sys_ = all_pairs_system
     with pytest.MonkeyPatch.context() as mp:
@@ -569,7 +569,7 @@ def test_bridge_modes_stop_below_the_structures_lowest_rail_mode(structure_and_m
     rail = rail_energy_fraction(st, spectrum) > 0.5
     first = int(np.argmax(rail))
     assert rail.any() and 40 < first < 100
-    with caplog.at_level("INFO", logger="vbipem.structure.residual"):
+    with caplog.at_level("INFO", logger="vbipem.structure.residual_band"):
         capped = bridge_modes(st, 250)
     # said at INFO: stopping there is the design, nothing for the user to change (D-62)
     assert "lowest rail mode" in caplog.text
@@ -583,7 +583,7 @@ def test_the_residual_output_rows_are_those_of_the_explicit_shapes(all_pairs_sys
     explicit shapes ψ(t) = R Aᵀ K_r (R = K⁻¹ − Φ Ω⁻² Φᵀ by sparse solves, A = Γ N of the
     wheels at t): P = O ψ, and its rates with K_r held (central differences of O R A(t)ᵀ K_r
     in time). Coupling distance raised to 30 m, as the explicit shapes keep every pair."""
-    from vbipem.coupling import residual as res
+    from vbipem.coupling import residual_coordinates as res
 
     sys_ = all_pairs_system
     with pytest.MonkeyPatch.context() as mp:

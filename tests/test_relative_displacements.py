@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 #: relative displacements and the absolute ones they are taken from
 RELATIVE = {
@@ -138,7 +138,7 @@ def test_pem_and_mcm_agree_on_the_relative_displacements(bridge_only):
     strong phase's (1 … 5.5 s) mean SD of PEM's (measured: within 1 % lateral, 4 % vertical;
     allowed 10 %, about five times the SD estimate's sampling error of 1/√(2·200) per sample
     time averaged over the phase's ~10 independent stretches)."""
-    from vbipem.solvers.mcm import mcm_driver
+    from vbipem.solvers.drivers.mcm import mcm_driver
 
     case = bridge_only.with_overrides({"analysis.n_modes": 20})
     pem = pem_driver(case)

@@ -103,7 +103,7 @@ def test_unit_power_merges_and_rejects():
 
 @pytest.fixture(scope="module")
 def result(paper_case, tmp_path_factory):
-    from vbipem.solvers.pem import pem_driver
+    from vbipem.solvers.drivers.pem import pem_driver
 
     case = paper_case.with_overrides(
         {

@@ -14,9 +14,9 @@ import pytest
 from tests._cli import cli
 
 from vbipem.coupling.system import build_system
-from vbipem.solvers.excitation_blocks import run_in_taper
-from vbipem.solvers.mcm import mcm_driver
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.blocks.source_blocks import run_in_taper
+from vbipem.solvers.drivers.mcm import mcm_driver
+from vbipem.solvers.drivers.pem import pem_driver
 
 
 def test_taper_is_smooth_and_consistent():
@@ -88,7 +88,7 @@ def test_pem_equals_mcm_with_run_in(track_case):
 def test_seismic_only_skips_the_run_in_exactly(small_case, monkeypatch):
     """The ground is at rest before t = 0, so a seismic-only run needs no run-in: skipping it
     must give the result of integrating the zero input over −T ≤ t < 0 (same system)."""
-    from vbipem.solvers import excitation_blocks
+    from vbipem.solvers.blocks import source_blocks as excitation_blocks
 
     case = small_case.with_overrides(
         {
@@ -226,7 +226,7 @@ def test_default_run_in_starts_the_window_in_the_stationary_state(approach_case)
 def test_mcm_runs_the_same_run_in_as_pem(approach_case, monkeypatch):
     """PEM's pseudo-excitations and MCM's sampled profiles go through one engine and one
     kinematics: the steps integrated before t = 0 and the taper's run-in are the same."""
-    from vbipem.solvers import engine
+    from vbipem.solvers.columns import engine
 
     seen: list[tuple[int, list[float]]] = []
     real = engine.run_in_steps

@@ -11,16 +11,16 @@ from scipy.integrate import quad
 from vbipem.config import CaseError
 from vbipem.coupling.system import build_system
 from vbipem.excitation import make_coherency_model
-from vbipem.solvers.engine import Engine
-from vbipem.solvers.excitation_blocks import (
+from vbipem.solvers.blocks.source_blocks import (
     component_factor,
     frequency_grid,
     make_seismic_block,
     seismic_spectrum,
     vertical_spectrum,
 )
-from vbipem.solvers.mcm import mcm_driver, sample_rngs, seismic_histories
-from vbipem.solvers.pem import pem_driver
+from vbipem.solvers.columns.engine import Engine
+from vbipem.solvers.drivers.mcm import mcm_driver, sample_rngs, seismic_histories
+from vbipem.solvers.drivers.pem import pem_driver
 
 LATERAL = [
     "bridge_lateral_acceleration",

@@ -1,6 +1,6 @@
 """Forked workers of one PEM run share the per-step operator
-(:mod:`vbipem.solvers.shared_operator`): every worker reads every step's operator, each is
-computed once, and the results are those of workers that compute their own."""
+(:mod:`vbipem.solvers.integration.shared_operator`): every worker reads every step's operator, each
+is computed once, and the results are those of workers that compute their own."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from vbipem.forked import fork_available, map_forked
-from vbipem.solvers import accumulate
-from vbipem.solvers.pem import pem_driver
-from vbipem.solvers.shared_operator import OperatorRing
+from vbipem.solvers.columns import accumulate
+from vbipem.solvers.drivers.pem import pem_driver
+from vbipem.solvers.integration.shared_operator import OperatorRing
 
 pytestmark = pytest.mark.skipif(not fork_available(), reason="needs fork")
 

@@ -145,7 +145,7 @@ def test_sigkill_then_resume(tiny, tmp_path):
 def test_inprocess_reports_steps_within_a_point(tiny, tmp_path):
     """The in-process backend reports each point's time steps (the inner progress bar)."""
     from vbipem.coupling.system import build_system
-    from vbipem.solvers.engine import time_grid
+    from vbipem.solvers.columns.engine import time_grid
 
     calls: list[tuple[int, int]] = []
     run_sweep(
@@ -167,7 +167,7 @@ def test_a_speed_sweep_straddling_the_residual_order_switch_runs_one_model(tiny,
     above on the paper's track (D-50); a sweep over 210 and 240 km/h resolves it once, to the
     order of its highest speed, so every point runs (and records) the same model: the speed
     study shows no step at the switch (D-65)."""
-    from vbipem.coupling.residual import residual_order
+    from vbipem.coupling.residual_coordinates import residual_order
 
     case = tiny.with_overrides(
         {

@@ -9,7 +9,7 @@ from threadpoolctl import threadpool_info
 
 from vbipem import forked
 from vbipem.errors import CaseError
-from vbipem.solvers.stepper import StepGrid, run_steps
+from vbipem.solvers.integration.stepper import StepGrid, run_steps
 
 
 @pytest.fixture

@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from vbipem.coupling.system import CoupledSystem
     from vbipem.excitation.record import Record
     from vbipem.kinematics import Kinematics
-    from vbipem.solvers.model import SolverModel as _SolverModel
+    from vbipem.solvers.drivers.solver_model import SolverModel as _SolverModel
 
 log = logging.getLogger(__name__)
 
@@ -65,7 +65,7 @@ def _announce(case: Case) -> None:
 
 
 def _run(case: Case, progress: Progress, system: CoupledSystem | None = None) -> xr.Dataset:
-    from vbipem.solvers.run import case_driver as solve
+    from vbipem.solvers.drivers.case_runner import case_driver as solve
 
     _announce(case)
     with _progress(progress, case) as cb:
@@ -105,7 +105,7 @@ def _mcm(
     peak_offset: Mapping[str, Any] | None,
 ) -> xr.Dataset | dict[int, xr.Dataset]:
     """An MCM run of ``case`` with the options of :func:`run_mcm`, on ``system`` if given."""
-    from vbipem.solvers import mcm
+    from vbipem.solvers.drivers import mcm
 
     options: dict[str, Any] = {"peaks": peaks, "peak_offset": peak_offset}
     if block_size is not None:
@@ -204,10 +204,10 @@ def _simulate(
     import numpy as np
 
     from vbipem.coupling.system import with_case
-    from vbipem.solvers.deterministic import simulate
-    from vbipem.solvers.engine import time_grid
-    from vbipem.solvers.mcm import sample_block, sample_rngs
-    from vbipem.solvers.modal_trapezoid import prepare, prepared_system
+    from vbipem.solvers.columns.engine import time_grid
+    from vbipem.solvers.drivers.deterministic import simulate
+    from vbipem.solvers.drivers.mcm import sample_block, sample_rngs
+    from vbipem.solvers.integration.modal_trapezoid import prepare, prepared_system
 
     if sample < 0:
         raise ValueError(f"sample must be >= 0, got {sample}")
@@ -306,7 +306,7 @@ def run_history(
         case a single record cannot drive (the key is named).
     """
     from vbipem.excitation.record import Record, read_record
-    from vbipem.solvers.history import history_driver as solve
+    from vbipem.solvers.drivers.history import history_driver as solve
 
     rec = record if isinstance(record, Record) else read_record(record, units, scale)
     log.info("history: %s under record %s", case_label(case), rec.path)
@@ -413,9 +413,9 @@ class Model:
         """The size of a PEM run of ``case`` (default the model's) before it runs
         (:class:`PemSize`); builds the pseudo-excitations, not the run."""
         from vbipem.coupling.system import with_case
-        from vbipem.solvers.deterministic import self_weight_block
-        from vbipem.solvers.engine import run_in_steps, time_grid
-        from vbipem.solvers.pem import pem_blocks
+        from vbipem.solvers.columns.engine import run_in_steps, time_grid
+        from vbipem.solvers.drivers.deterministic import self_weight_block
+        from vbipem.solvers.drivers.pem import pem_blocks
 
         run = self._built.case_for(case, {"analysis.method": "pem"})
         system = with_case(self._built.system, run)
@@ -448,7 +448,7 @@ def build_model(case: Case, progress: bool | None = None) -> Model:
     stderr, as the runs show them (:mod:`vbipem.progress`); ``None`` (the default) where a
     person is watching (a terminal, Jupyter)."""
     from vbipem import progress as bars
-    from vbipem.solvers.model import build_solver_model as build
+    from vbipem.solvers.drivers.solver_model import build_solver_model as build
 
     enabled = bars.interactive() if progress is None else bool(progress)
     with bars.bar(f"model of {case.name}", "steps", enabled):

@@ -222,7 +222,7 @@ def run(
         case, set_, run_shorthands(method, samples, seed, speed, intensity, vapp, sources)
     )
     check_mcm_options({c.analysis.method}, samples, seed)
-    from vbipem.solvers.sizing import check_fits, estimate_run
+    from vbipem.solvers.sizing.run_estimate import check_fits, estimate_run
 
     if dry_run:  # sizes and estimates only: nothing computed, nothing written
         size = estimate_run(c)

@@ -107,8 +107,9 @@ def seismic_acts(case: Any) -> bool:
     return "seismic" in case.analysis.sources and case.seismic.intensity != "0"
 
 
-#: relative size of the rail's static influence (the kernel g of :mod:`vbipem.solvers.approach`)
-#: where the fastener window a wheelset sums over begins to taper off: e^{−β r₀} = ε
+#: relative size of the rail's static influence (the kernel g of
+#: :mod:`vbipem.solvers.blocks.approach_ground`) where the fastener window a wheelset sums over
+#: begins to taper off: e^{−β r₀} = ε
 RAIL_KERNEL_TOLERANCE = 1e-5
 #: the taper's length past r₀, in units of 1/β (the kernel is C² to zero over it)
 RAIL_KERNEL_TAPER = 2.0

@@ -27,7 +27,7 @@ import scipy.sparse.linalg as spl
 from numpy.typing import NDArray
 
 from vbipem.coupling.system import CoupledSystem
-from vbipem.solvers.engine import run_in_steps, time_grid
+from vbipem.solvers.columns.engine import run_in_steps, time_grid
 
 __all__ = ["FullResponse", "simulate_full"]
 
@@ -104,7 +104,7 @@ def simulate_full(
 ) -> FullResponse:
     """The response of the full finite-element model to the track irregularities of
     ``track`` (a block with ``wheel_inputs(t)``, e.g.
-    :class:`vbipem.solvers.deterministic.TrackProfiles`, real or complex columns), over the
+    :class:`vbipem.solvers.drivers.deterministic.TrackProfiles`, real or complex columns), over the
     analysis window of ``system`` with its run-in.
 
     ``system`` provides the structure (its sparse M, C, K; the modes are not used), the train,

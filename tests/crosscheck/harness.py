@@ -1,13 +1,13 @@
 """The vbipem side of the OpenSeesPy cross-checks, and what both sides share.
 
 * :func:`ground_motion`: one ground-motion sample at every support from vbipem's own sampler
-  (:func:`vbipem.solvers.mcm.seismic_histories`, wave-passage lags and modulation), made a
+  (:func:`vbipem.solvers.drivers.mcm.seismic_histories`, wave-passage lags and modulation), made a
   *Newmark-consistent* triple (u, u̇, ü) so that the absolute formulation (OpenSees) and the
   quasi-static decomposition (vbipem, Eqs. 34–46) solve the same discrete problem
   (docs/decisions.md D-340).
 * :func:`vbipem_system` / :func:`run_vbipem`: the train-less coupled system (``part =
   "structure"``: rails + fasteners + bridge, or ``"bridge"``) through
-  :func:`vbipem.solvers.deterministic.simulate`, i.e. the engine and integrator PEM uses.
+  :func:`vbipem.solvers.drivers.deterministic.simulate`, i.e. the engine and integrator PEM uses.
 * :func:`fastener_positions`: the fastener layout rule, written out again from the case data
   for the OpenSees model.
 * :func:`truncation_estimate`: what the modes vbipem omits add at a span midpoint.
@@ -104,7 +104,7 @@ def trapezoid_integrate(a: Array, dt: float) -> tuple[Array, Array]:
 def ground_motion(case: Case, x_supports: Array, times: Array, seed: int) -> GroundMotion:
     """One sample of the case's lateral ground motion at every support, Newmark-consistent.
 
-    The acceleration is vbipem's sample (:func:`vbipem.solvers.mcm.seismic_histories`: the
+    The acceleration is vbipem's sample (:func:`vbipem.solvers.drivers.mcm.seismic_histories`: the
     trigonometric series of Eq. 62 with the wave-passage lags and the modulation g(t − τ_j),
     generator ``default_rng(seed)``). Its trapezoidal double integral drifts, so each support
     gets a baseline correction shaped like its own envelope,
@@ -131,7 +131,7 @@ def ground_motion(case: Case, x_supports: Array, times: Array, seed: int) -> Gro
     GroundMotion
     """
     from vbipem.excitation import make_coherency_model, modulation
-    from vbipem.solvers.mcm import seismic_histories
+    from vbipem.solvers.drivers.mcm import seismic_histories
 
     s = case.seismic
     dt = float(times[1] - times[0])
@@ -227,7 +227,7 @@ def run_vbipem(case: Case, system: CoupledSystem, gm: GroundMotion, times: Array
     dict
         ``disp``, ``acc`` (n_t, n_spans) in m and m/s², ``wall_s`` (time stepping, s).
     """
-    from vbipem.solvers.deterministic import GroundHistories, simulate
+    from vbipem.solvers.drivers.deterministic import GroundHistories, simulate
 
     gh = GroundHistories(gm.dt, gm.disp[:, :, None], gm.vel[:, :, None], gm.acc[:, :, None])
     t0 = time.perf_counter()

@@ -36,8 +36,8 @@ from scipy.integrate import quad
 import vbipem
 from vbipem.config import PAPER_METHOD
 from vbipem.coupling.system import build_system
-from vbipem.solvers.deterministic import TrackProfiles, simulate
-from vbipem.solvers.engine import time_grid
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.deterministic import TrackProfiles, simulate
 
 SPEED_KMH = 210.0
 AMPLITUDE_M = 1e-4

@@ -66,8 +66,8 @@ def reference_sds(base: Case) -> dict[str, float]:
     from tests.crosscheck.full_fe import simulate_full
 
     from vbipem.response.low_pass import low_pass_sos
-    from vbipem.solvers.modal_trapezoid import prepared_system
-    from vbipem.solvers.pem import pem_blocks
+    from vbipem.solvers.drivers.pem import pem_blocks
+    from vbipem.solvers.integration.modal_trapezoid import prepared_system
 
     ref_case = base.with_overrides({"analysis.dt_s": DT_REF, "analysis.n_modes": 10})
     ref_sys = prepared_system(ref_case)
@@ -132,10 +132,10 @@ def uncapped_sds(base: Case, share: float, n_modes: int, coupling_m: float) -> d
     mode (decisions.md D-49): the lowest ``n_modes`` modes of rail energy share ≤ ``share``
     among the structure's lowest 1,500, and wheelsets up to ``coupling_m`` apart sharing
     residual terms (the default stops the basis and couples within 6 m)."""
-    import vbipem.coupling.residual as cres
+    import vbipem.coupling.residual_coordinates as cres
     import vbipem.coupling.system as csys
     from vbipem.structure.modal import Modes, modal_basis
-    from vbipem.structure.residual import rail_energy_fraction
+    from vbipem.structure.residual_band import rail_energy_fraction
 
     def basis(structure: Any, n: int, max_frequency_hz: float | None = None) -> Modes:
         m = modal_basis(structure, 1500)

@@ -79,7 +79,7 @@ MIN_DT_S = 1e-5
 #: the paper case's ≈ 0.05 s per step this is already about 40 hours.
 MAX_TIME_STEPS = 3_000_000
 #: step in s = ln ω of the first pass of ``analysis.n_frequencies = "auto"``: a source's
-#: pilot has at least ln(ω_hi/ω_lo) / AUTO_PILOT_STEP nodes (vbipem.solvers.auto_frequencies)
+#: pilot has at least ln(ω_hi/ω_lo) / AUTO_PILOT_STEP nodes (vbipem.solvers.sizing.auto_frequencies)
 AUTO_PILOT_STEP = 0.06
 #: degrees of freedom of the track–bridge structure: ≈ 60× the paper case, ≈ 37 km of track at
 #: the 0.6 m fastener spacing; the 500-mode basis alone is then 2 GB.

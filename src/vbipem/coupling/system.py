@@ -21,7 +21,7 @@ f_q is the inertial seismic load on the structure (Eq. 40 / 39) or, in the absol
 formulation, −Φᵀ(K_fg u_g + C_fg u̇_g + M_fg ü_g). The operator's constant part (structure in
 modal coordinates, vehicles) is built once; only the wheel-local W, Ẇ, Ẅ change per step.
 
-This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.stepper`).
+This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.integration.stepper`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from vbipem.coupling.directions import (  # noqa: F401  (re-exported: the solver
     seismic_components,
     seismic_directions,
 )
-from vbipem.coupling.residual import (
+from vbipem.coupling.residual_coordinates import (
     StructureBlocks,
     band_width_nodes,
     residual_order,
@@ -53,7 +53,7 @@ from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis
 from vbipem.structure import quasi_static_influence as _qsi
-from vbipem.structure.residual import ResidualBand, bridge_modes, residual_band
+from vbipem.structure.residual_band import ResidualBand, bridge_modes, residual_band
 from vbipem.vehicle import TrainModel, build_train
 
 log = logging.getLogger(__name__)
@@ -309,9 +309,9 @@ class CoupledSystem:
         self, t: float, kres: Array | None = None
     ) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
         """Dense M, C, K (n × n) at time t and the contact rows (W, Ẇ, Ẅ) of the structure
-        coordinates s (q, or [z; q] under the residual rail, :mod:`vbipem.coupling.residual`):
-        Eq. 32, or with the wheelsets kept X = [u_v, u_w, s], tied by K_res(t)
-        (:meth:`_tie_wheelsets`)."""
+        coordinates s (q, or [z; q] under the residual rail,
+        :mod:`vbipem.coupling.residual_coordinates`): Eq. 32, or with the wheelsets kept X = [u_v,
+        u_w, s], tied by K_res(t) (:meth:`_tie_wheelsets`)."""
         tr = self.train
         nv = self.n_v
         n = self.n

@@ -15,7 +15,7 @@ Eq. 2 is the variance identity of its Kanai–Tajimi part over :math:`(-\infty, 
 
 :func:`pseudo_ground_motion` is the one implementation of Eqs. 42–44 (the pseudo ground
 acceleration, velocity and displacement of every support); the PEM seismic block
-(:class:`vbipem.solvers.excitation_blocks.SeismicPseudoBlock`) evaluates it every step.
+(:class:`vbipem.solvers.blocks.source_blocks.SeismicPseudoBlock`) evaluates it every step.
 The displacement and velocity of one modulated harmonic come from :func:`modulated_motion`:
 the paper's Eqs. 43–44, or (default) the exact integrals of the baseline-corrected
 acceleration g e^{iωs} − β g − γ s g that return to rest after the motion

@@ -336,7 +336,7 @@ def add_safety(ds: xr.Dataset, case: Case, mean: Any = None) -> xr.Dataset:
     mean
         Deterministic mean of the total outputs (the self-weight response, static loads
         included): a mapping output name → (n_t, n_wheelsets) array, or the Dataset of
-        :func:`vbipem.solvers.deterministic.simulate` with ``self_weight=True``. ``None``:
+        :func:`vbipem.solvers.drivers.deterministic.simulate` with ``self_weight=True``. ``None``:
         the static state (wheel loads P̄, lateral force 0).
 
     Returns

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from vbipem.structure.model import Structure
+from vbipem.structure.assembled import Structure
 
 __all__ = ["pier_drift_rows", "relative_midspan_rows", "relative_row_count", "relative_rows"]
 

@@ -22,6 +22,7 @@ Modules, in the order of the mathematics (each imports only modules listed befor
 * ``report``: :func:`modes_table` and the kinetic-energy shares behind it.
 """
 
+from vbipem.structure.assembled import Structure
 from vbipem.structure.assembly import build_structure
 from vbipem.structure.beam import BeamElements, assemble
 from vbipem.structure.eigen import lowest_eigenpairs
@@ -38,7 +39,6 @@ from vbipem.structure.modal import (
     residual_flexibility,
     residual_mass_flexibility,
 )
-from vbipem.structure.model import Structure
 from vbipem.structure.report import CHARACTERS, energy_shares, modes_table
 
 __all__ = [

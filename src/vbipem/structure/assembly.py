@@ -12,7 +12,7 @@
 4. the damping: Rayleigh on the bridge elements, calibrated on the bridge alone, plus the
    fastener dashpots (:mod:`vbipem.structure.damping`);
 
-and returns the :class:`~vbipem.structure.model.Structure`.
+and returns the :class:`~vbipem.structure.assembled.Structure`.
 """
 
 from __future__ import annotations
@@ -26,11 +26,11 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from vbipem.structure.assembled import Structure
 from vbipem.structure.constraints import constraint_map, partition
 from vbipem.structure.damping import calibrate_rayleigh, damping_matrix
 from vbipem.structure.elements import bridge_matrices, fastener_matrices, rail_matrices
 from vbipem.structure.mesh import PART_RAIL, Mesh, Part, build_mesh
-from vbipem.structure.model import Structure
 
 if TYPE_CHECKING:
     from vbipem.config import Case

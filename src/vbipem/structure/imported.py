@@ -1,7 +1,7 @@
 """An imported bridge model with the track on it: rails, fasteners, supports (docs/imported.md).
 
 :func:`build_imported_structure` turns a :class:`~vbipem.structure.imported_model.BridgeModel`
-into the same :class:`~vbipem.structure.model.Structure` as the native builder:
+into the same :class:`~vbipem.structure.assembled.Structure` as the native builder:
 
 1. Layout (:func:`imported_layout`): the track's x is the model's X shifted so that the first
    deck node is at x = 0; the deck line is the chain of ``deck_nodes`` (consecutive nodes at
@@ -33,6 +33,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from vbipem.errors import CaseError
+from vbipem.structure.assembled import Structure
 from vbipem.structure.constraints import partition
 from vbipem.structure.damping import calibrate_rayleigh
 from vbipem.structure.eigen import lowest_eigenpairs
@@ -40,7 +41,6 @@ from vbipem.structure.elements import fastener_matrices, rail_matrices
 from vbipem.structure.imported_layout import ImportedLayout, excited_directions, imported_layout
 from vbipem.structure.imported_model import BridgeModel, read_bridge_model
 from vbipem.structure.mesh import PART_GIRDER, PART_PIER, Mesh, Part, _Dofs, _rail_nodes
-from vbipem.structure.model import Structure
 
 if TYPE_CHECKING:
     from vbipem.config import Case

@@ -20,8 +20,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vbipem.errors import CaseError
+from vbipem.structure.assembled import Structure
 from vbipem.structure.eigen import Method, count_below, lowest_eigenpairs, one_blas_thread
-from vbipem.structure.model import Structure
 
 __all__ = [
     "ModalMatrices",

@@ -11,10 +11,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from vbipem.structure.assembled import Structure
 from vbipem.structure.assembly import build_structure
 from vbipem.structure.mesh import PART_GIRDER, PART_PIER, PART_RAIL, PARTS
 from vbipem.structure.modal import Modes, modal_basis
-from vbipem.structure.model import Structure
 
 if TYPE_CHECKING:
     from vbipem.config import Case

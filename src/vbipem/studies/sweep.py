@@ -180,7 +180,7 @@ def resolve_for_sweep(case: Case, points: list[Point]) -> Case:
     result's ``residual_order`` attribute). Kept as it is where the sweep varies the key
     itself, where every point resolves it alike, or where a point cannot take the order (the
     modal rail)."""
-    from vbipem.coupling.residual import residual_order
+    from vbipem.coupling.residual_coordinates import residual_order
 
     key = "analysis.residual_order"
     if case.analysis.residual_order != "auto" or any(key in p.overrides for p in points):
@@ -245,7 +245,7 @@ def _run_point(
     ``overwrite``; a full disk raises :class:`vbipem.errors.WriteError`."""
     from vbipem.config import case_from_dict
     from vbipem.io import Reservation
-    from vbipem.solvers.run import case_driver
+    from vbipem.solvers.drivers.case_runner import case_driver
 
     if share:
         share_cores()

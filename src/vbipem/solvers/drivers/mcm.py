@@ -32,16 +32,16 @@ from vbipem.forked import fork_available, map_forked, resolve_workers, shared_co
 from vbipem.kinematics import rail_kernel_reach_m
 from vbipem.response.outputs import OUTPUTS, OutputLayout, case_layout
 from vbipem.response.results import build_dataset
-from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, _Merged
-from vbipem.solvers.engine import Engine, time_grid
-from vbipem.solvers.excitation_blocks import (
+from vbipem.solvers.blocks.source_blocks import (
     component_amplitudes,
     component_factor,
     seismic_psd_ref,
     track_spectrum,
     wave_path,
 )
-from vbipem.solvers.modal_trapezoid import prepare, prepared_system
+from vbipem.solvers.columns.engine import Engine, time_grid
+from vbipem.solvers.drivers.deterministic import GroundHistories, TrackProfiles, _Merged
+from vbipem.solvers.integration.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -74,8 +74,8 @@ def seismic_histories(
     acceleration (``"consistent"``, D-37) or the term-by-term integrals times the same g of
     Eqs. 43–44 (``"paper"``), as PEM builds them). Rows: n_b per seismic component
     (``seismic.direction``), direction-major; the components get the cross-covariance
-    (L Lᵀ)_de of PEM through :func:`~vbipem.solvers.excitation_blocks.component_factor` and
-    :func:`~vbipem.solvers.excitation_blocks.component_amplitudes`."""
+    (L Lᵀ)_de of PEM through :func:`~vbipem.solvers.blocks.source_blocks.component_factor` and
+    :func:`~vbipem.solvers.blocks.source_blocks.component_amplitudes`."""
     s = case.seismic
     model = make_coherency_model(s.coherency, v_app=s.v_app_m_s, **s.coherency_params)
     xi, start = wave_path(case, x_supports)
@@ -169,7 +169,7 @@ def _block_sums(
     """Integrate one block of samples; per time step the sum and the sum of squares of every
     output over the block's samples: (n_t, n_out) each, or ``None`` without a random source.
     ``step(i, n)`` is called after each of the n steps integrated, the run-in's included
-    (:meth:`~vbipem.solvers.engine.Engine.run`)."""
+    (:meth:`~vbipem.solvers.columns.engine.Engine.run`)."""
     blk = sample_block(case, sys_, times, rngs, n_terms)
     if not blk.blocks:
         return None

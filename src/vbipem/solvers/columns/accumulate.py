@@ -3,7 +3,7 @@ over forked workers.
 
 Every group is a weighted sum over columns: a spectral moment of a source (weights 1, ω, ω²:
 :func:`moment_groups`), a frequency band's share or its error estimate
-(:mod:`vbipem.solvers.auto_frequencies`). Nothing is stored per (ω, t, DOF).
+(:mod:`vbipem.solvers.sizing.auto_frequencies`). Nothing is stored per (ω, t, DOF).
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ import numpy as np
 
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import fork_available, map_forked, shared_counter
-from vbipem.solvers.engine import Engine, describe_run_in, run_in_steps
-from vbipem.solvers.residual_trapezoid import operator_layout, uses_trapezoid_residual
-from vbipem.solvers.shared_operator import OperatorRing
+from vbipem.solvers.columns.engine import Engine, describe_run_in, run_in_steps
+from vbipem.solvers.integration.residual_trapezoid import operator_layout, uses_trapezoid_residual
+from vbipem.solvers.integration.shared_operator import OperatorRing
 
 log = logging.getLogger(__name__)
 #: the stages of a run before its first time step, for the progress display
@@ -28,7 +28,8 @@ log = logging.getLogger(__name__)
 stage = logging.getLogger("vbipem.stages")
 
 #: forked workers of one run share the per-step operator where their steps agree
-#: (:mod:`vbipem.solvers.shared_operator`); False makes each compute its own (benchmarks)
+#:  (:mod:`vbipem.solvers.integration.shared_operator`); False makes each compute its own
+#: (benchmarks)
 SHARE_OPERATOR = True
 
 
@@ -59,9 +60,10 @@ def accumulate_groups(
     of ``dtype``, mean (n_t, n_out) | None).
 
     ``groups[i]`` (m_i, n_g) weighs block i's columns in each group (a spectral moment of a
-    source, a frequency band's share, an error estimate: :mod:`vbipem.solvers.auto_frequencies`).
-    Sparse group matrices (one band per column) are applied as such. ``share`` = (ring,
-    worker): this process is that worker of a split run sharing the per-step operators.
+    source, a frequency band's share, an error estimate:
+    :mod:`vbipem.solvers.sizing.auto_frequencies`). Sparse group matrices (one band per column) are
+    applied as such. ``share`` = (ring, worker): this process is that worker of a split run sharing
+    the per-step operators.
     """
     import scipy.sparse as sp
 
@@ -184,7 +186,7 @@ def accumulate_split(
     what limits the speed-up (docs/performance.md).
     """
     if sys_.case.analysis.scheduler is not None:  # the columns on a Dask cluster (D-266)
-        from vbipem.solvers.cluster import accumulate_dask
+        from vbipem.solvers.columns.dask_columns import accumulate_dask
 
         return accumulate_dask(
             accumulate_groups, sys_, blocks, groups, sw, times, n_out, progress, dtype

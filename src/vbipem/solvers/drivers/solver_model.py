@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem, require_same_model
 from vbipem.kinematics import Kinematics
-from vbipem.solvers.modal_trapezoid import prepared_system
+from vbipem.solvers.integration.modal_trapezoid import prepared_system
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
@@ -34,7 +34,7 @@ class SolverModel:
         The case the model was built from (the default case of its runs).
     system
         Its coupled system, with the time step's constants for ``case.analysis.dt_s``
-        (:func:`vbipem.solvers.modal_trapezoid.prepared_system`).
+        (:func:`vbipem.solvers.integration.modal_trapezoid.prepared_system`).
     """
 
     def __init__(self, case: Case, system: CoupledSystem) -> None:
@@ -81,15 +81,15 @@ class SolverModel:
         self, case: Case | None = None, progress: Callable[[int, int], None] | None = None
     ) -> xr.Dataset:
         """Run ``case`` (default the model's) by its ``analysis.method`` on the model's system
-        (:func:`vbipem.solvers.run.case_driver`); the result equals a run of ``case`` built
-        afresh."""
-        from vbipem.solvers.run import case_driver
+        (:func:`vbipem.solvers.drivers.case_runner.case_driver`); the result equals a run of
+        ``case`` built afresh."""
+        from vbipem.solvers.drivers.case_runner import case_driver
 
         return case_driver(self.case_for(case), progress=progress, system=self._system)
 
 
 def build_solver_model(case: Case) -> SolverModel:
     """Build the model of ``case`` once: structure, modes, train and the operator's constant
-    part (:func:`vbipem.solvers.modal_trapezoid.prepared_system`). Seismic runs need a model
-    built from a case with the seismic source (its quasi-static influence matrix)."""
+    part (:func:`vbipem.solvers.integration.modal_trapezoid.prepared_system`). Seismic runs need a
+    model built from a case with the seismic source (its quasi-static influence matrix)."""
     return SolverModel(case, prepared_system(case))

@@ -19,10 +19,10 @@ from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
 from vbipem.kinematics import Kinematics
 from vbipem.response.outputs import OUTPUTS
-from vbipem.solvers.blocks import BlockDefaults
-from vbipem.solvers.engine import Engine, time_grid
-from vbipem.solvers.excitation_blocks import COMPONENT_DOF, run_in_taper
-from vbipem.solvers.modal_trapezoid import prepared_system
+from vbipem.solvers.blocks.contract import BlockDefaults
+from vbipem.solvers.blocks.source_blocks import COMPONENT_DOF, run_in_taper
+from vbipem.solvers.columns.engine import Engine, time_grid
+from vbipem.solvers.integration.modal_trapezoid import prepared_system
 
 Array = NDArray[np.float64]
 

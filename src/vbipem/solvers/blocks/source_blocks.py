@@ -34,8 +34,8 @@ from vbipem.excitation.seismic import (
 )
 from vbipem.excitation.track import TRACK_SPECTRA, TrackSpectrum, band_from_wavelengths
 from vbipem.kinematics import Kinematics
-from vbipem.solvers.blocks import BlockDefaults
-from vbipem.solvers.newmark import prewarped_frequency
+from vbipem.solvers.blocks.contract import BlockDefaults
+from vbipem.solvers.integration.newmark import prewarped_frequency
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -211,7 +211,7 @@ class TrackPseudoBlock(BlockDefaults):
     #: (run_in_taper)
     kinematics: Kinematics
     #: the frequency the columns run at in time, rad/s (default ``omega``; prewarped:
-    #: :func:`vbipem.solvers.newmark.prewarped_frequency`)
+    #: :func:`vbipem.solvers.integration.newmark.prewarped_frequency`)
     time_omega: Array | None = None
 
     @property
@@ -394,7 +394,7 @@ class SeismicPseudoBlock(BlockDefaults):
 
     def ground_at(self, times: Array, rows: NDArray[np.intp]) -> tuple[Any, Any, Any]:
         """The motions of ground rows ``rows`` (n,) each at its own time ``times`` (n,), s:
-        (n × m) each (the approach ground, :mod:`vbipem.solvers.approach`)."""
+        (n × m) each (the approach ground, :mod:`vbipem.solvers.blocks.approach_ground`)."""
         return pseudo_ground_motion(
             self.p[rows],
             self.omega,

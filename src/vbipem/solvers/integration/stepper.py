@@ -6,19 +6,19 @@ only, not on the columns), the load of the current state (:meth:`~Formulation.lo
 solve, which returns the step's outputs where they are wanted (:meth:`~Formulation.solve`),
 and the state's update (:meth:`~Formulation.advance`). The formulations:
 
-- :class:`vbipem.solvers.modal_trapezoid.ModalTrapezoid`: the damping-free trapezoidal step of the
-  modal rail under perfect contact (decisions.md D-30);
-- :class:`vbipem.solvers.residual_trapezoid.ResidualTrapezoid`: the same step of the residual
-  rail (D-30, D-39);
-- :class:`vbipem.solvers.newmark.GeneralNewmark`: Newmark's rule on any M, C, K, F (the
+- :class:`vbipem.solvers.integration.modal_trapezoid.ModalTrapezoid`: the damping-free trapezoidal
+  step of the modal rail under perfect contact (decisions.md D-30);
+- :class:`vbipem.solvers.integration.residual_trapezoid.ResidualTrapezoid`: the same step of the
+  residual rail (D-30, D-39);
+- :class:`vbipem.solvers.integration.newmark.GeneralNewmark`: Newmark's rule on any M, C, K, F (the
   contact models with wheelset DOFs, a structure without a train, the raw state).
 
 The loop owns what they share: the run-in (steps before the output window, whose outputs
 are not formed: ``reduce`` sees step k − k0 of the window), the per-step operator shared by
 forked workers that integrate other columns over the same steps (:class:`SharedSteps`,
-:mod:`vbipem.solvers.shared_operator`), the progress ticks and the BLAS thread count of the
-run (:func:`vbipem.forked.blas_threads`). A new formulation (another contact, substructures,
-a record-driven history) is one class with these four methods, not another loop.
+:mod:`vbipem.solvers.integration.shared_operator`), the progress ticks and the BLAS thread count of
+the run (:func:`vbipem.forked.blas_threads`). A new formulation (another contact, substructures, a
+record-driven history) is one class with these four methods, not another loop.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
-from vbipem.solvers.shared_operator import OperatorRing
+from vbipem.solvers.integration.shared_operator import OperatorRing
 
 __all__ = ["Formulation", "SharedSteps", "StepGrid", "run_steps"]
 

@@ -1,13 +1,14 @@
 """The damping-free trapezoidal step of the residual rail model under perfect contact
 (decisions.md D-30, D-39).
 
-The same step as :class:`vbipem.solvers.modal_trapezoid.ModalTrapezoid`, a formulation of the one
-stepping loop (:func:`vbipem.solvers.stepper.run_steps`): the state is carried as
+The same step as :class:`vbipem.solvers.integration.modal_trapezoid.ModalTrapezoid`, a
+formulation of the one stepping loop (:func:`vbipem.solvers.integration.stepper.run_steps`): the
+state is carried as
 s = x + Δt/2 ẋ, p = 2/Δt ẋ + ẍ, and each step solves A y = F + M p − K s with
 A = K + c2 M + c1 C, after which x = s + y, ẋ = c1 y, ẍ = c2 y − p, s ← s + 2 y,
 p ← 2 c2 y − p. The structure coordinates are s = [z; q] (residual coordinates and modes,
-:mod:`vbipem.coupling.residual`) with contact rows W_s = [I, W] ([I, 0, W] with the second
-residual vector). Their own blocks M_s, K_s
+:mod:`vbipem.coupling.residual_coordinates`) with contact rows W_s = [I, W] ([I, 0, W] with the
+second residual vector). Their own blocks M_s, K_s
 are block-diagonal but for the residual shapes' motion in K_s (M_r, I; K_r, Ω² and K_qz
 below the diagonal) and the damping never enters the load, so
 
@@ -24,10 +25,11 @@ product T [b; Z] gives y, F_c and the bridge rows O y_q, with
     T = [A⁻¹, −A⁻¹_{:,s} W_sᵀ;  B̂ A⁻¹, I − B̂ A⁻¹_{:,s} W_sᵀ;  O A⁻¹_{q,:}, −O A⁻¹_{q,s} W_sᵀ].
 
 The bridge rows add the residual shapes' girder motion P z, P z̈ + 2 Ṗ ż + P̈ z
-(:func:`vbipem.coupling.residual.output_rows`, D-49) from z = s + y, ż = c1 y, z̈ = c2 y − p.
-T and the blocks the load needs (:class:`ResidualOperator`) depend on the time only: forked
-workers that split the columns of one run compute each step's once between them
-(:mod:`vbipem.solvers.shared_operator`, :class:`vbipem.solvers.stepper.SharedSteps`).
+(:func:`vbipem.coupling.residual_coordinates.output_rows`, D-49) from z = s + y, ż = c1 y,
+z̈ = c2 y − p. T and the blocks the load needs (:class:`ResidualOperator`) depend on the time only:
+forked workers that split the columns of one run compute each step's once between them
+(:mod:`vbipem.solvers.integration.shared_operator`,
+:class:`vbipem.solvers.integration.stepper.SharedSteps`).
 """
 
 from __future__ import annotations
@@ -40,17 +42,17 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from vbipem.coupling.residual import OperatorMatrix
+from vbipem.coupling.residual_coordinates import OperatorMatrix
 from vbipem.linalg import complex_view, real_columns, real_view
 from vbipem.response.relative import relative_row_count
-from vbipem.solvers.inputs import Block, Excitation
-from vbipem.solvers.stepper import StepGrid
+from vbipem.solvers.integration.step_inputs import Block, Excitation
+from vbipem.solvers.integration.stepper import StepGrid
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
     from vbipem.coupling.system import CoupledSystem
-    from vbipem.solvers.modal_trapezoid import SteppedEngine
+    from vbipem.solvers.integration.modal_trapezoid import SteppedEngine
     from vbipem.vehicle import TrainModel
 
 __all__ = [
@@ -124,7 +126,7 @@ def _vehicle_rows(tr: TrainModel) -> NDArray[np.intp]:
 
 class ResidualTrapezoid:
     """The residual rail's damping-free trapezoidal step (module docstring): a formulation
-    of :func:`vbipem.solvers.stepper.run_steps`."""
+    of :func:`vbipem.solvers.integration.stepper.run_steps`."""
 
     def __init__(self, engine: SteppedEngine, grid: StepGrid) -> None:
         sys_ = engine.sys

@@ -19,7 +19,7 @@ Block = NDArray[np.float64] | NDArray[np.complex128]
 
 @dataclass(frozen=True)
 class Excitation:
-    """The blocks' inputs at one time (:meth:`vbipem.solvers.engine.Engine.excitation`).
+    """The blocks' inputs at one time (:meth:`vbipem.solvers.columns.engine.Engine.excitation`).
 
     r, rd, rdd: the effective irregularity r_e, ṙ_e, r̈_e at the wheelsets (3 N_w × m, m;
     m/s; m/s²), also stacked as ``r3`` (3 × 3 N_w × m); ug, ugd, ugdd: the support motions
@@ -43,7 +43,7 @@ class Excitation:
 
 @dataclass(frozen=True)
 class StepInputs:
-    """Eq. 32 at one step (:meth:`vbipem.solvers.engine.Engine.inputs`): M, C, K (n × n),
+    """Eq. 32 at one step (:meth:`vbipem.solvers.columns.engine.Engine.inputs`): M, C, K (n × n),
     the contact rows W, Ẇ, Ẅ (3 N_w × n_s), the load F (n × m), the residual contact
     stiffness ``kres`` (wheelsets kept as DOFs) or None, and the excitation they came from."""
 

@@ -1,6 +1,6 @@
 """The time step of the coupled system: operator constants, state and update.
 
-Two formulations of the one stepping loop (:func:`vbipem.solvers.stepper.run_steps`)
+Two formulations of the one stepping loop (:func:`vbipem.solvers.integration.stepper.run_steps`)
 advance Eq. 32 by the average-acceleration Newmark rule (γ = 1/2, β = 1/4) on the modal
 rail:
 
@@ -9,7 +9,7 @@ rail:
   (:func:`trapezoid_constants`), the per-step operator from them and the wheel-local rows
   (:func:`trapezoid_operator`), and :class:`ModalTrapezoid` carries the state s, p and
   updates it;
-- otherwise the general rule (:class:`vbipem.solvers.newmark.GeneralNewmark`, which the
+- otherwise the general rule (:class:`vbipem.solvers.integration.newmark.GeneralNewmark`, which the
   engine sets up), with the structured product M u + C w of :func:`mc_apply` where the
   operator changes with the train.
 
@@ -29,12 +29,12 @@ from numpy.typing import NDArray
 from scipy.linalg import blas
 
 from vbipem.config import Case
-from vbipem.coupling.residual import StructureBlocks
+from vbipem.coupling.residual_coordinates import StructureBlocks
 from vbipem.coupling.system import CoupledSystem
 from vbipem.coupling.system import build_system as build_coupled_system
 from vbipem.linalg import complex_view, real_columns, real_view
-from vbipem.solvers.inputs import Block, Excitation, StepInputs
-from vbipem.solvers.stepper import StepGrid
+from vbipem.solvers.integration.step_inputs import Block, Excitation, StepInputs
+from vbipem.solvers.integration.stepper import StepGrid
 
 Array = NDArray[np.float64]
 
@@ -378,7 +378,7 @@ def mc_apply(system: CoupledSystem, W: Array, Wd: Array, u: Array, w: Array) -> 
 
 # ---- the run ------------------------------------------------------------------------------
 class SteppedEngine(Protocol):
-    """What the formulations need from the engine (:class:`vbipem.solvers.engine.Engine`):
+    """What the formulations need from the engine (:class:`vbipem.solvers.columns.engine.Engine`):
     the system, the blocks' inputs and the output rows."""
 
     sys: CoupledSystem
@@ -417,7 +417,7 @@ class SteppedEngine(Protocol):
 class ModalTrapezoid:
     """The average-acceleration Newmark step in the damping-free form (perfect contact, a
     train on the modal rail; :func:`trapezoid_operator`, decisions.md D-30): a formulation
-    of :func:`vbipem.solvers.stepper.run_steps`.
+    of :func:`vbipem.solvers.integration.stepper.run_steps`.
 
     The state is carried as s = x + Δt/2 ẋ and p = 2/Δt ẋ + ẍ. Each step solves
     A y = F + M p − K s (M p and K s are diagonal plus wheel-local products: no dense

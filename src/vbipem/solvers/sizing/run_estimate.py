@@ -7,7 +7,7 @@ The structure is assembled (its sparse matrices, a second or so even on a hundre
 and the modes of the basis are counted by Sylvester's law of inertia
 (:func:`vbipem.structure.modal.count_modes_below`), not solved for. The frequency rule's
 counts (``analysis.n_frequencies = "rule"``) are formed as
-:mod:`vbipem.solvers.frequency_rule` forms them, with a floor of the lightest modal damping
+:mod:`vbipem.solvers.sizing.frequency_rule` forms them, with a floor of the lightest modal damping
 instead of the damping at the solved modes. The time is the measured cost of the step's two
 kernels at the case's sizes (the operator's dense inverse and the product of the columns;
 :func:`kernel_times`) times the engine's overhead over them, plus the build from constants
@@ -28,15 +28,15 @@ import numpy as np
 
 from vbipem.config import Case
 from vbipem.config.size import analysis_size, frequency_count_estimate
-from vbipem.coupling.residual import residual_order
+from vbipem.coupling.residual_coordinates import residual_order
 from vbipem.errors import CaseError
 from vbipem.forked import resolve_workers, usable_cores
 from vbipem.kinematics import Kinematics
-from vbipem.solvers.excitation_blocks import lag_crossover, seismic_lag_span_s, track_band_rad_s
-from vbipem.solvers.frequency_rule import SourceRule
+from vbipem.solvers.blocks.source_blocks import lag_crossover, seismic_lag_span_s, track_band_rad_s
+from vbipem.solvers.sizing.frequency_rule import SourceRule
 from vbipem.structure import build_structure
+from vbipem.structure.assembled import Structure
 from vbipem.structure.modal import count_modes_below
-from vbipem.structure.model import Structure
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +61,7 @@ BAND_S_PER_NODE_DOF = 1.27e-6
 #: s per run whatever the sizes: the excitation blocks, the result dataset, the
 #: first-passage statistics
 RUN_FIXED_S = 0.5
-#: MCM samples integrated together by a worker (vbipem.solvers.mcm's block_size)
+#: MCM samples integrated together by a worker (vbipem.solvers.drivers.mcm's block_size)
 MCM_BLOCK = 100
 #: bytes of the interpreter and the libraries before any array (numpy, scipy, xarray)
 BASE_BYTES = 180 * 2**20

@@ -33,9 +33,9 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from vbipem.forked import fork_available, map_forked, resolve_workers, shared_counter
+from vbipem.structure.assembled import PART_RAIL, Structure
 from vbipem.structure.eigen import one_blas_thread
 from vbipem.structure.modal import Modes, modal_basis
-from vbipem.structure.model import PART_RAIL, Structure
 
 __all__ = [
     "KrylovBand",
@@ -81,8 +81,8 @@ def bridge_modes(
     there the girder's modes mix with them: a basis that took the girder-like modes of such
     a cluster would leave their partners, whose girder motion reaches along the whole span,
     to the residual coordinates, whose coupling between wheelsets is short-range
-    (:data:`vbipem.coupling.residual.RESIDUAL_COUPLING_M`). The eigenproblem is solved for
-    more modes until enough bridge modes or the first rail mode are found."""
+    (:data:`vbipem.coupling.residual_coordinates.RESIDUAL_COUPLING_M`). The eigenproblem is solved
+    for more modes until enough bridge modes or the first rail mode are found."""
     n_free = structure.n_free
     if max_frequency_hz is not None:
         modes = modal_basis(structure, n_free, max_frequency_hz=max_frequency_hz)

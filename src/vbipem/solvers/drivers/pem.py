@@ -22,14 +22,14 @@ from vbipem.forked import resolve_workers
 from vbipem.response.first_passage import add_safety, layout_means
 from vbipem.response.outputs import case_layout
 from vbipem.response.results import build_dataset
-from vbipem.solvers.accumulate import accumulate_split, moment_groups
-from vbipem.solvers.auto_frequencies import pilot_blocks, run_auto, sources_of
-from vbipem.solvers.cluster import reach_cluster
-from vbipem.solvers.deterministic import self_weight_block
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.excitation_blocks import make_seismic_block, make_track_blocks
-from vbipem.solvers.frequency_rule import FixedCounts, fixed_counts
-from vbipem.solvers.modal_trapezoid import prepare, prepared_system
+from vbipem.solvers.blocks.source_blocks import make_seismic_block, make_track_blocks
+from vbipem.solvers.columns.accumulate import accumulate_split, moment_groups
+from vbipem.solvers.columns.dask_columns import reach_cluster
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.deterministic import self_weight_block
+from vbipem.solvers.integration.modal_trapezoid import prepare, prepared_system
+from vbipem.solvers.sizing.auto_frequencies import pilot_blocks, run_auto, sources_of
+from vbipem.solvers.sizing.frequency_rule import FixedCounts, fixed_counts
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +39,7 @@ def pem_blocks(
 ) -> tuple[list[Any], list[Any]]:
     """The track (wheel) and seismic (ground) pseudo-excitation blocks of a case (for
     ``n_frequencies = "auto"``: those of the first pass); a fixed count per source as
-    :func:`vbipem.solvers.frequency_rule.fixed_counts` gives it (``counts``, if made)."""
+    :func:`vbipem.solvers.sizing.frequency_rule.fixed_counts` gives it (``counts``, if made)."""
     nf = case.analysis.n_frequencies
     if nf == "auto":
         return pilot_blocks(case, system)

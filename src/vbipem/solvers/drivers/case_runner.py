@@ -18,13 +18,13 @@ def case_driver(
     progress: Callable[[int, int], None] | None = None,
     system: CoupledSystem | None = None,
 ) -> xr.Dataset:
-    """Run ``case`` by ``analysis.method``: PEM (:func:`vbipem.solvers.pem.pem_driver`) or
-    MCM (:func:`vbipem.solvers.mcm.mcm_driver`, ``analysis.samples`` and ``analysis.seed``),
+    """Run ``case`` by ``analysis.method``: PEM (:func:`vbipem.solvers.drivers.pem.pem_driver`) or
+    MCM (:func:`vbipem.solvers.drivers.mcm.mcm_driver`, ``analysis.samples`` and ``analysis.seed``),
     on ``system`` where given (built from a case of the same model, decisions.md D-34)."""
     if case.analysis.method == "mcm":
-        from vbipem.solvers.mcm import mcm_driver
+        from vbipem.solvers.drivers.mcm import mcm_driver
 
         return mcm_driver(case, system=system, progress=progress)
-    from vbipem.solvers.pem import pem_driver
+    from vbipem.solvers.drivers.pem import pem_driver
 
     return pem_driver(case, system=system, progress=progress)

@@ -51,14 +51,14 @@ from vbipem.config.limits import AUTO_PILOT_STEP
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import resolve_workers
 from vbipem.response.outputs import OUTPUTS, case_layout
-from vbipem.solvers.accumulate import accumulate_split
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.excitation_blocks import (
+from vbipem.solvers.blocks.source_blocks import (
     seismic_block_at,
     seismic_lag_span_s,
     track_band_rad_s,
     track_block_at,
 )
+from vbipem.solvers.columns.accumulate import accumulate_split
+from vbipem.solvers.columns.engine import time_grid
 
 log = logging.getLogger(__name__)
 
@@ -212,7 +212,7 @@ class Source:
 
 
 def sources_of(case: Case, system: CoupledSystem) -> list[Source]:
-    """The PEM sources of a case (as :func:`vbipem.solvers.pem.pem_blocks`), unbanded."""
+    """The PEM sources of a case (as :func:`vbipem.solvers.drivers.pem.pem_blocks`), unbanded."""
     out: list[Source] = []
     if "track" in case.analysis.sources and system.n_wheelsets:
         kin = system.kinematics.with_window(case)

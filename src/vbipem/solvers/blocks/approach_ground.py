@@ -4,7 +4,7 @@ r"""The travelling ground under the approaches, as the wheels feel it through th
 Under wave passage the ground under the approach track moves at its own arrival time: a
 fastener j of the left approach, at x_j, sits on ground that moves as the first abutment
 shifted in time by Δ_j = σ (x_j − x_a)/V_app (σ = dξ/dx = ±1 along the wave's path ξ,
-:func:`~vbipem.solvers.excitation_blocks.wave_path`), and likewise on the right with the last
+:func:`~vbipem.solvers.blocks.source_blocks.wave_path`), and likewise on the right with the last
 abutment. The structure model ties every approach fastener to the adjacent abutment (exact
 under uniform motion), so what it leaves out is the extra base displacement of the approach
 fasteners,

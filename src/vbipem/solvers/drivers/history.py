@@ -6,7 +6,7 @@ along the wave's path (wave passage at ``seismic.v_app_m_s``, ``seismic.propagat
 displacement are its baseline-corrected integrals (:func:`vbipem.excitation.record.
 record_support_motion`, D-140). With the track source and a train, the irregularity is one
 sample: that of Monte-Carlo sample 0 of ``analysis.seed``. The history runs through the
-engine and integrator of PEM and MCM (:func:`vbipem.solvers.deterministic.simulate`) and
+engine and integrator of PEM and MCM (:func:`vbipem.solvers.drivers.deterministic.simulate`) and
 is written in the result schema with values instead of standard deviations
 (``statistic = "value"``), plus the running-safety indices' peaks (D-142).
 """
@@ -32,11 +32,11 @@ from vbipem.kinematics import analysis_end, analysis_start
 from vbipem.response.first_passage import lateral_force_limit
 from vbipem.response.outputs import DIRECT_SD, OFFLOAD_FACTOR_NAME, OUTPUTS, offload_factor
 from vbipem.response.results import on_bridge_intervals, result_attrs, result_coordinates
-from vbipem.solvers.deterministic import GroundHistories, TrackProfiles, simulate
-from vbipem.solvers.engine import time_grid
-from vbipem.solvers.excitation_blocks import wave_path
-from vbipem.solvers.mcm import _ground_grid, sample_block, sample_rngs
-from vbipem.solvers.modal_trapezoid import prepare, prepared_system
+from vbipem.solvers.blocks.source_blocks import wave_path
+from vbipem.solvers.columns.engine import time_grid
+from vbipem.solvers.drivers.deterministic import GroundHistories, TrackProfiles, simulate
+from vbipem.solvers.drivers.mcm import _ground_grid, sample_block, sample_rngs
+from vbipem.solvers.integration.modal_trapezoid import prepare, prepared_system
 
 log = logging.getLogger(__name__)
 
@@ -152,8 +152,8 @@ def ground_block(
 
 def track_block(case: Case, system: CoupledSystem, times: Array) -> TrackProfiles | None:
     """The irregularity of Monte-Carlo sample 0 of ``analysis.seed`` (the same profiles
-    :func:`vbipem.solvers.mcm.mcm_driver` draws for its first sample), or ``None`` without the
-    track source or a train."""
+    :func:`vbipem.solvers.drivers.mcm.mcm_driver` draws for its first sample), or ``None`` without
+    the track source or a train."""
     if "track" not in case.analysis.sources or not system.n_wheelsets:
         return None
     blk = sample_block(case, system, times, sample_rngs(case.analysis.seed, 1))

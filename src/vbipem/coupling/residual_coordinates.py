@@ -2,7 +2,7 @@
 
 X = [u_v, (u_w), z, q]: the structure's coordinates are s = [z; q], the residual coordinates
 z (one per wheelset DOF y, z, φ: the rail's deflection under the wheels that the bridge modes
-miss, :mod:`vbipem.structure.residual`) and the modal coordinates q. The rail under wheelset
+miss, :mod:`vbipem.structure.residual_band`) and the modal coordinates q. The rail under wheelset
 l moves by W_s s = z_l + W_l q, so the contact rows of s are W_s = [I, W], Ẇ_s = [0, Ẇ],
 Ẅ_s = [0, Ẅ], and the structure's own blocks are
 
@@ -231,7 +231,7 @@ def _second_order(
     ψ₂ = R C ψ₁ (R = K⁻¹ − Φ Ω⁻² Φᵀ, u₁ = C ψ₁): the Ritz matrices on [ψ₁, ψ₂] are
     K̂ = [F, D; D, P], M̂ = [G, Q; Qᵀ, S], Ĉ = [D, P; P, U] with P = u₁ᵀ R u₁,
     Q = ψ₁ᵀ M R u₁, S = u₁ᵀ R M R u₁, U = u₁ᵀ R C R u₁, each the band part (``full``: p, q,
-    s, u of :class:`~vbipem.structure.residual.KrylovBand`) less its modal parts. The second
+    s, u of :class:`~vbipem.structure.residual_band.KrylovBand`) less its modal parts. The second
     vector is shifted along ψ₁ until its contact rows vanish (contact rows [I, 0, W]) and
     scaled by σ so that its stiffness has the diagonal of K_r; K_s is then block-diagonal."""
     band = system.residual
@@ -338,7 +338,7 @@ class OperatorMatrix:
     once. Calling it at t gives (A, (W_s, Ẇ_s, Ẅ_s), B_s), :meth:`assemble` (A, the
     structure blocks of t, B_s); B_s = (K_w + c1 C_w + c2 M_w)
     W_s + (C_w + 2 c1 M_w) Ẇ_s + M_w Ẅ_s is the inner factor of the contact product, the
-    wheel rows of the step's load (``solvers.residual_trapezoid``)."""
+    wheel rows of the step's load (``solvers.integration.residual_trapezoid``)."""
 
     def __init__(self, system: CoupledSystem, c1: float, c2: float) -> None:
         if system.keeps_wheelsets or not system.n_z:

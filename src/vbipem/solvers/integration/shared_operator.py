@@ -9,8 +9,9 @@ computes its own next steps meanwhile. Slot k mod D is written again only when e
 worker has finished step k (D = 2 W slots). A lock orders the writes of a slot before its
 stamp and the reads after it.
 
-:func:`vbipem.solvers.accumulate.accumulate_split` makes the ring when every worker runs
-the same steps; the stepping loop (:class:`vbipem.solvers.stepper.SharedSteps`) reads it.
+:func:`vbipem.solvers.columns.accumulate.accumulate_split` makes the ring when every worker runs
+the same steps; the stepping loop (:class:`vbipem.solvers.integration.stepper.SharedSteps`) reads
+it.
 """
 
 from __future__ import annotations

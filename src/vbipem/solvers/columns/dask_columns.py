@@ -3,9 +3,9 @@
 The columns (frequencies × sources) are independent right-hand sides of one per-step
 operator, so a run's group sums are the sums of those of any split of its columns (exactly,
 up to round-off). :func:`accumulate_dask` deals them round-robin into one block per worker
-thread of the cluster, as :func:`vbipem.solvers.accumulate.accumulate_split` deals them to
+thread of the cluster, as :func:`vbipem.solvers.columns.accumulate.accumulate_split` deals them to
 forked workers, ships the built coupled system to every worker once (its sparse LU cache
-left behind), and runs :func:`vbipem.solvers.accumulate.accumulate_groups` on each block:
+left behind), and runs :func:`vbipem.solvers.columns.accumulate.accumulate_groups` on each block:
 each worker computes every step's operator itself (no memory is shared across machines;
 docs/decisions.md D-267 measures that against rebuilding the system per worker). The parts
 are summed here as they arrive; a block whose worker dies is run again once (Dask's task
@@ -216,7 +216,7 @@ def accumulate_dask(
     progress: Callable[[int, int], None] | None,
     dtype: Any = np.float64,
 ) -> tuple[Any, Any]:
-    """``accumulate`` (:func:`vbipem.solvers.accumulate.accumulate_groups`) with the
+    """``accumulate`` (:func:`vbipem.solvers.columns.accumulate.accumulate_groups`) with the
     columns split over the worker threads of the case's Dask cluster (module docstring)."""
     from distributed import as_completed
 

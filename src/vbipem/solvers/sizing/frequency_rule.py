@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from vbipem.config import Case
 from vbipem.coupling.system import CoupledSystem
-from vbipem.solvers.excitation_blocks import (
+from vbipem.solvers.blocks.source_blocks import (
     frequency_grid,
     hybrid_grid,
     lag_crossover,
@@ -122,7 +122,8 @@ def lightest_damping(system: CoupledSystem, high: float) -> float:
 def source_rules(case: Case, system: CoupledSystem, times: Array) -> list[SourceRule]:
     """The rule's inputs for the case's fixed-grid sources: "track" (one grid for every
     irregularity component, ``analysis.track_grid``) and "seismic" (the hybrid grid on its
-    support lags, log without them), as :func:`vbipem.solvers.pem.pem_blocks` builds them."""
+    support lags, log without them), as :func:`vbipem.solvers.drivers.pem.pem_blocks` builds
+    them."""
     out: list[SourceRule] = []
     window = float(times[-1] - times[0]) if times.size else 0.0
     if "track" in case.analysis.sources and system.n_wheelsets:

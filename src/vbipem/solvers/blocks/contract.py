@@ -25,7 +25,7 @@ Motions = tuple[Any, Any, Any]
 
 
 class ExcitationBlock(Protocol):
-    """What the engine (:class:`vbipem.solvers.engine.Engine`) reads from a block."""
+    """What the engine (:class:`vbipem.solvers.columns.engine.Engine`) reads from a block."""
 
     @property
     def name(self) -> str: ...

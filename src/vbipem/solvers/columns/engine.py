@@ -3,7 +3,7 @@
 PEM and MCM differ only by their blocks (pseudo-excitations vs samples) and by how the
 per-step outputs are reduced (Σ |ỹ|² vs sample moments). Everything else is shared: the
 operator of Eq. 32 (:mod:`vbipem.coupling.system`), the time stepping
-(:mod:`vbipem.solvers.stepper`: the damping-free trapezoidal steps of D-30 under perfect
+(:mod:`vbipem.solvers.integration.stepper`: the damping-free trapezoidal steps of D-30 under perfect
 contact with a train, otherwise the general Newmark rule) and the output definitions
 (:mod:`vbipem.response.outputs`), which this module evaluates from the blocks' inputs and
 the state.
@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.residual import StructureBlocks, output_rows, structure_blocks_at
+from vbipem.coupling.residual_coordinates import StructureBlocks, output_rows, structure_blocks_at
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import blas_threads, resolve_workers
 from vbipem.kinematics import analysis_end, analysis_start
@@ -28,18 +28,18 @@ from vbipem.linalg import rmatmul
 from vbipem.response.low_pass import StepLowPass, bridge_acceleration_rows
 from vbipem.response.outputs import case_layout
 from vbipem.response.relative import relative_rows
-from vbipem.solvers.approach import ApproachGround
-from vbipem.solvers.blocks import ExcitationBlock
-from vbipem.solvers.inputs import Excitation, StepInputs
-from vbipem.solvers.modal_trapezoid import ModalTrapezoid, mc_apply, uses_trapezoid
-from vbipem.solvers.newmark import GeneralNewmark
-from vbipem.solvers.residual_trapezoid import (
+from vbipem.solvers.blocks.approach_ground import ApproachGround
+from vbipem.solvers.blocks.contract import ExcitationBlock
+from vbipem.solvers.integration.modal_trapezoid import ModalTrapezoid, mc_apply, uses_trapezoid
+from vbipem.solvers.integration.newmark import GeneralNewmark
+from vbipem.solvers.integration.residual_trapezoid import (
     ResidualOperator,
     ResidualTrapezoid,
     uses_trapezoid_residual,
 )
-from vbipem.solvers.shared_operator import OperatorRing
-from vbipem.solvers.stepper import SharedSteps, StepGrid, run_steps
+from vbipem.solvers.integration.shared_operator import OperatorRing
+from vbipem.solvers.integration.step_inputs import Excitation, StepInputs
+from vbipem.solvers.integration.stepper import SharedSteps, StepGrid, run_steps
 from vbipem.vehicle.wheel_loads import wheel_pair
 
 log = logging.getLogger(__name__)
@@ -85,7 +85,7 @@ def describe_run_in(case: Case) -> str:
 class Engine:
     """Drives blocks of columns through the coupled system and evaluates all outputs.
 
-    A block (:class:`vbipem.solvers.blocks.ExcitationBlock`) is a set of integrator columns
+    A block (:class:`vbipem.solvers.blocks.contract.ExcitationBlock`) is a set of integrator columns
     with a ``name`` and a column count ``m`` that drives the wheelsets (effective
     irregularity r, ṙ, r̈, each 3 N_w × m), the supports (ground motions u_g, u̇_g, ü_g, each
     n_g × m: n_b rows per seismic component, direction-major, in the order of the block's
@@ -418,7 +418,7 @@ class Engine:
     def residual_output_rows(
         self, t: float, blocks: StructureBlocks | None = None
     ) -> tuple[Any, Any, Any]:
-        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual.output_rows` at time t from the
+        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual_coordinates.output_rows` at time t from the
         structure blocks of t (``blocks``, or those :func:`structure_blocks_at` gives)."""
         blk = structure_blocks_at(self.sys, t) if blocks is None else blocks
         P, Pd, Pdd = output_rows(self.sys, t, blk)
@@ -557,12 +557,12 @@ class Engine:
         reduce: Callable[[int, Any], None],
         state: Callable[[int, Any, Any, Any], None] | None,
     ) -> tuple[GeneralNewmark, Callable[[int, Any], None]]:
-        """The general path: :class:`~vbipem.solvers.newmark.GeneralNewmark` on the engine's
-        M, C, K and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w
-        (:func:`~vbipem.solvers.modal_trapezoid.mc_apply`) where the operator changes with the train
-        under perfect contact; a structure without a train has a constant operator,
-        factorised once. The second item turns the window's states into ``reduce``'s
-        outputs (and ``state``'s raw blocks)."""
+        """The general path: :class:`~vbipem.solvers.integration.newmark.GeneralNewmark` on the
+        engine's M, C, K and F at t_k = t0 + (k − k0) Δt, with the structured M u + C w
+        (:func:`~vbipem.solvers.integration.modal_trapezoid.mc_apply`) where the operator changes
+        with the train under perfect contact; a structure without a train has a constant operator,
+        factorised once. The second item turns the window's states into ``reduce``'s outputs (and
+        ``state``'s raw blocks)."""
         sys_ = self.sys
         constant = sys_.n_wheelsets == 0
         engine = self

@@ -9,7 +9,8 @@ where the m columns are independent right-hand sides (PEM frequencies × sources
 samples) that share the operator. Each step factorises the effective matrix once and solves
 for the whole block (BLAS-3). Complex blocks are handled as real blocks of twice the width
 (the operator is real), so no complex matrix products are formed. The rule is a formulation
-(:class:`GeneralNewmark`) of the one stepping loop, :func:`vbipem.solvers.stepper.run_steps`.
+(:class:`GeneralNewmark`) of the one stepping loop,
+:func:`vbipem.solvers.integration.stepper.run_steps`.
 
 The effective matrix is inverted explicitly (LAPACK getrf + getri) and applied by one matrix
 product: on the 2-core machine OpenBLAS's triangular solves with many right-hand sides run at
@@ -20,8 +21,8 @@ and C are a constant part plus wheel-local terms), which replaces two dense prod
 
 This is the general path. For perfect contact with a train on the structure the engine runs
 the same average-acceleration step in a damping-free form instead
-(:class:`vbipem.solvers.modal_trapezoid.ModalTrapezoid`, decisions.md D-30), which needs no
-product with the dense damping matrix.
+(:class:`vbipem.solvers.integration.modal_trapezoid.ModalTrapezoid`, decisions.md D-30), which needs
+no product with the dense damping matrix.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from vbipem.linalg import complex_view
-from vbipem.solvers.stepper import StepGrid, run_steps
+from vbipem.solvers.integration.stepper import StepGrid, run_steps
 
 log = logging.getLogger(__name__)
 
@@ -100,7 +101,7 @@ def integrate(
     """Advance all columns from rest (x = ẋ = 0 at t = 0) over ``n_steps`` steps, or from
     static equilibrium x = K⁻¹ F (ẋ = ẍ = 0) for the real columns of ``static_start``:
     :class:`GeneralNewmark` through the one stepping loop
-    (:func:`vbipem.solvers.stepper.run_steps`) on one BLAS thread.
+    (:func:`vbipem.solvers.integration.stepper.run_steps`) on one BLAS thread.
 
     Parameters
     ----------
@@ -146,8 +147,8 @@ class NewmarkOperator:
 
 class GeneralNewmark:
     """Newmark's rule on the M, C, K and F of a :class:`StepSystem`: a formulation of
-    :func:`vbipem.solvers.stepper.run_steps`. The step's outputs are the new state's blocks
-    (x, ẋ, ẍ), overwritten by the next step."""
+    :func:`vbipem.solvers.integration.stepper.run_steps`. The step's outputs are the new state's
+    blocks (x, ẋ, ẍ), overwritten by the next step."""
 
     def __init__(
         self,
