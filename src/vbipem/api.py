@@ -49,7 +49,7 @@ def _progress(progress: Progress, case: Case) -> Iterator[Callable[[int, int], N
     if callable(progress):
         yield progress
         return
-    from vbipem import progress as bars
+    import vbipem.progress as bars
 
     enabled = bars.interactive() if progress is None else bool(progress)
     unit = "samples" if case.analysis.method == "mcm" else "steps"
@@ -447,7 +447,7 @@ def build_model(case: Case, progress: bool | None = None) -> Model:
     ``progress``: the stages of the build (mesh, eigen solution, residual band …) on
     stderr, as the runs show them (:mod:`vbipem.progress`); ``None`` (the default) where a
     person is watching (a terminal, Jupyter)."""
-    from vbipem import progress as bars
+    import vbipem.progress as bars
     from vbipem.solvers.drivers.solver_model import build_solver_model as build
 
     enabled = bars.interactive() if progress is None else bool(progress)

@@ -8,18 +8,15 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import TYPE_CHECKING
 
+from vbipem.config.case_view import CaseView
 from vbipem.config.limits import MIN_STEPS_PER_PERIOD
 from vbipem.config.run_in import run_in_warning
-
-if TYPE_CHECKING:  # Case.plausibility_warnings calls this module: no import at run time
-    from vbipem.config.case import Case
 
 log = logging.getLogger("vbipem.config")
 
 
-def effective_sources(case: Case) -> list[str]:
+def effective_sources(case: CaseView) -> list[str]:
     """The sources of ``analysis.sources`` that excite anything, in their order: "track" needs
     a train (``train.cars``), "seismic" an earthquake (``seismic.intensity`` other than "0").
     The solvers build no excitation for the others."""
@@ -31,13 +28,13 @@ def effective_sources(case: Case) -> list[str]:
     ]
 
 
-def _active_sources(case: Case) -> tuple[bool, bool]:
+def _active_sources(case: CaseView) -> tuple[bool, bool]:
     """(track, seismic): whether each source excites anything (:func:`effective_sources`)."""
     eff = effective_sources(case)
     return "track" in eff, "seismic" in eff
 
 
-def plausibility_warnings(case: Case) -> list[str]:
+def plausibility_warnings(case: CaseView) -> list[str]:
     """Warnings for values that run but defeat the model, each naming the key and value.
 
     - **Time step against the excitation band.** The highest frequency a source excites is
@@ -125,7 +122,7 @@ def plausibility_warnings(case: Case) -> list[str]:
     return out
 
 
-def log_plausibility_warnings(case: Case) -> list[str]:
+def log_plausibility_warnings(case: CaseView) -> list[str]:
     """Log every :func:`plausibility_warnings` message on the ``vbipem.config`` logger (level
     WARNING) and return them: the one call the run path makes."""
     warnings = plausibility_warnings(case)

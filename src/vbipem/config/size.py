@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from vbipem.config.case_view import CaseView
 from vbipem.config.limits import (
     AUTO_PILOT_STEP,
     MAX_MEMORY_BYTES,
@@ -21,9 +21,6 @@ from vbipem.config.limits import (
 from vbipem.config.plausibility import _active_sources
 from vbipem.errors import CaseError
 from vbipem.kinematics import analysis_end, analysis_start
-
-if TYPE_CHECKING:  # the case's validator calls _check_size: no import at run time
-    from vbipem.config.case import Case
 
 
 @dataclass(frozen=True)
@@ -61,7 +58,7 @@ class AnalysisSize:
         return self.modal_bytes + self.operator_bytes + self.column_bytes + self.result_bytes
 
 
-def analysis_window_s(case: Case) -> float:
+def analysis_window_s(case: CaseView) -> float:
     """Length of the analysis window (from its start, ≤ 0, to its end), s, as the engine
     computes it from the case alone.
 
@@ -83,14 +80,14 @@ def frequency_count_estimate(n: int | str, band: tuple[float, float]) -> float:
     return float(n)
 
 
-def _track_band(case: Case) -> tuple[float, float]:
+def _track_band(case: CaseView) -> tuple[float, float]:
     """ω = V Ω over the irregularity's wavelength range, rad/s."""
     lo, hi = case.track.irregularity.wavelength_m
     v = case.train.speed_m_s
     return 2.0 * math.pi * v / hi, 2.0 * math.pi * v / lo
 
 
-def band_modes_floor(case: Case) -> float:
+def band_modes_floor(case: CaseView) -> float:
     """A floor of the modes ``analysis.n_modes = "auto"`` keeps, from the case alone: the
     vertical and lateral bending modes below the band of each span as a simply supported
     Euler–Bernoulli girder, f_n = (n π / L)² √(EI / m) / 2π (the piers, the torsion and the
@@ -111,7 +108,7 @@ def band_modes_floor(case: Case) -> float:
     return max(total, 1.0)
 
 
-def analysis_size(case: Case) -> AnalysisSize:
+def analysis_size(case: CaseView) -> AnalysisSize:
     """Lower-bound estimates of the time steps, structure size and memory of a run of ``case``.
 
     Mirrors the engine's window (:func:`analysis_window_s`), the rail nodes at the fasteners
@@ -174,7 +171,7 @@ def _gib(n: float) -> str:
     return f"{n / 2**30:.3g} GiB"
 
 
-def _window_culprit(case: Case) -> tuple[str, str]:
+def _window_culprit(case: CaseView) -> tuple[str, str]:
     """The key (and its value, as text) to blame for too many time steps: ``analysis.dt_s``
     if the window is ordinary (its steps at the preset's 2 ms are within MAX_TIME_STEPS),
     else what makes the window long."""
@@ -213,7 +210,7 @@ def _window_culprit(case: Case) -> tuple[str, str]:
     return key, terms[key][1]
 
 
-def _check_size(case: Case) -> None:
+def _check_size(case: CaseView) -> None:
     """Refuse a case whose run would exceed the limits MAX_TIME_STEPS, MAX_STRUCTURE_DOFS or
     MAX_MEMORY_BYTES; the CaseError names the key to reduce."""
     s = analysis_size(case)

@@ -12,24 +12,22 @@ to the rail through W_yᵀ and M_z to the yaw alone.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
+from vbipem.coupling.system_view import SystemView
 from vbipem.linalg import rmatmul
 from vbipem.vehicle import TrainModel
 from vbipem.vehicle.creep import coefficients_of_case, profile_of_case, wheelset_creep_matrices
-
-if TYPE_CHECKING:
-    from vbipem.coupling.system import CoupledSystem
 
 Array = NDArray[np.float64]
 AnyArray = NDArray[Any]
 
 
-def creep_rows(system: CoupledSystem, W: Array) -> Array:
+def creep_rows(system: SystemView, W: Array) -> Array:
     """D (2 N_w × n): per wheelset its lateral motion relative to the rail under it,
     w̃_y − W_y s, and its yaw ψ, from the state X (contact "creep", D-205)."""
     nw, nv, o = system.n_wheelsets, system.n_v, system.s_offset
@@ -41,7 +39,7 @@ def creep_rows(system: CoupledSystem, W: Array) -> Array:
     return D
 
 
-def creep_blocks(system: CoupledSystem) -> tuple[Array, Array]:
+def creep_blocks(system: SystemView) -> tuple[Array, Array]:
     """K_c and C_c of all wheelsets, block-diagonal (2 N_w × 2 N_w)."""
     if system.creep_k is None or system.creep_c is None:
         raise ValueError("contact 'creep' needs creep_k and creep_c (build_system)")
@@ -54,7 +52,7 @@ def creep_blocks(system: CoupledSystem) -> tuple[Array, Array]:
     return kc, cc
 
 
-def creep_input(system: CoupledSystem, rd_conv: AnyArray) -> AnyArray:
+def creep_input(system: SystemView, rd_conv: AnyArray) -> AnyArray:
     """The creep forces' own input (2 N_w × m): −C_c [ṙ_y; 0] per wheelset, ṙ_y the rate of
     the lateral effective irregularity along the wheel's path (alignment; the convective
     part of the quasi-static rail motion), which the creepage ξ_y = (ẏ_w − ∂_t y_rail)/V
@@ -67,7 +65,7 @@ def creep_input(system: CoupledSystem, rd_conv: AnyArray) -> AnyArray:
     )
 
 
-def add_creep_tie(system: CoupledSystem, W: Array, K: Array, C: Array) -> None:
+def add_creep_tie(system: SystemView, W: Array, K: Array, C: Array) -> None:
     """K += Dᵀ K_c D, C += Dᵀ C_c D (in place) for the structure rows W of the step."""
     D = creep_rows(system, W)
     kc, cc = creep_blocks(system)
@@ -75,7 +73,7 @@ def add_creep_tie(system: CoupledSystem, W: Array, K: Array, C: Array) -> None:
     C += D.T @ (cc @ D)
 
 
-def creep_load(system: CoupledSystem, W: Array, rd: AnyArray, rd_conv: AnyArray | None) -> AnyArray:
+def creep_load(system: SystemView, W: Array, rd: AnyArray, rd_conv: AnyArray | None) -> AnyArray:
     """The creep forces' load on the coupled system, Dᵀ(−C_c [ṙ_y; 0]) (n × m); ṙ_y from
     ``rd_conv`` (ṙ_e less the rails' own velocity in it), or ``rd`` where that is None."""
     cin = creep_input(system, rd if rd_conv is None else rd_conv)
@@ -83,7 +81,7 @@ def creep_load(system: CoupledSystem, W: Array, rd: AnyArray, rd_conv: AnyArray 
 
 
 def with_creep_force(
-    system: CoupledSystem,
+    system: SystemView,
     f_w: AnyArray,
     W: Array,
     x: AnyArray,
@@ -101,7 +99,7 @@ def with_creep_force(
 
 
 def creep_forces(
-    system: CoupledSystem, W: Array, x: AnyArray, v: AnyArray, rd_conv: AnyArray
+    system: SystemView, W: Array, x: AnyArray, v: AnyArray, rd_conv: AnyArray
 ) -> AnyArray:
     """[F_y, M_z] of every wheelset (2 N_w × m) for states x, ẋ (n × m)."""
     D = creep_rows(system, W)

@@ -26,9 +26,10 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from vbipem.coupling.system_view import SystemView
+
 if TYPE_CHECKING:
     from vbipem.config import Case
-    from vbipem.coupling.system import CoupledSystem
 
 Array = NDArray[np.float64]
 
@@ -90,7 +91,7 @@ class StructureBlocks:
     S: Array
 
 
-def band_width_nodes(system: CoupledSystem) -> int:
+def band_width_nodes(system: SystemView) -> int:
     """Rail nodes within which residual terms are kept: the coupling distance over the
     shortest rail element, plus the element each wheel stands on."""
     dx = float(np.min(np.diff(system.structure.rail_x)))
@@ -116,7 +117,7 @@ class ResidualMatrices(NamedTuple):
 
 
 def residual_matrices(
-    system: CoupledSystem, t: float, W: Array, Wd: Array, convective: bool = True
+    system: SystemView, t: float, W: Array, Wd: Array, convective: bool = True
 ) -> ResidualMatrices:
     """The residual coordinates' blocks at time t (module docstring); W = Γ N Φ and
     Ẇ = V Γ N_x Φ of the same time. ``convective = False`` leaves the terms of the shapes'
@@ -218,7 +219,7 @@ def convective_terms(
 
 
 def _second_order(
-    system: CoupledSystem,
+    system: SystemView,
     t: float,
     full: list[Array],
     fgdk: tuple[Array, Array, Array, Array],
@@ -281,23 +282,20 @@ def _second_order(
     return Ks, 0.5 * (Cs + Cs.T), 0.5 * (Ms + Ms.T), Czq, T
 
 
-def structure_blocks_at(system: CoupledSystem, t: float) -> StructureBlocks:
+def structure_blocks_at(system: SystemView, t: float) -> StructureBlocks:
     """The structure blocks of time ``t`` (:func:`structure_blocks` of the modal rows at t,
     built once per time: what the operator, the load and the outputs of a step share)."""
     return structure_blocks(system, t, *system.contact_rows(t, system.modes.phi))
 
 
 def structure_blocks(
-    system: CoupledSystem, t: float, W: Array, Wd: Array, Wdd: Array, convective: bool = True
+    system: SystemView, t: float, W: Array, Wd: Array, Wdd: Array, convective: bool = True
 ) -> StructureBlocks:
-    """W_s, Ẇ_s, Ẅ_s and M_s, C_s, K_s at time t from the modal rows W, Ẇ, Ẅ (cached per
-    time: the engine asks for them once for the operator and again for the outputs). With
+    """W_s, Ẇ_s, Ẅ_s and M_s, C_s, K_s at time t from the modal rows W, Ẇ, Ẅ (built anew at
+    every call: a run that needs them twice at one time keeps them itself,
+    :meth:`vbipem.solvers.columns.engine.Engine.structure_blocks`). With
     ``convective = False`` the terms of the shapes' motion are left out (the blocks of a
     train at rest in the same position: the stationary receptance)."""
-    hit = system._blocks_cache
-    if hit is not None and hit[0] == t and hit[2] == convective:
-        if hit[1] is W or np.array_equal(hit[1], W):  # the rows of t, gathered again
-            return hit[3]
     nc, nq = W.shape
     rm = residual_matrices(system, t, W, Wd, convective)
     Kr, Cr, Mr, Czq = rm.K + rm.K_conv, rm.C + rm.C_conv, rm.M, rm.Czq
@@ -325,7 +323,6 @@ def structure_blocks(
         K=K,
         S=rm.S,
     )
-    system._blocks_cache = (t, W, convective, out)
     return out
 
 
@@ -340,7 +337,7 @@ class OperatorMatrix:
     W_s + (C_w + 2 c1 M_w) Ẇ_s + M_w Ẅ_s is the inner factor of the contact product, the
     wheel rows of the step's load (``solvers.integration.residual_trapezoid``)."""
 
-    def __init__(self, system: CoupledSystem, c1: float, c2: float) -> None:
+    def __init__(self, system: SystemView, c1: float, c2: float) -> None:
         if system.keeps_wheelsets or not system.n_z:
             raise ValueError("OperatorMatrix needs the residual rail with condensed wheelsets")
         tr = system.train
@@ -374,7 +371,7 @@ class OperatorMatrix:
 
 
 def output_rows(
-    system: CoupledSystem, t: float, blocks: StructureBlocks
+    system: SystemView, t: float, blocks: StructureBlocks
 ) -> tuple[Array, Array, Array]:
     """The bridge outputs' rows of the residual coordinates at time t (decisions.md D-49):
     the residual motion [R Bᵀ, R C R Bᵀ] S z moves the output rows O (``Engine.Oyz``'s rows)

@@ -47,7 +47,7 @@ from vbipem.coupling.residual_coordinates import (
     StructureBlocks,
     band_width_nodes,
     residual_order,
-    structure_blocks,
+    structure_blocks_at,
 )
 from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
@@ -110,10 +110,6 @@ class CoupledSystem:
     #: the last rows gathered from each basis (contact_rows_stacked)
     _rows_cache: dict[int, tuple[Array, NDArray[np.intp], Array]] = field(
         default_factory=dict, init=False, repr=False, compare=False
-    )
-    #: the structure blocks of the last time asked (rail_model residual)
-    _blocks_cache: tuple[float, Array, bool, StructureBlocks] | None = field(
-        default=None, init=False, repr=False, compare=False
     )
 
     def __post_init__(self) -> None:
@@ -306,20 +302,22 @@ class CoupledSystem:
 
     # ---- operator ---------------------------------------------------------------------------
     def matrices_at(
-        self, t: float, kres: Array | None = None
+        self, t: float, kres: Array | None = None, structure: StructureBlocks | None = None
     ) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
         """Dense M, C, K (n × n) at time t and the contact rows (W, Ẇ, Ẅ) of the structure
         coordinates s (q, or [z; q] under the residual rail,
-        :mod:`vbipem.coupling.residual_coordinates`): Eq. 32, or with the wheelsets kept X = [u_v,
-        u_w, s], tied by K_res(t) (:meth:`_tie_wheelsets`)."""
+        :mod:`vbipem.coupling.residual_coordinates`): Eq. 32, or with the wheelsets kept
+        X = [u_v, u_w, s], tied by K_res(t) (:meth:`_tie_wheelsets`). ``structure``: the
+        structure blocks of t under the residual rail where the caller keeps them
+        (:func:`~vbipem.coupling.residual_coordinates.structure_blocks_at`), else built here."""
         tr = self.train
         nv = self.n_v
         n = self.n
-        W, Wd, Wdd = self.contact_rows(t, self.modes.phi)
         if self.n_z:
-            blk = structure_blocks(self, t, W, Wd, Wdd)
+            blk = structure_blocks_at(self, t) if structure is None else structure
             W, Wd, Wdd, Ms, Cs, Ks = blk.W, blk.Wd, blk.Wdd, blk.M, blk.C, blk.K
         else:
+            W, Wd, Wdd = self.contact_rows(t, self.modes.phi)
             Ms, Cs, Ks = np.eye(self.n_q), self.Cq, self.Kq
         M = np.zeros((n, n))
         C = np.zeros((n, n))
@@ -564,7 +562,7 @@ def model_differences(built: Case, wanted: Case) -> list[str]:
 
 def with_case(system: CoupledSystem, case: Case) -> CoupledSystem:
     """``system`` for a run of ``case``, a case of the same model (:func:`require_same_model`
-    first): the same operator and integrator cache, ``case`` as its case and the kinematics
+    first): the same operator, ``case`` as its case and the kinematics
     over ``case``'s window (same speed and start positions; the object itself where the
     window is the same, D-34). The operator's matrices are shared, not copied."""
     require_same_model(system, case)

@@ -18,7 +18,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 
 __all__ = ["baseline_coefficients", "check_consistent", "consistent_motion"]
 

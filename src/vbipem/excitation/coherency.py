@@ -24,7 +24,7 @@ from typing import ClassVar, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 from vbipem.excitation.seismic import support_lags
 from vbipem.excitation.spectral_matrix import (
     DEFAULT_EIGEN_TOLERANCE,

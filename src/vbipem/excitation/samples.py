@@ -41,7 +41,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 from vbipem.excitation.seismic import GROUND_MOTIONS, SEISMIC_BAND_PAPER, modulation
 from vbipem.excitation.spectral_matrix import DEFAULT_EIGEN_TOLERANCE, CoherencyModel
 from vbipem.excitation.track import TrackSpectrum

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 from vbipem.excitation._baseline import baseline_coefficients, check_consistent, consistent_motion
 
 __all__ = [

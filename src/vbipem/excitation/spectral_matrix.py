@@ -44,7 +44,7 @@ from typing import ClassVar, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 
 __all__ = [
     "DEFAULT_EIGEN_TOLERANCE",

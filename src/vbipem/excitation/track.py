@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 
 __all__ = [
     "CHINA_BALLASTLESS_SEGMENTS",

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vbipem.config import Case
-from vbipem.coupling.residual_coordinates import StructureBlocks, output_rows, structure_blocks_at
+from vbipem.coupling.residual_coordinates import StructureBlocks
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import blas_threads, resolve_workers
 from vbipem.kinematics import analysis_end, analysis_start
@@ -30,6 +30,7 @@ from vbipem.response.outputs import case_layout
 from vbipem.response.relative import relative_rows
 from vbipem.solvers.blocks.approach_ground import ApproachGround
 from vbipem.solvers.blocks.contract import ExcitationBlock
+from vbipem.solvers.columns.step_structure import StepStructure
 from vbipem.solvers.integration.modal_trapezoid import ModalTrapezoid, mc_apply, uses_trapezoid
 from vbipem.solvers.integration.newmark import GeneralNewmark
 from vbipem.solvers.integration.residual_trapezoid import (
@@ -167,6 +168,8 @@ class Engine:
         self.layout = case_layout(case, system)
         self._cache_k = -1
         self._cache: StepInputs | None = None
+        #: this run's structure blocks of the residual rail and its residual output rows
+        self.step_structure = StepStructure(system, self.n_out_y, st.n_spans, self.n_out_rel)
         self._constant: tuple[Any, ...] | None = None
         self._ex_buf: tuple[Any, Any, Any] | None = None
 
@@ -349,7 +352,8 @@ class Engine:
         sys_ = self.sys
         kres = sys_.residual_stiffness(t) if sys_.keeps_wheelsets and sys_.n_wheelsets else None
         if sys_.n_wheelsets or self._constant is None:
-            M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t, kres)
+            blk = self.step_structure.blocks(t) if sys_.n_z else None
+            M, C, K, (W, Wd, Wdd) = sys_.matrices_at(t, kres, structure=blk)
             if not sys_.n_wheelsets:  # no train: the operator is constant, build it once
                 self._constant = (M, C, K, (W, Wd, Wdd))
         else:
@@ -418,20 +422,9 @@ class Engine:
     def residual_output_rows(
         self, t: float, blocks: StructureBlocks | None = None
     ) -> tuple[Any, Any, Any]:
-        """P, Ṗ, P̈ of :func:`vbipem.coupling.residual_coordinates.output_rows` at time t from the
-        structure blocks of t (``blocks``, or those :func:`structure_blocks_at` gives)."""
-        blk = structure_blocks_at(self.sys, t) if blocks is None else blocks
-        P, Pd, Pdd = output_rows(self.sys, t, blk)
-        # the relative rows of Oyz: the midspan's residual motion, the girder ends' and
-        # pier tops' left out (decisions.md D-67)
-        ny, ns = self.n_out_y, self.n_spans_out
-        n_pier_rows = self.n_out_rel - 2 * ns
-
-        def rows(X: Any) -> Any:
-            zeros = np.zeros((n_pier_rows, X.shape[1]), X.dtype)
-            return np.vstack([X, X[:ns], X[ny : ny + ns], zeros])
-
-        return rows(P), rows(Pd), rows(Pdd)
+        """P, Ṗ, P̈ of the residual coordinates on the rows of ``Oyz`` at time t
+        (:meth:`StepStructure.output_rows`, from ``blocks`` or this run's blocks of t)."""
+        return self.step_structure.output_rows(t, blocks)
 
     def stack(self, c: Excitation, d_yz: Any, a_yz: Any, car_y: Any, car_z: Any, Fc: Any) -> Any:
         """The output block from the bridge rows Oyz q, Oyz q̈ (modal part; the relative
