@@ -23,8 +23,13 @@ coupling    Eq. 32's operator: M, C, K, F and the contact forces of the coupled 
 response    what is computed about the response: the output definitions and their stacked
             layout, and the first-passage statistics of PEM's spectral moments (``run_pem``
             applies them to its result, decisions.md D-331)
-solvers     the one stepping loop (``solvers.integration.stepper``) and its formulations, the
-            engine, the PEM and MCM drivers, the result datasets
+solvers     five rooms, lowest first: ``solvers.integration`` (the one stepping loop, its
+            formulations, the step's inputs, the shared per-step operator),
+            ``solvers.blocks`` (the excitation blocks: their contract, the sources' blocks,
+            the approach ground), ``solvers.columns`` (the engine, the PEM column sums in
+            one process, forked or on Dask), ``solvers.sizing`` (the frequency grids and
+            the dry run's estimate) and ``solvers.drivers`` (PEM, MCM, the deterministic
+            and recorded histories, one case by its method, a model built once)
 studies     sweeps and source combinations over many runs
 edge        ``vbipem`` itself, ``api``, ``cli``, ``cli_input`` (what it reads),
             ``cli_signals``, ``__main__``, ``compare``, ``plots``, ``progress``
@@ -37,15 +42,22 @@ Rules checked:
 - two components of one layer may import each other only where the layer allows it
   (``peers``): base, case and edge do, structure and vehicle do not;
 - imports inside ``if TYPE_CHECKING:`` blocks obey the layer rule too (annotations must not
-  point upwards either), but they never run, so the cycle check leaves them out: a
-  typing-only import back into a module's importer is how a runtime cycle is avoided;
-- the module graph of the imports that run (module- and function-level, ``TYPE_CHECKING``
-  blocks left out) has no cycle: its strongly connected components are single modules.
-  Only the named module counts as imported (``from a.b import c`` imports ``a.b.c`` where
-  that is a module, else ``a.b``), not the parent packages Python initialises on the way;
+  point upwards either);
+- the module graph of all imports (module- and function-level and those under
+  ``TYPE_CHECKING``: a typing-only import back into a module's importer is a cycle of the
+  design all the same) has no cycle: its strongly connected components are single modules,
+  and the test names the modules of a cycle and the import lines that close it.
+  ``from a.b import c`` imports ``a.b`` (it reads that namespace) and ``a.b.c`` where that
+  is a module; ``import a.b.c`` imports ``a.b.c``; the parent packages Python initialises on
+  the way do not count. So a package whose ``__init__`` re-exports its submodules is in a
+  cycle only where a submodule imports the package back (``from pkg import _helpers`` in
+  ``pkg.sub``), directly or through other modules;
 - every module of the package is in the table, and every component of the table exists;
-- no module imports a private name (a leading underscore) of another package of vbipem,
-  and the scripts and benchmarks import none (the tests may).
+- no module imports or reaches a private name (a leading underscore) of another package of
+  vbipem (``from vbipem.x import _name``, ``import vbipem.x._name``, ``vbipem.x._name`` or
+  ``m._name`` for a module ``m`` of vbipem), and the scripts and benchmarks none at all (the
+  tests may). A module's package is the sub-package that holds it (``vbipem.solvers.drivers``
+  for ``vbipem.solvers.drivers.mcm``), a module directly under ``vbipem`` its own.
 """
 
 from __future__ import annotations
@@ -89,7 +101,12 @@ LAYERS: tuple[Layer, ...] = (
     Layer("models", ("vbipem.structure", "vbipem.vehicle")),
     Layer("coupling", ("vbipem.coupling",)),
     Layer("response", ("vbipem.response",)),
-    Layer("solvers", ("vbipem.solvers",)),
+    # the solvers' rooms, lowest first; the ``vbipem.solvers`` namespace itself holds nothing
+    Layer("solvers.integration", ("vbipem.solvers", "vbipem.solvers.integration")),
+    Layer("solvers.blocks", ("vbipem.solvers.blocks",)),
+    Layer("solvers.columns", ("vbipem.solvers.columns",)),
+    Layer("solvers.sizing", ("vbipem.solvers.sizing",)),
+    Layer("solvers.drivers", ("vbipem.solvers.drivers",)),
     Layer("studies", ("vbipem.studies",)),
     Layer(
         "edge",
@@ -124,11 +141,12 @@ class Import:
     typing_only: bool
 
 
-def _modules() -> dict[str, Path]:
-    """Every module of the package by dotted name (a package by its ``__init__``)."""
+def _modules(src: Path = SRC) -> dict[str, Path]:
+    """Every module of the package under ``src`` by dotted name (a package by its
+    ``__init__``)."""
     out: dict[str, Path] = {}
-    for path in sorted((SRC / ROOT).rglob("*.py")):
-        parts = list(path.relative_to(SRC).with_suffix("").parts)
+    for path in sorted((src / ROOT).rglob("*.py")):
+        parts = list(path.relative_to(src).with_suffix("").parts)
         if parts[-1] == "__init__":
             parts.pop()
         out[".".join(parts)] = path
@@ -153,9 +171,11 @@ def _resolve(module: str, is_package: bool, node: ast.ImportFrom) -> str:
     return ".".join([*base, *([node.module] if node.module else [])])
 
 
-def _imports(module: str) -> list[Import]:
-    """The package modules that ``module`` imports (see the module docstring)."""
-    path = MODULES[module]
+def _imports(module: str, modules: dict[str, Path] | None = None) -> list[Import]:
+    """The package modules that ``module`` imports (see the module docstring); ``modules``:
+    the package's modules (default :data:`MODULES`)."""
+    modules = MODULES if modules is None else modules
+    path = modules[module]
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     is_package = path.name == "__init__.py"
     found: list[Import] = []
@@ -177,9 +197,11 @@ def _imports(module: str) -> list[Import]:
                 add(alias.name, node.lineno, typing_only)
         elif isinstance(node, ast.ImportFrom):
             parent = _resolve(module, is_package, node)
+            add(parent, node.lineno, typing_only)  # its namespace is read
             for alias in node.names:
                 sub = f"{parent}.{alias.name}"
-                add(sub if sub in MODULES else parent, node.lineno, typing_only)
+                if sub in modules:
+                    add(sub, node.lineno, typing_only)
         for child in ast.iter_child_nodes(node):
             visit(child, typing_only)
 
@@ -289,27 +311,33 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return out
 
 
-def _runtime_graph() -> dict[str, set[str]]:
+def _import_graph(imports: dict[str, list[Import]]) -> dict[str, set[str]]:
+    """Every module's imported modules of the package, typing-only ones included."""
     return {
-        m: {i.target for i in imps if not i.typing_only and i.target != m and i.target in MODULES}
-        for m, imps in IMPORTS.items()
+        m: {i.target for i in imps if i.target != m and i.target in imports}
+        for m, imps in imports.items()
     }
 
 
-def test_no_import_cycles() -> None:
-    graph = _runtime_graph()
-    cycles = _cycles(graph)
+def _cycle_report(imports: dict[str, list[Import]]) -> list[str]:
+    """Each cycle of the import graph: its modules and the imports between them."""
     lines = []
-    for scc in cycles:
+    for scc in _cycles(_import_graph(imports)):
         members = set(scc)
         edges = [
             f"    {m}:{i.line} imports {i.target}"
+            + (" (under TYPE_CHECKING)" if i.typing_only else "")
             for m in scc
-            for i in IMPORTS[m]
-            if i.target in members and not i.typing_only and i.target != m
+            for i in imports[m]
+            if i.target in members and i.target != m
         ]
         lines.append("  " + " <-> ".join(scc) + "\n" + "\n".join(edges))
-    assert not cycles, "import cycles:\n" + "\n".join(lines)
+    return lines
+
+
+def test_no_import_cycles() -> None:
+    lines = _cycle_report(IMPORTS)
+    assert not lines, "import cycles:\n" + "\n".join(lines)
 
 
 # ---- the checker itself -----------------------------------------------------------------------
@@ -317,6 +345,38 @@ def test_the_cycle_finder_finds_cycles() -> None:
     g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
     assert _cycles(g) == [["a", "b", "c"]]
     assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def _parsed(tmp_path: Path, files: dict[str, str]) -> dict[str, list[Import]]:
+    """The imports of a throwaway package ``vbipem`` of ``files`` (path → source)."""
+    root = tmp_path / "src"
+    for rel, text in files.items():
+        path = root / ROOT / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    modules = _modules(root)
+    return {m: _imports(m, modules) for m in modules}
+
+
+def test_the_cycle_check_sees_typing_only_and_package_cycles(tmp_path: Path) -> None:
+    """A typing-only import back is a cycle, and so is a submodule that imports its package
+    back; a package that only re-exports its submodules is none."""
+    tc = "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from vbipem.a import A\n"
+    files = {
+        "__init__.py": "",
+        "a.py": "from vbipem.b import f\n",
+        "b.py": tc,
+        "p/__init__.py": "from vbipem.p.s import g\nfrom vbipem.p.t import h\n",
+        "p/s.py": "def g(): ...\n",
+        "p/t.py": "from vbipem.p import s\ndef h(): ...\n",
+    }
+    report = _cycle_report(_parsed(tmp_path, files))
+    assert len(report) == 2, report
+    assert "vbipem.a <-> vbipem.b" in report[0]
+    assert "vbipem.b:3 imports vbipem.a (under TYPE_CHECKING)" in report[0]
+    assert "vbipem.p <-> vbipem.p.t" in report[1]  # p.s, re-exported only, is in none
+    fixed = {**files, "b.py": "", "p/t.py": "import vbipem.p.s as s\ndef h(): ...\n"}
+    assert _cycle_report(_parsed(tmp_path / "fixed", fixed)) == []
 
 
 @pytest.mark.parametrize(
@@ -329,6 +389,13 @@ def test_the_cycle_finder_finds_cycles() -> None:
         ("vbipem.kinematics", "vbipem.config", True),
         ("vbipem.studies.sweep", "vbipem.compare", True),
         ("vbipem.cli", "vbipem.api", False),
+        ("vbipem.solvers.integration.stepper", "vbipem.solvers.columns.engine", True),
+        ("vbipem.solvers.blocks.source_blocks", "vbipem.solvers.integration.newmark", False),
+        ("vbipem.solvers.columns.engine", "vbipem.solvers.drivers.pem", True),
+        ("vbipem.solvers.sizing.frequency_rule", "vbipem.solvers.blocks.source_blocks", False),
+        ("vbipem.solvers.sizing.auto_frequencies", "vbipem.solvers.drivers.mcm", True),
+        ("vbipem.solvers.drivers.pem", "vbipem.solvers.sizing.frequency_rule", False),
+        ("vbipem.response.outputs", "vbipem.solvers.integration.stepper", True),
     ],
 )
 def test_the_layer_rule(module: str, target: str, bad: bool) -> None:
@@ -421,44 +488,98 @@ def test_the_size_checks_measure_what_they_say(tmp_path: Path) -> None:
 
 # ---- private names ------------------------------------------------------------------------------
 def _package_of(module: str) -> str:
-    """The package a module of vbipem belongs to for the private-name rule: its first two
-    dotted parts (``vbipem.solvers``), or the module itself at the top (``vbipem.api``)."""
-    return ".".join(module.split(".")[:2])
+    """The package a module of vbipem belongs to for the private-name rule: the sub-package
+    that holds it (``vbipem.solvers.drivers`` for ``vbipem.solvers.drivers.mcm``; a package
+    is its own), or the module itself directly under the root (``vbipem.api``)."""
+    parts = module.split(".")
+    if len(parts) <= 2 or (module in MODULES and MODULES[module].name == "__init__.py"):
+        return module
+    return ".".join(parts[:-1])
 
 
-def _private_imports(path: Path, module: str | None) -> list[str]:
-    """``from vbipem… import _name`` in ``path`` where ``_name`` is a private name of another
-    package than ``module``'s (any vbipem package where ``module`` is None: code outside the
-    package). A private name imported under a public alias counts too."""
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def _owner(target: str, name: str | None) -> str | None:
+    """The package whose own ``name`` of module ``target`` is (``name`` None: the module
+    itself), or None where nothing private is reached. A private module below a package
+    (``vbipem.excitation._checks``) is that package's."""
+    if name is not None and _is_private(name):
+        return _package_of(target)
+    parts = target.split(".")
+    for k in range(2, len(parts)):  # below the root's own modules (``vbipem._version``)
+        if _is_private(parts[k]):
+            return ".".join(parts[:k])
+    return None
+
+
+def _dotted(node: ast.expr) -> str | None:
+    """``a.b.c`` of a chain of attributes on a name, or None."""
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        base = _dotted(node.value)
+        return None if base is None else f"{base}.{node.attr}"
+    return None
+
+
+def _private_uses(path: Path, module: str | None) -> list[str]:
+    """Where ``path`` imports or reaches a private name of a vbipem package other than
+    ``module``'s (any, where ``module`` is None: code outside the package): ``from vbipem.x
+    import _name`` (under any alias), ``import vbipem.x._m``, ``from vbipem.x._m import y``,
+    ``vbipem.x._name`` and ``m._name`` for a module ``m`` of vbipem bound by an import."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     is_package = path.name == "__init__.py"
-    out = []
+    where = path.relative_to(SRC.parent) if path.is_relative_to(SRC.parent) else path
+    out: list[str] = []
+    aliases: dict[str, str] = {}  # local name → module of vbipem
+
+    def check(target: str, name: str | None, line: int, text: str) -> None:
+        owner = _owner(target, name)
+        if owner is not None and (module is None or _package_of(module) != owner):
+            out.append(f"{where}:{line}: {text}")
+
+    def ours(name: str) -> bool:
+        return name == ROOT or name.startswith(ROOT + ".")
+
     for node in ast.walk(tree):
-        if not isinstance(node, ast.ImportFrom):
-            continue
-        parent = _resolve(module, is_package, node) if module else (node.module or "")
-        if not (parent == ROOT or parent.startswith(ROOT + ".")):
-            continue
-        for alias in node.names:
-            name = alias.name
-            if not name.startswith("_") or name.startswith("__"):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if ours(alias.name):
+                    check(alias.name, None, node.lineno, f"import {alias.name}")
+                    if alias.asname:
+                        aliases[alias.asname] = alias.name
+        elif isinstance(node, ast.ImportFrom):
+            parent = _resolve(module, is_package, node) if module else (node.module or "")
+            if not ours(parent):
                 continue
-            target = f"{parent}.{name}" if f"{parent}.{name}" in MODULES else parent
-            if module is not None and _package_of(target) == _package_of(module):
+            for alias in node.names:
+                sub = f"{parent}.{alias.name}"
+                if sub in MODULES:
+                    aliases[alias.asname or alias.name] = sub
+                check(parent, alias.name, node.lineno, f"{parent} import {alias.name}")
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and _is_private(node.attr):
+            base = _dotted(node.value)
+            if base is None:
                 continue
-            where = path.relative_to(SRC.parent) if path.is_relative_to(SRC.parent) else path
-            out.append(f"{where}:{node.lineno}: {parent} import {name}")
+            head, _, rest = base.partition(".")
+            target = aliases.get(head, head if head == ROOT else "")
+            target = f"{target}.{rest}" if target and rest else target
+            if target in MODULES:
+                check(target, node.attr, node.lineno, f"{target}.{node.attr}")
     return out
 
 
-def test_no_private_name_is_imported_across_packages() -> None:
+def test_no_private_name_is_used_across_packages() -> None:
     """A name with a leading underscore is its package's own: other packages of vbipem, the
     scripts and the benchmarks use public names only (the tests may reach inside)."""
-    found = [p for m, path in MODULES.items() for p in _private_imports(path, m)]
+    found = [p for m, path in MODULES.items() for p in _private_uses(path, m)]
     for folder in ("scripts", "benchmarks"):
         for path in sorted((SRC.parent / folder).rglob("*.py")):
-            found += _private_imports(path, None)
-    assert not found, "private names imported across packages:\n" + "\n".join(found)
+            found += _private_uses(path, None)
+    assert not found, "private names used across packages:\n" + "\n".join(found)
 
 
 def test_the_private_name_check_sees_them(tmp_path: Path) -> None:
@@ -467,6 +588,26 @@ def test_the_private_name_check_sees_them(tmp_path: Path) -> None:
         "from vbipem.solvers.drivers.mcm import _ground_grid\n"
         "from vbipem.solvers.drivers.mcm import mcm_driver\n"
     )
-    assert len(_private_imports(path, None)) == 1  # a script
-    assert len(_private_imports(path, "vbipem.structure.modal")) == 1  # another package
-    assert _private_imports(path, "vbipem.solvers.drivers.history") == []  # its own package
+    assert len(_private_uses(path, None)) == 1  # a script
+    assert len(_private_uses(path, "vbipem.structure.modal")) == 1  # another package
+    assert len(_private_uses(path, "vbipem.solvers.columns.engine")) == 1  # another room
+    assert _private_uses(path, "vbipem.solvers.drivers.history") == []  # its own package
+    path.write_text(
+        "import vbipem.solvers.drivers.mcm\n"
+        "import vbipem.coupling.system as cs\n"
+        "from vbipem.solvers.drivers import pem\n"
+        "import vbipem.excitation._checks as checks\n"
+        "from vbipem.excitation._checks import positive\n"
+        "a = vbipem.solvers.drivers.mcm._ground_grid\n"
+        "b = cs._gather(pem._private, pem.public)\n"
+        "c = vbipem.solvers.drivers.mcm.mcm_driver\n"
+    )
+    found = _private_uses(path, "vbipem.structure.modal")
+    assert [f.split(": ", 1)[1] for f in found] == [
+        "import vbipem.excitation._checks",
+        "vbipem.excitation._checks import positive",
+        "vbipem.solvers.drivers.mcm._ground_grid",
+        "vbipem.coupling.system._gather",
+        "vbipem.solvers.drivers.pem._private",
+    ], found
+    assert [f for f in _private_uses(path, "vbipem.excitation.seismic") if "_checks" in f] == []
