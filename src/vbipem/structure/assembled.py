@@ -8,7 +8,7 @@ positions, the factorisation of K. It is built by :func:`vbipem.structure.build_
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -191,6 +191,11 @@ class Structure:
 
             self._cache["lu"] = spla.splu(self.K.tocsc())
         return self._cache["lu"]
+
+    def without_factorisation(self) -> Structure:
+        """This structure without the factorisation of K that :meth:`k_factor` keeps (a copy
+        that pickles without it; a process that needs it forms it again)."""
+        return replace(self, _cache={})
 
     # ---- interpolation -----------------------------------------------------------------------
     def rail_interpolation(self, x: ArrayLike) -> RailInterpolation:

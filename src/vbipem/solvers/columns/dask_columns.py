@@ -21,7 +21,6 @@ processes on this machine. A scheduler that does not answer within
 from __future__ import annotations
 
 import copy
-import dataclasses
 import logging
 import time
 from collections.abc import Callable
@@ -143,7 +142,7 @@ def shippable(system: CoupledSystem) -> CoupledSystem:
     """A shallow copy of the system that pickles: the structure without its cache (the
     sparse LU of K, which a worker forms again if it needs it)."""
     out = copy.copy(system)
-    out.structure = dataclasses.replace(system.structure, _cache={})
+    out.structure = system.structure.without_factorisation()
     return out
 
 
