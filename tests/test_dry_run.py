@@ -10,7 +10,7 @@ import pytest
 
 import vbipem
 from vbipem import cli
-from vbipem.solvers.sizing import run_estimate as sizing
+from vbipem.solvers.sizing import run_estimate
 
 #: one span, one motor car, both sources, few frequencies: runs in a few seconds
 REDUCED = {
@@ -43,7 +43,7 @@ def reduced(paper_case):
 @pytest.fixture(scope="module")
 def measured(reduced):
     """The estimate and the run of the reduced case, one after the other."""
-    est = sizing.estimate_run(reduced)
+    est = run_estimate.estimate_run(reduced)
     t0 = time.perf_counter()
     ds = vbipem.run_pem(reduced)
     return est, ds, time.perf_counter() - t0
@@ -85,7 +85,7 @@ def test_a_run_beyond_the_machines_memory_is_refused_with_its_estimate(
     """With the machine's available memory taken as 1 MiB, the run is refused before it
     starts: exit 2, the estimate in the message, nothing written (the dry-run too)."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(sizing, "machine_memory_bytes", lambda: float(2**20))
+    monkeypatch.setattr(run_estimate, "machine_memory_bytes", lambda: float(2**20))
     out = tmp_path / "r.nc"
     assert cli.main(["run", *SETS, "--out", str(out)]) == 2
     err = capsys.readouterr().err

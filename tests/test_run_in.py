@@ -88,7 +88,7 @@ def test_pem_equals_mcm_with_run_in(track_case):
 def test_seismic_only_skips_the_run_in_exactly(small_case, monkeypatch):
     """The ground is at rest before t = 0, so a seismic-only run needs no run-in: skipping it
     must give the result of integrating the zero input over −T ≤ t < 0 (same system)."""
-    from vbipem.solvers.blocks import source_blocks as excitation_blocks
+    from vbipem.solvers.blocks import source_blocks
 
     case = small_case.with_overrides(
         {
@@ -101,7 +101,7 @@ def test_seismic_only_skips_the_run_in_exactly(small_case, monkeypatch):
     )
     system = build_system(case, with_seismic=True)
     skipped = pem_driver(case, system=system)
-    monkeypatch.setattr(excitation_blocks.SeismicPseudoBlock, "at_rest_before_zero", False)
+    monkeypatch.setattr(source_blocks.SeismicPseudoBlock, "at_rest_before_zero", False)
     integrated = pem_driver(case, system=system)
     for v in ["bridge_lateral_acceleration", "car_lateral_acceleration", "wheel_lateral_force"]:
         assert float(skipped[v].max()) > 0.0
