@@ -21,7 +21,7 @@ f_q is the inertial seismic load on the structure (Eq. 40 / 39) or, in the absol
 formulation, −Φᵀ(K_fg u_g + C_fg u̇_g + M_fg ü_g). The operator's constant part (structure in
 modal coordinates, vehicles) is built once; only the wheel-local W, Ẇ, Ẅ change per step.
 
-This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.stepper`).
+This module is Eq. 32 and nothing of its integration (:mod:`vbipem.solvers.integration.stepper`).
 """
 
 from __future__ import annotations
@@ -43,17 +43,17 @@ from vbipem.coupling.directions import (  # noqa: F401  (re-exported: the solver
     seismic_components,
     seismic_directions,
 )
-from vbipem.coupling.residual import (
+from vbipem.coupling.residual_coordinates import (
     StructureBlocks,
     band_width_nodes,
     residual_order,
-    structure_blocks,
+    structure_blocks_at,
 )
 from vbipem.kinematics import Kinematics
 from vbipem.linalg import rmatmul
 from vbipem.structure import Modes, Structure, build_structure, modal_basis
 from vbipem.structure import quasi_static_influence as _qsi
-from vbipem.structure.residual import ResidualBand, bridge_modes, residual_band
+from vbipem.structure.residual_band import ResidualBand, bridge_modes, residual_band
 from vbipem.vehicle import TrainModel, build_train
 
 log = logging.getLogger(__name__)
@@ -110,10 +110,6 @@ class CoupledSystem:
     #: the last rows gathered from each basis (contact_rows_stacked)
     _rows_cache: dict[int, tuple[Array, NDArray[np.intp], Array]] = field(
         default_factory=dict, init=False, repr=False, compare=False
-    )
-    #: the structure blocks of the last time asked (rail_model residual)
-    _blocks_cache: tuple[float, Array, bool, StructureBlocks] | None = field(
-        default=None, init=False, repr=False, compare=False
     )
 
     def __post_init__(self) -> None:
@@ -306,20 +302,22 @@ class CoupledSystem:
 
     # ---- operator ---------------------------------------------------------------------------
     def matrices_at(
-        self, t: float, kres: Array | None = None
+        self, t: float, kres: Array | None = None, structure: StructureBlocks | None = None
     ) -> tuple[Array, Array, Array, tuple[Array, Array, Array]]:
         """Dense M, C, K (n × n) at time t and the contact rows (W, Ẇ, Ẅ) of the structure
-        coordinates s (q, or [z; q] under the residual rail, :mod:`vbipem.coupling.residual`):
-        Eq. 32, or with the wheelsets kept X = [u_v, u_w, s], tied by K_res(t)
-        (:meth:`_tie_wheelsets`)."""
+        coordinates s (q, or [z; q] under the residual rail,
+        :mod:`vbipem.coupling.residual_coordinates`): Eq. 32, or with the wheelsets kept
+        X = [u_v, u_w, s], tied by K_res(t) (:meth:`_tie_wheelsets`). ``structure``: the
+        structure blocks of t under the residual rail where the caller keeps them
+        (:func:`~vbipem.coupling.residual_coordinates.structure_blocks_at`), else built here."""
         tr = self.train
         nv = self.n_v
         n = self.n
-        W, Wd, Wdd = self.contact_rows(t, self.modes.phi)
         if self.n_z:
-            blk = structure_blocks(self, t, W, Wd, Wdd)
+            blk = structure_blocks_at(self, t) if structure is None else structure
             W, Wd, Wdd, Ms, Cs, Ks = blk.W, blk.Wd, blk.Wdd, blk.M, blk.C, blk.K
         else:
+            W, Wd, Wdd = self.contact_rows(t, self.modes.phi)
             Ms, Cs, Ks = np.eye(self.n_q), self.Cq, self.Kq
         M = np.zeros((n, n))
         C = np.zeros((n, n))
@@ -564,7 +562,7 @@ def model_differences(built: Case, wanted: Case) -> list[str]:
 
 def with_case(system: CoupledSystem, case: Case) -> CoupledSystem:
     """``system`` for a run of ``case``, a case of the same model (:func:`require_same_model`
-    first): the same operator and integrator cache, ``case`` as its case and the kinematics
+    first): the same operator, ``case`` as its case and the kinematics
     over ``case``'s window (same speed and start positions; the object itself where the
     window is the same, D-34). The operator's matrices are shared, not copied."""
     require_same_model(system, case)

@@ -41,7 +41,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vbipem.excitation import _checks
+import vbipem.excitation._checks as _checks
 from vbipem.excitation.seismic import GROUND_MOTIONS, SEISMIC_BAND_PAPER, modulation
 from vbipem.excitation.spectral_matrix import DEFAULT_EIGEN_TOLERANCE, CoherencyModel
 from vbipem.excitation.track import TrackSpectrum
@@ -62,6 +62,9 @@ Array = NDArray[np.float64]
 
 DEFAULT_N_TERMS: Final[int] = 2000
 """Default number of harmonics that fill the band (``n_terms``)."""
+
+PROFILE_STEP_PER_WAVELENGTH: Final[float] = 1.0 / 40.0
+"""Grid step of the irregularity profiles as a fraction of the shortest wavelength."""
 
 
 def series_grid(

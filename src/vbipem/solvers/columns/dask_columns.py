@@ -3,9 +3,9 @@
 The columns (frequencies × sources) are independent right-hand sides of one per-step
 operator, so a run's group sums are the sums of those of any split of its columns (exactly,
 up to round-off). :func:`accumulate_dask` deals them round-robin into one block per worker
-thread of the cluster, as :func:`vbipem.solvers.accumulate.accumulate_split` deals them to
+thread of the cluster, as :func:`vbipem.solvers.columns.accumulate.accumulate_split` deals them to
 forked workers, ships the built coupled system to every worker once (its sparse LU cache
-left behind), and runs :func:`vbipem.solvers.accumulate.accumulate_groups` on each block:
+left behind), and runs :func:`vbipem.solvers.columns.accumulate.accumulate_groups` on each block:
 each worker computes every step's operator itself (no memory is shared across machines;
 docs/decisions.md D-267 measures that against rebuilding the system per worker). The parts
 are summed here as they arrive; a block whose worker dies is run again once (Dask's task
@@ -21,7 +21,6 @@ processes on this machine. A scheduler that does not answer within
 from __future__ import annotations
 
 import copy
-import dataclasses
 import logging
 import time
 from collections.abc import Callable
@@ -143,7 +142,7 @@ def shippable(system: CoupledSystem) -> CoupledSystem:
     """A shallow copy of the system that pickles: the structure without its cache (the
     sparse LU of K, which a worker forms again if it needs it)."""
     out = copy.copy(system)
-    out.structure = dataclasses.replace(system.structure, _cache={})
+    out.structure = system.structure.without_factorisation()
     return out
 
 
@@ -216,7 +215,7 @@ def accumulate_dask(
     progress: Callable[[int, int], None] | None,
     dtype: Any = np.float64,
 ) -> tuple[Any, Any]:
-    """``accumulate`` (:func:`vbipem.solvers.accumulate.accumulate_groups`) with the
+    """``accumulate`` (:func:`vbipem.solvers.columns.accumulate.accumulate_groups`) with the
     columns split over the worker threads of the case's Dask cluster (module docstring)."""
     from distributed import as_completed
 
