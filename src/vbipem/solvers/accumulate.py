@@ -19,7 +19,11 @@ import numpy as np
 from vbipem.coupling.system import CoupledSystem
 from vbipem.forked import fork_available, map_forked, shared_counter
 from vbipem.solvers.engine import Engine, describe_run_in, run_in_steps
-from vbipem.solvers.residual_trapezoid import operator_layout, uses_trapezoid_residual
+from vbipem.solvers.residual_trapezoid import (
+    factored_route,
+    operator_layout,
+    uses_trapezoid_residual,
+)
 from vbipem.solvers.shared_operator import OperatorRing
 
 log = logging.getLogger(__name__)
@@ -234,6 +238,8 @@ def _operator_ring(
     }
     if len(k0) > 1:
         return None
-    ring = OperatorRing(len(parts), operator_layout(sys_))
+    # one route for all (the ring's layout): by the largest part's real columns
+    columns = 2 * max(sum(b.m for b in p) for p in parts)
+    ring = OperatorRing(len(parts), operator_layout(sys_, factored_route(sys_, columns)))
     log.info("workers share the per-step operator (%.1f MiB of slots)", ring.nbytes / 2**20)
     return ring

@@ -543,6 +543,7 @@ class Engine:
             share = None
             if self.operator_share is not None:
                 ring, worker = self.operator_share
+                form.factored = ring.layout["T"][0] == 0  # the ring's route
                 share = SharedSteps(ring, worker, ResidualOperator.arrays, ResidualOperator.of)
             run_steps(form, grid, reduce, tick, share, threads)
         elif self.fast and state is None and uses_trapezoid(self.sys):

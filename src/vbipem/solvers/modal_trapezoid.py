@@ -33,6 +33,8 @@ from vbipem.coupling.residual import StructureBlocks
 from vbipem.coupling.system import CoupledSystem
 from vbipem.coupling.system import build_system as build_coupled_system
 from vbipem.linalg import complex_view, real_columns, real_view
+from vbipem.solvers import factored as fac
+from vbipem.solvers.factored import ModeSolve
 from vbipem.solvers.inputs import Block, Excitation, StepInputs
 from vbipem.solvers.stepper import StepGrid
 
@@ -58,7 +60,8 @@ class TrapezoidOperator:
     """One trapezoidal step's operator (:func:`trapezoid_operator`), r = 3 N_w: W (r × n_q);
     s_rows = [G; H] (H on the vehicle DOFs ``hv`` only) and p_rows = M_w W, the wheel-local
     rows that act on s_q and p_q; B, B_v, the contact force per unit y_q, y_v; T, the
-    ((n + r + n_o) × (n + r)) map from [b; Z] to [y; F_c; O y_q]."""
+    ((n + r + n_o) × (n + r)) map from [b; Z] to [y; F_c; O y_q], or no rows where the
+    step takes the factored route and ``factors`` holds T's pieces (:mod:`.factored`)."""
 
     W: Array
     s_rows: Array
@@ -67,6 +70,7 @@ class TrapezoidOperator:
     B: Array
     Bv: Array
     T: Array
+    factors: _BlockInverse | None = None
 
     @property
     def inv(self) -> Array:
@@ -102,6 +106,8 @@ class TrapezoidConstants:
     basis: Array
     row_coef: Any
     prow_coef: Any
+    #: P applied to columns, diagonal on the modes A₀ leaves uncoupled
+    psolve: ModeSolve
     #: O P for the output rows O passed to the operator (the last O, kept with it)
     out_rows_p: list[tuple[Array, Array]] = field(default_factory=list)
 
@@ -168,6 +174,7 @@ def trapezoid_constants(system: CoupledSystem, dt: float) -> TrapezoidConstants:
         # sparse: M_w is diagonal and the suspension couples only neighbours
         row_coef=sp.csr_matrix(row_coef),
         prow_coef=sp.csr_matrix(prow_coef),
+        psolve=ModeSolve.of(A0, np.asarray(P)),
     )
     _CONSTANTS.insert(0, out)
     del _CONSTANTS[CONSTANTS_KEPT:]
@@ -180,6 +187,7 @@ def trapezoid_operator(
     dt: float,
     out_rows: Array | None = None,
     out: Array | None = None,
+    factored: bool = False,
 ) -> TrapezoidOperator:
     """The per-step operator of the damping-free trapezoidal step (perfect contact).
 
@@ -200,14 +208,18 @@ def trapezoid_operator(
     C_ww ṙ + K_ww r plus carried loads): Z is the predicted contact force, and the total
     one is F_c = Z + B y_q + B_v y_v. One product T [b; Z] gives y, F_c and the output
     rows O y_q: T = [A⁻¹, −A⁻¹ [0; Wᵀ]; B̂ A⁻¹, I − B̂ A⁻¹ [0; Wᵀ]; O A⁻¹_q, ...], B̂ = [B_v, B];
-    ``out``: an optional buffer of T's shape.
+    ``out``: an optional buffer of T's shape; ``factored``: T is not formed (its pieces are
+    applied to the columns, :func:`vbipem.solvers.factored.apply_modal`).
     """
     _require_perfect_contact(system, "the trapezoidal operator")
     k = trapezoid_constants(system, dt)
     O = np.zeros((0, system.n_q)) if out_rows is None else out_rows
     rows = _wheel_rows(system, k, t)
     inv = _block_inverse(rows, k, system.n_v, system.n)
-    T = _assemble_operator(rows, inv, k, O, system.n_v, system.n, out)
+    if factored:
+        T = np.empty((0, system.n + rows.B.shape[0]))
+    else:
+        T = _assemble_operator(rows, inv, k, O, system.n_v, system.n, out)
     return TrapezoidOperator(
         W=rows.W,
         s_rows=np.vstack([rows.G, rows.H]),
@@ -216,6 +228,7 @@ def trapezoid_operator(
         B=rows.B,
         Bv=k.Bv,
         T=T,
+        factors=inv if factored else None,
     )
 
 
@@ -484,6 +497,8 @@ class ModalTrapezoid:
         self.rt, self.rb, self.Z = R[:nv], R[nv:n], R[n:]
         self.y, self.Fc, self.oy = out[:n], out[n : n + nr], out[n + nr :]
         self.o_s, self.o_p = Oyz @ s[nv:], Oyz @ p[nv:]
+        self.ps = ps = trapezoid_constants(self.engine.sys, self.dt).psolve
+        self.factored = fac.choose(fac.modal_flops(n - nv, nv, nr, no, w, ps.dense))
         self.s1, self.p1, self.y1 = s.ravel(), p.ravel(), self.y.ravel()  # for BLAS updates
 
     def initial_outputs(self) -> Block:
@@ -493,7 +508,8 @@ class ModalTrapezoid:
 
     def operator(self, k: int, t: float) -> TrapezoidOperator:
         """Step k's operator (:func:`trapezoid_operator`, into the run's buffer)."""
-        op = trapezoid_operator(self.engine.sys, t, self.dt, self.engine.Oyz, out=self._T)
+        sys_, O = self.engine.sys, self.engine.Oyz
+        op = trapezoid_operator(sys_, t, self.dt, O, out=self._T, factored=self.factored)
         self._T = op.T
         return op
 
@@ -534,8 +550,13 @@ class ModalTrapezoid:
         """g y alone (the run-in), or g [y; F_c; O y_q] in one product and the step's
         stacked outputs from them, with the output rows' recursion
         O s_q ← O s_q + 2 O y_q, O p_q ← 2 c2 O y_q − O p_q."""
+        if op.factors is not None:  # the factored route: T's pieces applied to R
+            fac.apply_modal(
+                op.factors, self.ps, self.engine.Oyz, self.R, self.out, self.nv, outputs
+            )
         if not outputs:
-            np.matmul(op.T[: self.n], self.R, out=self.y)
+            if op.factors is None:
+                np.matmul(op.T[: self.n], self.R, out=self.y)
             self._rows_current = False
             return None
         if not self._rows_current:  # O s_q, O p_q of the state at the end of the run-in
@@ -544,7 +565,8 @@ class ModalTrapezoid:
             self._rows_current = True
         assert self._ex is not None
         eng, g, c2, p, y, back = self.engine, self.g, self.c2, self.p, self.y, self.back
-        np.matmul(op.T, self.R, out=self.out)  # g [y; F_c; O y_q]
+        if op.factors is None:
+            np.matmul(op.T, self.R, out=self.out)  # g [y; F_c; O y_q]
         oy_ = g * self.oy
         d_yz = self.o_s + oy_
         a_yz = c2 * oy_

@@ -40,9 +40,10 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from vbipem.coupling.residual import OperatorMatrix
+from vbipem.coupling.residual import OperatorMatrix, structure_blocks_at
 from vbipem.linalg import complex_view, real_columns, real_view
 from vbipem.response.relative import relative_row_count
+from vbipem.solvers import factored as fac
 from vbipem.solvers.inputs import Block, Excitation
 from vbipem.solvers.stepper import StepGrid
 
@@ -56,6 +57,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ResidualOperator",
     "ResidualTrapezoid",
+    "factored_route",
     "operator_layout",
     "uses_trapezoid_residual",
 ]
@@ -74,7 +76,9 @@ class ResidualOperator:
     """One step's operator: T (module docstring), [G_s; H_s] (H_s on the vehicle rows the
     wheelsets reach), M_w W_s, the residual coordinates' mass M_r, the structure's stiffness
     columns of z [K_r; K_qz], and the output rows of the residual coordinates P, 2 Ṗ, P̈
-    (D-49). Its arrays are what forked workers share (:func:`operator_layout`)."""
+    (D-49). Its arrays are what forked workers share (:func:`operator_layout`). On the
+    factored route T has no rows and U_c … W_s hold its pieces
+    (:class:`vbipem.solvers.factored.ResidualPieces`); on the dense route those are empty."""
 
     T: Array
     GH: Array
@@ -84,6 +88,13 @@ class ResidualOperator:
     P: Array
     Pd2: Array
     Pdd: Array
+    Uc: Array
+    BP: Array
+    Aeq: Array
+    Y: Array
+    Sinv: Array
+    Bhat: Array
+    Ws: Array
 
     def arrays(self) -> Mapping[str, Array]:
         """The arrays by field name (the shared ring's layout)."""
@@ -95,9 +106,9 @@ class ResidualOperator:
         return cls(**{f.name: arrays[f.name] for f in fields(cls)})
 
 
-def operator_layout(system: CoupledSystem) -> dict[str, tuple[int, ...]]:
+def operator_layout(system: CoupledSystem, factored: bool = False) -> dict[str, tuple[int, ...]]:
     """The arrays of one step's operator (:class:`ResidualOperator`) and their shapes, for
-    ``system``."""
+    ``system``, on the factored route or the dense one."""
     tr = system.train
     n, r, nz, nq = system.n, 3 * system.n_wheelsets, system.n_z, system.n_q
     st = system.structure
@@ -106,15 +117,34 @@ def operator_layout(system: CoupledSystem) -> dict[str, tuple[int, ...]]:
     no += relative_row_count(st.n_spans)
     nh = _vehicle_rows(tr).size
     ns = nz + nq
+    ne, f = n - nq, int(factored)
     return {
-        "T": (n + r + no, n + r),
+        "T": ((1 - f) * (n + r + no), n + r),
         "GH": (r + nh, ns),  # [G_s; H_s]
         "MWs": (r, ns),  # M_w W_s
         "Mr": (nz, nz),
         "Kz": (ns, nz),  # [K_r; K_qz], the structure's stiffness columns of z
         # the output rows of the residual coordinates and their rates (D-49)
         **{k: (no, nz) for k in ("P", "Pd2", "Pdd")},
+        # the factored route's pieces (empty on the dense route)
+        "Uc": (f * nq, r),
+        "BP": (f * r, nq),
+        "Aeq": (f * ne, nq),
+        "Y": (f * nq, ne),
+        "Sinv": (f * ne, ne),
+        "Bhat": (f * r, n),
+        "Ws": (f * r, ns),
     }
+
+
+def factored_route(system: CoupledSystem, columns: int) -> bool:
+    """Whether a run of ``system`` with ``columns`` real columns takes the factored route
+    (:func:`vbipem.solvers.factored.residual_flops`; :data:`vbipem.solvers.factored.FACTORED`
+    forces it); P's dense block counted on the modes that C_q, K_q couple."""
+    nq, r, nz = system.n_q, 3 * system.n_wheelsets, system.n_z
+    no = operator_layout(system)["P"][0]
+    dense = fac.coupled_modes(system.Kq + system.Cq).size
+    return fac.choose(fac.residual_flops(nq, system.n - nq, nz, r, no, columns, dense))
 
 
 def _vehicle_rows(tr: TrainModel) -> NDArray[np.intp]:
@@ -151,6 +181,8 @@ class ResidualTrapezoid:
         self.moving = sys_.speed != 0.0
         self.operator_matrix = OperatorMatrix(sys_, self.c1, self.c2)
         self._ex: Excitation | None = None
+        #: the factored route (:mod:`vbipem.solvers.factored`); None: chosen at the start
+        self.factored: bool | None = None
 
     def real(self, z: Any) -> Any:
         return real_view(z, self.cplx)
@@ -170,6 +202,13 @@ class ResidualTrapezoid:
             self.s[:, st] = np.linalg.solve(c.K, F0[:, st])
             self.p[:, st] = 0.0
         self.w = F0.shape[1]
+        sys_, nq = self.sys, self.nq
+        A0 = sys_.Kq + self.c1 * sys_.Cq
+        A0[np.diag_indices(nq)] += self.c2
+        P = np.linalg.inv(A0)
+        self.psolve = fac.ModeSolve.of(A0, 0.5 * (P + P.T))
+        if self.factored is None:
+            self.factored = factored_route(sys_, self.w)
 
     def initial_outputs(self) -> Block:
         s, p = self.back(self.s), self.back(self.p)
@@ -177,6 +216,8 @@ class ResidualTrapezoid:
 
     def operator(self, k: int, t: float) -> ResidualOperator:
         """T at time t (from A and its inverse) and the contact blocks the load needs."""
+        if self.factored:
+            return self._factored_operator(t)
         tr = self.sys.train
         nv, r, n = self.nv, self.r, self.n
         A, blk, Bs = self.operator_matrix.assemble(t)
@@ -198,6 +239,7 @@ class ResidualTrapezoid:
         T[n + r :, n:] = -(O @ AW[qo:])
         nz = self.nz
         P, Pd, Pdd = self.engine.residual_output_rows(t, blk)  # the rows of Oyz, relative too
+        empty = operator_layout(self.sys, factored=False)
         return ResidualOperator(
             T=T,
             GH=np.vstack([Gs, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]),
@@ -208,6 +250,48 @@ class ResidualTrapezoid:
             P=P,
             Pd2=2.0 * Pd,
             Pdd=Pdd,
+            **{k: np.empty(empty[k]) for k in ("Uc", "BP", "Aeq", "Y", "Sinv", "Bhat", "Ws")},
+        )
+
+    def _factored_operator(self, t: float) -> ResidualOperator:
+        """The step's operator on the factored route: the blocks of A (e = [v; z], q) formed
+        without A, A_qq⁻¹ by Woodbury on P and S⁻¹ on the e block
+        (:func:`vbipem.solvers.factored.residual_pieces`)."""
+        om, tr = self.operator_matrix, self.sys.train
+        nv, nz, c1, c2 = self.nv, self.nz, self.c1, self.c2
+        ne = nv + nz
+        blk = structure_blocks_at(self.sys, t)
+        Ws, Wsd, Wsdd = blk.W, blk.Wd, blk.Wdd
+        Bs = om.w0 @ Ws + om.w1 @ Wsd + om.w2 @ Wsdd
+        Avs = om.K_vw @ Ws + om.C_vw @ (Wsd + c1 * Ws)
+        # the structure's own blocks K_s + c1 C_s + c2 M_s on z (its qq block is A₀)
+        Sz = blk.K[:, :nz] + c1 * blk.C[:, :nz] + c2 * blk.M[:, :nz]
+        Szq = blk.K[:nz, nz:] + c1 * blk.C[:nz, nz:] + c2 * blk.M[:nz, nz:]
+        Wz, Wq = Ws[:, :nz], Ws[:, nz:]
+        A_ee = np.empty((ne, ne))
+        A_ee[:nv, :nv] = om.A_vv
+        A_ee[:nv, nv:] = Avs[:, :nz]
+        A_ee[nv:, :nv] = Wz.T @ om.A_wv
+        A_ee[nv:, nv:] = Sz[:nz] + Wz.T @ Bs[:, :nz]
+        A_eq = np.vstack([Avs[:, nz:], Szq + Wz.T @ Bs[:, nz:]])
+        A_qe = np.hstack([Wq.T @ om.A_wv, Sz[nz:] + Wq.T @ Bs[:, :nz]])
+        pieces = fac.residual_pieces(self.psolve, (A_ee, A_eq, A_qe), Wq, Bs[:, nz:], om.A_wv)
+        P, Pd, Pdd = self.engine.residual_output_rows(t, blk)
+        return ResidualOperator(
+            T=np.empty((0, self.n + self.r)),
+            GH=np.vstack(
+                [tr.M_w @ Wsdd + tr.C_ww @ Wsd + tr.K_ww @ Ws, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]
+            ),
+            MWs=tr.M_w @ Ws,
+            Mr=blk.M[:nz, :nz],
+            Kz=blk.K[:, :nz],
+            P=P,
+            Pd2=2.0 * Pd,
+            Pdd=Pdd,
+            Aeq=A_eq,
+            Bhat=np.hstack([self.Bv, Bs]),
+            Ws=Ws,
+            **pieces,
         )
 
     def load(self, op: ResidualOperator, k: int, t: float) -> None:
@@ -248,10 +332,13 @@ class ResidualTrapezoid:
     def solve(self, op: ResidualOperator, outputs: bool) -> Block | None:
         """y alone (the run-in), or [y; F_c; O y_q] and the step's stacked outputs from them
         and the state."""
+        if self.factored:
+            out = fac.apply_residual(op, self.psolve, self.engine.Oyz, self.R, self.nz, outputs)
+        else:
+            out = op.T[: None if outputs else self.n] @ self.R
         if not outputs:
-            self.y = op.T[: self.n] @ self.R
+            self.y = out
             return None
-        out = op.T @ self.R
         self.y = out[: self.n]
         assert self._ex is not None
         eng, n, r, c1, c2 = self.engine, self.n, self.r, self.c1, self.c2

@@ -90,6 +90,8 @@ class RunSize:
     steps: int
     run_in_steps: int
     workers: int
+    #: the step's route: "dense" (T formed) or "factored" (vbipem.solvers.factored)
+    route: str
     kernel_inverse_s: float
     kernel_product_s: float
     build_s: float
@@ -126,8 +128,9 @@ class RunSize:
             f"steps: {self.steps:,} ({self.run_in_steps:,} of them the run-in), "
             f"{self.workers} worker(s)",
             f"time: about {_duration(self.total_s)} (build {_duration(self.build_s)}, "
-            f"{1e3 * self.step_s:.3g} ms per step; kernels here: inverse "
-            f"{1e3 * self.kernel_inverse_s:.3g} ms, product {1e3 * self.kernel_product_s:.3g} ms)",
+            f"{1e3 * self.step_s:.3g} ms per step, {self.route} operator; kernels here: "
+            f"operator {1e3 * self.kernel_inverse_s:.3g} ms, "
+            f"product {1e3 * self.kernel_product_s:.3g} ms)",
             f"memory: about {_gib(self.memory_bytes)} of {_gib(self.machine_memory_bytes)} "
             "available",
         ]
@@ -172,18 +175,27 @@ def _best(fn: Any, repeat: int = 3) -> float:
     return best
 
 
-def kernel_times(n: int, real_columns: int) -> tuple[float, float]:
-    """Measured here, s: the inverse of a dense n × n matrix (``scipy.linalg.inv``, the
-    residual rail's per-step operator) and its product with n × ``real_columns`` (the
-    columns' update; complex columns count twice), best of three."""
+def kernel_times(
+    n: int, real_columns: int, factored: tuple[int, int] | None = None
+) -> tuple[float, float]:
+    """Measured here, s: the per-step operator's kernel and the product with the columns
+    (complex columns count twice), best of three. The dense route: the inverse of a dense
+    n × n matrix (``scipy.linalg.inv``, the residual rail's per-step operator) and its
+    product with n × ``real_columns``. The factored route (``factored = (n_q, k)``): P
+    (n_q × n_q) on k columns and the inverse of the n − n_q block, and P on the columns."""
     import scipy.linalg as sla
 
     rng = np.random.default_rng(0)
-    a = rng.standard_normal((n, n)) + n * np.eye(n)
-    b = rng.standard_normal((n, max(real_columns, 1)))
-    t_inv = _best(lambda: sla.inv(a, check_finite=False))
+    nq, k = factored if factored is not None else (n, 0)
+    a = rng.standard_normal((nq, nq)) + nq * np.eye(nq)
+    b = rng.standard_normal((nq, max(real_columns, 1)))
     t_prod = _best(lambda: a @ b)
-    return t_inv, t_prod
+    if factored is None:
+        return _best(lambda: sla.inv(a, check_finite=False)), t_prod
+    ne = n - nq
+    e = rng.standard_normal((ne, ne)) + max(ne, 1) * np.eye(ne)
+    t_op = _best(lambda: a @ b[:, :k]) + _best(lambda: sla.inv(e, check_finite=False))
+    return t_op, t_prod
 
 
 def _rail_cut_on_hz(case: Case) -> float:
@@ -287,10 +299,14 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
     track_on = "track" in a.sources and bool(case.train.cars)
     run_in = round(case.run_in_s / a.dt_s) if track_on else 0
     real_cols = 2 * math.ceil(m / workers)
+    fact = _factored(case, structure, (n_modes, n_v, n_z, 3 * n_ws), real_cols, residual)
     if measure:
-        t_inv, t_prod = kernel_times(n, real_cols)
-    else:
+        t_inv, t_prod = kernel_times(n, real_cols, fact)
+    elif fact is None:
         t_inv, t_prod = 2.0 * n**3 / 40e9, 2.0 * n * n * real_cols / 40e9
+    else:
+        t_inv = 2.0 * (n_modes**2 * fact[1] + (n - n_modes) ** 3) / 40e9
+        t_prod = 2.0 * n_modes**2 * real_cols / 40e9
     share = workers if residual and workers > 1 and a.method == "pem" else 1
     step_s = (t_inv + RESIDUAL_S_PER_WHEELSET * n_ws) / share
     step_s += PRODUCTS_PER_STEP * t_prod + STEP_FIXED_S
@@ -318,6 +334,7 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         steps=steps,
         run_in_steps=max(run_in, 0),
         workers=workers,
+        route="dense" if fact is None else "factored",
         kernel_inverse_s=t_inv,
         kernel_product_s=t_prod,
         build_s=build_s,
@@ -325,6 +342,30 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         memory_bytes=memory,
         machine_memory_bytes=machine_memory_bytes(),
     )
+
+
+def _factored(
+    case: Case, structure: Structure, sizes: tuple[int, int, int, int], columns: int, residual: bool
+) -> tuple[int, int] | None:
+    """The route the run's step takes (:mod:`vbipem.solvers.factored`, by its flop count,
+    P taken dense: the native damping couples every mode): None for the dense one, else
+    (n_q, the columns P meets per step: 2 r + n_z on the residual rail, 0 on the modal)."""
+    from vbipem.response.relative import relative_row_count
+    from vbipem.solvers import factored as fac
+
+    nq, nv, nz, r = sizes
+    if r == 0 or case.analysis.effective_contact != "perfect":  # the general path
+        return None
+    no = sum(structure.deck_rows(d).shape[0] for d in "yz") + relative_row_count(
+        case.bridge.span_count
+    )
+    if residual:
+        flops = fac.residual_flops(nq, nv + nz, nz, r, no, columns, nq)
+    else:
+        flops = fac.modal_flops(nq, nv, r, no, columns, nq)
+    if not fac.choose(flops):
+        return None
+    return nq, (2 * r + nz if residual else 0)
 
 
 def _rail_part() -> int:
