@@ -27,6 +27,7 @@ from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import blas
 
 __all__ = [
     "FACTORED",
@@ -158,18 +159,23 @@ def apply_modal(
 ) -> None:
     """[y; F_c; O y_q] = T R of the modal trapezoid (``out``: its rows; y alone without
     ``outputs``) from the pieces of :func:`vbipem.solvers.modal_trapezoid.trapezoid_operator`
-    (``f``: S⁻¹, SY, V, U_c, cap⁻¹ and Q) without forming T: with R = [b_v; b_q; Z] and
-    q = Q R, y_v = S⁻¹ b_v − SY b_q + V Z, y_q = P b_q − U_c q, F_c = cap⁻¹ q."""
+    (``f``: S⁻¹, SY, V, U_c, cap⁻¹ and Q) without forming T: with R = [b_v; b_q; Z],
+    [y_v; q] = [S⁻¹, −SY, V; Q] R in one product, y_q = P b_q − U_c q (accumulated in
+    place), F_c = cap⁻¹ q."""
     n = nv + ps.P.shape[0]
     r = R.shape[0] - n
-    bv, bq, Z = R[:nv], R[nv:n], R[n:]
-    q = f.Q @ R
-    yv, yq = out[:nv], out[nv:n]
-    np.matmul(f.S_inv, bv, out=yv)
-    yv -= f.SY @ bq
-    yv += f.V @ Z
-    ps.apply(bq, out=yq)
-    yq -= f.Uc @ q
+    vq = np.empty((nv + r, n + r))
+    vq[:nv, :nv], vq[:nv, n:], vq[nv:] = f.S_inv, f.V, f.Q
+    np.negative(f.SY, out=vq[:nv, nv:n])
+    yvq = vq @ R
+    yq = out[nv:n]
+    out[:nv] = yvq[:nv]
+    q = yvq[nv:]
+    ps.apply(R[nv:n], out=yq)
+    # y_q −= U_c q in place: yᵀ = −qᵀ U_cᵀ + yᵀ on the C-ordered arrays' F-ordered transposes
+    yt = blas.dgemm(-1.0, q.T, f.Uc.T, beta=1.0, c=yq.T, overwrite_c=True)
+    if not np.shares_memory(yt, yq):  # a copy where the arrays were not as expected
+        yq[...] = yt.T
     if outputs:
         np.matmul(f.ci, q, out=out[n : n + r])
         np.matmul(O, yq, out=out[n + r :])

@@ -317,7 +317,8 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         build_s += (
             BAND_S_PER_NODE_DOF * order * nodes * structure.n_free / min(workers, usable_cores())
         )
-    memory = _memory_bytes(case, structure, n_modes, n, m, workers, steps, order, rail_dofs)
+    sizes = (n_modes, n, m, workers, steps, order, rail_dofs)
+    memory = _memory_bytes(case, structure, sizes, factored=fact is not None)
     return RunSize(
         method=a.method,
         samples=int(a.samples) if a.method == "mcm" else 0,
@@ -377,15 +378,13 @@ def _rail_part() -> int:
 def _memory_bytes(
     case: Case,
     structure: Structure,
-    n_modes: int,
-    n: int,
-    m: int,
-    workers: int,
-    steps: int,
-    order: int,
-    rail_dofs: int,
+    sizes: tuple[int, int, int, int, int, int, int],
+    factored: bool = False,
 ) -> float:
-    """The arrays a run holds at its peak, bytes (module docstring)."""
+    """The arrays a run holds at its peak, bytes (module docstring); ``sizes``: the modes,
+    the operator's size, the columns, workers, steps, residual order and rail DOFs;
+    ``factored``: the step's route (:mod:`vbipem.solvers.factored`) forms no n × n arrays."""
+    n_modes, n, m, workers, steps, order, rail_dofs = sizes
     n_free = structure.n_free
     modal = 8.0 * n_free * n_modes * 2  # Φ and the structure's products with it
     quasi_static = 8.0 * n_free * structure.n_ground
@@ -397,7 +396,11 @@ def _memory_bytes(
         band += 8.0 * n_free * n_modes  # K⁻¹ C Φ
     n_spans = case.bridge.span_count
     n_out = 4 * n_spans + 2 * len(case.train.cars) + 4 * 4 * len(case.train.cars)
-    per_worker = 8.0 * 6 * n * n  # the operator, its inverse, the products of a step
+    # the operator, its inverse, the products of a step; factored: P (twice while it is
+    # formed) and the pieces of n_q × (n − n_q) and n_q × r
+    per_worker = 8.0 * 6 * n * n
+    if factored:
+        per_worker = 8.0 * (2 * n_modes**2 + 8 * n_modes * (n - n_modes))
     per_worker += 16.0 * 8 * (n + n_out) * math.ceil(max(m, 1) / workers)  # states, outputs
     per_worker += 8.0 * 3 * 4 * steps * n_out  # λ0, λ1, λ2 per source block, output, time
     total = modal + quasi_static + band + workers * per_worker
