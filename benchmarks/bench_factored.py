@@ -3,12 +3,14 @@ time per step of the dense operator (T formed and multiplied into the columns) a
 factored one (T's pieces applied to the columns), alternated in one run.
 
     python benchmarks/bench_factored.py [--spans 10 30 100] [--columns 800] [--reps 3]
-        [--paper] [--json benchmarks/out/factored.json]
+        [--paper] [--paper-rounds 3] [--json benchmarks/out/factored.json]
 
 Synthetic operators of the sizes of the preset's viaducts (every mode below 124 Hz:
 250, 759 and 2,542 modes on 10, 30 and 100 spans; the two-car and the six-car train: 30 or
 90 vehicle DOFs, 24 or 72 contact rows and as many residual coordinates), without the
-structure's build: random blocks of those shapes, P dense as the fastener dashpots make it.
+structure's build: random blocks of those shapes, with P dense (``fullP``: the fastener
+dashpots and Rayleigh damping on the bridge alone couple every mode) and with P diagonal
+(``diagP``: modal damping).
 Each route's step is timed with what it does and the other does not: on the residual rail
 (the default) the dense route's A, its inverse, T and T R, the factored route's Woodbury
 and Schur pieces and their application; on the modal rail, where both share the Woodbury
@@ -161,11 +163,17 @@ from vbipem.config import load_case
 from vbipem.solvers import factored as fac
 over, route = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 fac.FACTORED = route
+taken = []
+for name in ("apply_modal", "apply_residual"):
+    def spy(*a, _f=getattr(fac, name), **k):
+        taken.append(True)
+        return _f(*a, **k)
+    setattr(fac, name, spy)
 ticks = []
 api.run_pem(load_case("paper").with_overrides(over),
             progress=lambda k, total: ticks.append((time.perf_counter(), k)))
 (ta, ka), (tb, kb) = ticks[0], ticks[-1]
-print(json.dumps({"per_step_s": (tb - ta) / max(kb - ka, 1), "steps": kb}))
+print(json.dumps({"per_step_s": (tb - ta) / max(kb - ka, 1), "steps": kb, "factored": bool(taken)}))
 """
 
 
@@ -176,14 +184,18 @@ def _paper(rounds: int) -> dict[str, Any]:
     env = dict(os.environ, PYTHONPATH=str(HERE / "src"), MPLBACKEND="Agg")
     for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         env[v] = "1"
-    best: dict[str, float] = {}
-    for _ in range(rounds):
+    best: dict[str, Any] = {}
+    for k in range(rounds):
         for rail in RAILS:
             over = {**CASE, "analysis.rail_model": rail, "analysis.t_end_s": 0.4}
-            for name, route in (("dense", False), ("factored", True), ("chosen", None)):
+            routes = [("dense", False), ("factored", True), *([("chosen", None)] if k == 0 else [])]
+            for name, route in routes:
                 args = [sys.executable, "-c", PAPER_CHILD, json.dumps(over), json.dumps(route)]
                 run = subprocess.run(args, env=env, check=True, capture_output=True, text=True)
                 got = json.loads(run.stdout.strip().splitlines()[-1])
+                if route is None:  # the route the rule takes by itself
+                    best[f"paper_{rail}_chosen"] = "factored" if got["factored"] else "dense"
+                    continue
                 key = f"paper_{rail}_{name}_ms"
                 best[key] = min(best.get(key, np.inf), 1e3 * got["per_step_s"])
                 print(f"paper {rail:8s} {name:8s} {1e3 * got['per_step_s']:.2f} ms/step")
@@ -196,10 +208,11 @@ def _paper(rounds: int) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--spans", type=int, nargs="+", default=[10, 30, 100])
+    ap.add_argument("--spans", type=int, nargs="*", default=[10, 30, 100])
     ap.add_argument("--columns", type=int, default=800, help="real columns of the step")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--paper", action="store_true")
+    ap.add_argument("--paper-rounds", type=int, default=3)
     ap.add_argument("--json", default="benchmarks/out/factored.json")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
@@ -225,7 +238,7 @@ def main(argv: list[str] | None = None) -> None:
                 slope = float(np.polyfit(x, np.log(ts), 1)[0])
                 res[f"{rail}_{train}_{pk}_{name}_exponent"] = slope
     if args.paper:
-        res.update(_paper(1))
+        res.update(_paper(args.paper_rounds))
     res["load_after"] = os.getloadavg()[0]
     report(res, args.json, width=36)
 

@@ -176,26 +176,29 @@ def _best(fn: Any, repeat: int = 3) -> float:
 
 
 def kernel_times(
-    n: int, real_columns: int, factored: tuple[int, int] | None = None
+    n: int, real_columns: int, factored: tuple[int, int, float] | None = None
 ) -> tuple[float, float]:
     """Measured here, s: the per-step operator's kernel and the product with the columns
     (complex columns count twice), best of three. The dense route: the inverse of a dense
     n × n matrix (``scipy.linalg.inv``, the residual rail's per-step operator) and its
-    product with n × ``real_columns``. The factored route (``factored = (n_q, k)``): P
-    (n_q × n_q) on k columns and the inverse of the n − n_q block, and P on the columns."""
+    product with n × ``real_columns``. The factored route (``factored = (n_q, k, ρ)``): P
+    (n_q × n_q) on k columns and the inverse of the n − n_q block, and the product timed
+    as the dense one times ρ, the factored route's flops per column over the dense one's
+    (the product stands for all of a column's work in :data:`PRODUCTS_PER_STEP`)."""
     import scipy.linalg as sla
 
     rng = np.random.default_rng(0)
-    nq, k = factored if factored is not None else (n, 0)
-    a = rng.standard_normal((nq, nq)) + nq * np.eye(nq)
-    b = rng.standard_normal((nq, max(real_columns, 1)))
+    a = rng.standard_normal((n, n)) + n * np.eye(n)
+    b = rng.standard_normal((n, max(real_columns, 1)))
     t_prod = _best(lambda: a @ b)
     if factored is None:
         return _best(lambda: sla.inv(a, check_finite=False)), t_prod
+    nq, k, ratio = factored
     ne = n - nq
     e = rng.standard_normal((ne, ne)) + max(ne, 1) * np.eye(ne)
-    t_op = _best(lambda: a @ b[:, :k]) + _best(lambda: sla.inv(e, check_finite=False))
-    return t_op, t_prod
+    p = a[:nq, :nq]
+    t_op = _best(lambda: p @ b[:nq, :k]) + _best(lambda: sla.inv(e, check_finite=False))
+    return t_op, ratio * t_prod
 
 
 def _rail_cut_on_hz(case: Case) -> float:
@@ -306,7 +309,7 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         t_inv, t_prod = 2.0 * n**3 / 40e9, 2.0 * n * n * real_cols / 40e9
     else:
         t_inv = 2.0 * (n_modes**2 * fact[1] + (n - n_modes) ** 3) / 40e9
-        t_prod = 2.0 * n_modes**2 * real_cols / 40e9
+        t_prod = fact[2] * 2.0 * n * n * real_cols / 40e9
     share = workers if residual and workers > 1 and a.method == "pem" else 1
     step_s = (t_inv + RESIDUAL_S_PER_WHEELSET * n_ws) / share
     step_s += PRODUCTS_PER_STEP * t_prod + STEP_FIXED_S
@@ -347,10 +350,11 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
 
 def _factored(
     case: Case, structure: Structure, sizes: tuple[int, int, int, int], columns: int, residual: bool
-) -> tuple[int, int] | None:
+) -> tuple[int, int, float] | None:
     """The route the run's step takes (:mod:`vbipem.solvers.factored`, by its flop count,
     P taken dense: the native damping couples every mode): None for the dense one, else
-    (n_q, the columns P meets per step: 2 r + n_z on the residual rail, 0 on the modal)."""
+    (n_q, the columns P meets per step: 2 r + n_z on the residual rail, 0 on the modal, and
+    the factored route's flops per column over the dense route's)."""
     from vbipem.response.relative import relative_row_count
     from vbipem.solvers import factored as fac
 
@@ -360,13 +364,16 @@ def _factored(
     no = sum(structure.deck_rows(d).shape[0] for d in "yz") + relative_row_count(
         case.bridge.span_count
     )
-    if residual:
-        flops = fac.residual_flops(nq, nv + nz, nz, r, no, columns, nq)
-    else:
-        flops = fac.modal_flops(nq, nv, r, no, columns, nq)
-    if not fac.choose(flops):
+
+    def flops(m: int) -> tuple[float, float]:
+        if residual:
+            return fac.residual_flops(nq, nv + nz, nz, r, no, m, nq)
+        return fac.modal_flops(nq, nv, r, no, m, nq)
+
+    if not fac.choose(flops(columns)):
         return None
-    return nq, (2 * r + nz if residual else 0)
+    (d0, f0), (d1, f1) = flops(0), flops(1)
+    return nq, (2 * r + nz if residual else 0), (f1 - f0) / (d1 - d0)
 
 
 def _rail_part() -> int:
