@@ -53,8 +53,8 @@ def test_workers_share_the_operator_only_where_their_steps_agree(small_case):
     case = small_case.with_overrides({"analysis.run_in_s": 0.2, "analysis.n_modes": 30})
     sys_ = build_system(case)
     times = np.arange(5) * case.analysis.dt_s
-    track = SimpleNamespace(at_rest_before_zero=False)
-    quake = SimpleNamespace(at_rest_before_zero=True)
+    track = SimpleNamespace(at_rest_before_zero=False, m=1)
+    quake = SimpleNamespace(at_rest_before_zero=True, m=1)
     assert accumulate._operator_ring(sys_, [[track, quake], [track, quake]], None, times)
     assert accumulate._operator_ring(sys_, [[track], [quake]], None, times) is None
 
