@@ -183,6 +183,9 @@ class ResidualTrapezoid:
         self._ex: Excitation | None = None
         #: the factored route (:mod:`vbipem.solvers.factored`); None: chosen at the start
         self.factored: bool | None = None
+        pieces = ("Uc", "BP", "Aeq", "Y", "Sinv", "Bhat", "Ws")
+        empty = operator_layout(sys_, factored=False)
+        self._no_pieces = {k: np.empty(empty[k]) for k in pieces}  # the dense route's
 
     def real(self, z: Any) -> Any:
         return real_view(z, self.cplx)
@@ -239,7 +242,6 @@ class ResidualTrapezoid:
         T[n + r :, n:] = -(O @ AW[qo:])
         nz = self.nz
         P, Pd, Pdd = self.engine.residual_output_rows(t, blk)  # the rows of Oyz, relative too
-        empty = operator_layout(self.sys, factored=False)
         return ResidualOperator(
             T=T,
             GH=np.vstack([Gs, self.Kvw_h @ Ws + self.Cvw_h @ Wsd]),
@@ -250,7 +252,7 @@ class ResidualTrapezoid:
             P=P,
             Pd2=2.0 * Pd,
             Pdd=Pdd,
-            **{k: np.empty(empty[k]) for k in ("Uc", "BP", "Aeq", "Y", "Sinv", "Bhat", "Ws")},
+            **self._no_pieces,
         )
 
     def _factored_operator(self, t: float) -> ResidualOperator:
