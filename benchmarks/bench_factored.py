@@ -3,7 +3,7 @@ time per step of the dense operator (T formed and multiplied into the columns) a
 factored one (T's pieces applied to the columns), alternated in one run.
 
     python benchmarks/bench_factored.py [--spans 10 30 100] [--columns 800] [--reps 3]
-        [--paper] [--paper-rounds 3] [--json benchmarks/out/factored.json]
+        [--real 10] [--paper] [--paper-rounds 3] [--json benchmarks/out/factored.json]
 
 Synthetic operators of the sizes of the preset's viaducts (every mode below 124 Hz:
 250, 759 and 2,542 modes on 10, 30 and 100 spans; the two-car and the six-car train: 30 or
@@ -19,7 +19,9 @@ results are compared (they are one linear solve), the best of ``--reps`` steps o
 reported with the ratio dense / factored, and the exponent of the per-step time in the span
 count is fitted over the spans given.
 
-``--paper`` also measures the paper case reduced to four spans and two cars
+``--real 10`` builds the ten-span system of benchmarks/bench_viaduct.py's case (two cars,
+both sources, 100 frequencies per source, the residual rail) and times a 0.1 s window on
+each route, alternated. ``--paper`` also measures the paper case reduced to four spans and two cars
 (benchmarks/bench_stepper.py's case, a 0.4 s window) on both rails with each route forced,
 one subprocess each, the cost per step from the progress ticks.
 """
@@ -206,6 +208,46 @@ def _paper(rounds: int) -> dict[str, Any]:
     return best
 
 
+#: benchmarks/bench_viaduct.py's case with a short window (overrides of the "paper" preset)
+REAL = {
+    "train.cars": ["motor", "trailer"],
+    "analysis.sources": ["seismic", "track"],
+    "seismic.v_app_m_s": 500.0,
+    "analysis.t_end_s": 0.1,
+    "analysis.run_in_s": 0.0,
+    "analysis.n_frequencies": 100,
+    "analysis.workers": 1,
+}
+
+
+def _real(spans: int, rounds: int) -> dict[str, Any]:
+    """The per-step cost of a real system of ``spans`` spans (built once, the residual
+    rail), each route forced in turn, ``rounds`` alternated runs, from the progress ticks."""
+    import warnings
+
+    from vbipem import api
+    from vbipem.config import load_case
+
+    warnings.simplefilter("ignore")
+    case = load_case("paper").with_overrides({**REAL, "bridge.n_spans": spans})
+    t0 = time.perf_counter()
+    model = api.build_model(case, progress=False)
+    out: dict[str, Any] = {f"real_{spans}_build_s": time.perf_counter() - t0}
+    for _ in range(rounds):
+        for name, route in (("dense", False), ("factored", True)):
+            fac.FACTORED = route
+            ticks: list[tuple[float, int]] = []
+            model.run_pem(progress=lambda k, total, t=ticks: t.append((time.perf_counter(), k)))
+            (ta, ka), (tb, kb) = ticks[0], ticks[-1]
+            ms = 1e3 * (tb - ta) / max(kb - ka, 1)
+            key = f"real_{spans}_{name}_ms"
+            out[key] = min(out.get(key, np.inf), ms)
+            print(f"real {spans} spans {name:8s} {ms:.1f} ms/step ({kb} steps)")
+    fac.FACTORED = None
+    out[f"real_{spans}_ratio"] = out[f"real_{spans}_dense_ms"] / out[f"real_{spans}_factored_ms"]
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spans", type=int, nargs="*", default=[10, 30, 100])
@@ -213,6 +255,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--paper", action="store_true")
     ap.add_argument("--paper-rounds", type=int, default=3)
+    ap.add_argument("--real", type=int, nargs="*", default=[], help="span counts, built")
     ap.add_argument("--json", default="benchmarks/out/factored.json")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
@@ -237,6 +280,8 @@ def main(argv: list[str] | None = None) -> None:
             for name, ts in per.items():
                 slope = float(np.polyfit(x, np.log(ts), 1)[0])
                 res[f"{rail}_{train}_{pk}_{name}_exponent"] = slope
+    for spans in args.real:
+        res.update(_real(spans, args.paper_rounds))
     if args.paper:
         res.update(_paper(args.paper_rounds))
     res["load_after"] = os.getloadavg()[0]

@@ -74,7 +74,7 @@ class TrapezoidOperator:
 
     @property
     def inv(self) -> Array:
-        """A⁻¹ (n × n), a view into T."""
+        """A⁻¹ (n × n), a view into T (the dense route)."""
         n = self.T.shape[1] - self.W.shape[0]
         return self.T[:n, :n]
 
