@@ -58,7 +58,7 @@ def rigid_ground_case(speed_kmh: float = SPEED_KMH, order: int = 2, **more: Any)
 @contextlib.contextmanager
 def without_shape_motion() -> Iterator[None]:
     """The residual shapes' motion terms (decisions.md D-47) set to zero."""
-    import vbipem.coupling.residual as cres
+    import vbipem.coupling.residual_coordinates as cres
 
     kept = cres.convective_terms
 
@@ -86,10 +86,10 @@ def lateral_sds(
     the RMS over the window of each column's force, mean over the wheelsets (N/m, arrays)."""
     import tests.crosscheck.full_fe as ff
     from tests.crosscheck.pem_full_fe import same_lateral_contact
+    from vbipem.solvers.blocks.contract.source_blocks import TrackPseudoBlock, make_track_blocks
 
-    from vbipem.solvers.engine import Engine, time_grid
-    from vbipem.solvers.excitation_blocks import TrackPseudoBlock, make_track_blocks
-    from vbipem.solvers.modal_trapezoid import prepared_system
+    from vbipem.solvers.columns.engine import Engine, time_grid
+    from vbipem.solvers.integration.modal_trapezoid import prepared_system
 
     spring = ff.LATERAL_CONTACT_N_M
     if lateral_n_m is not None:

@@ -96,6 +96,8 @@ class RunSize:
     steps: int
     run_in_steps: int
     workers: int
+    #: the step's route: "dense" (T formed) or "factored" (vbipem.solvers.integration.factored)
+    route: str
     kernel_inverse_s: float
     kernel_product_s: float
     build_s: float
@@ -135,8 +137,9 @@ class RunSize:
             f"{self.workers} worker(s)",
             f"time: about {_duration(self.total_s)} (build {_duration(self.build_s)}, "
             + (f"samples' synthesis {_duration(self.synthesis_s)}, " if self.synthesis_s else "")
-            + f"{1e3 * self.step_s:.3g} ms per step; kernels here: inverse "
-            f"{1e3 * self.kernel_inverse_s:.3g} ms, product {1e3 * self.kernel_product_s:.3g} ms)",
+            + f"{1e3 * self.step_s:.3g} ms per step, {self.route} operator; kernels here: "
+            f"operator {1e3 * self.kernel_inverse_s:.3g} ms, "
+            f"product {1e3 * self.kernel_product_s:.3g} ms)",
             f"memory: about {_gib(self.memory_bytes)} of {_gib(self.machine_memory_bytes)} "
             "available",
         ]
@@ -181,18 +184,30 @@ def _best(fn: Any, repeat: int = 3) -> float:
     return best
 
 
-def kernel_times(n: int, real_columns: int) -> tuple[float, float]:
-    """Measured here, s: the inverse of a dense n × n matrix (``scipy.linalg.inv``, the
-    residual rail's per-step operator) and its product with n × ``real_columns`` (the
-    columns' update; complex columns count twice), best of three."""
+def kernel_times(
+    n: int, real_columns: int, factored: tuple[int, int, float] | None = None
+) -> tuple[float, float]:
+    """Measured here, s: the per-step operator's kernel and the product with the columns
+    (complex columns count twice), best of three. The dense route: the inverse of a dense
+    n × n matrix (``scipy.linalg.inv``, the residual rail's per-step operator) and its
+    product with n × ``real_columns``. The factored route (``factored = (n_q, k, ρ)``): P
+    (n_q × n_q) on k columns and the inverse of the n − n_q block, and the product timed
+    as the dense one times ρ, the factored route's flops per column over the dense one's
+    (the product stands for all of a column's work in :data:`PRODUCTS_PER_STEP`)."""
     import scipy.linalg as sla
 
     rng = np.random.default_rng(0)
     a = rng.standard_normal((n, n)) + n * np.eye(n)
     b = rng.standard_normal((n, max(real_columns, 1)))
-    t_inv = _best(lambda: sla.inv(a, check_finite=False))
     t_prod = _best(lambda: a @ b)
-    return t_inv, t_prod
+    if factored is None:
+        return _best(lambda: sla.inv(a, check_finite=False)), t_prod
+    nq, k, ratio = factored
+    ne = n - nq
+    e = rng.standard_normal((ne, ne)) + max(ne, 1) * np.eye(ne)
+    p = a[:nq, :nq]
+    t_op = _best(lambda: p @ b[:nq, :k]) + _best(lambda: sla.inv(e, check_finite=False))
+    return t_op, ratio * t_prod
 
 
 def synthesis_time(case: Case, structure: Structure, steps: int, workers: int) -> float:
@@ -314,10 +329,14 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
     track_on = "track" in a.sources and bool(case.train.cars)
     run_in = round(case.run_in_s / a.dt_s) if track_on else 0
     real_cols = 2 * math.ceil(m / workers)
+    fact = _factored(case, structure, (n_modes, n_v, n_z, 3 * n_ws), real_cols, residual)
     if measure:
-        t_inv, t_prod = kernel_times(n, real_cols)
-    else:
+        t_inv, t_prod = kernel_times(n, real_cols, fact)
+    elif fact is None:
         t_inv, t_prod = 2.0 * n**3 / 40e9, 2.0 * n * n * real_cols / 40e9
+    else:
+        t_inv = 2.0 * (n_modes**2 * fact[1] + (n - n_modes) ** 3) / 40e9
+        t_prod = fact[2] * 2.0 * n * n * real_cols / 40e9
     share = workers if residual and workers > 1 and a.method == "pem" else 1
     step_s = (t_inv + RESIDUAL_S_PER_WHEELSET * n_ws) / share
     step_s += PRODUCTS_PER_STEP * t_prod + STEP_FIXED_S
@@ -328,7 +347,8 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         build_s += (
             BAND_S_PER_NODE_DOF * order * nodes * structure.n_free / min(workers, usable_cores())
         )
-    memory = _memory_bytes(case, structure, n_modes, n, m, workers, steps, order, rail_dofs)
+    sizes = (n_modes, n, m, workers, steps, order, rail_dofs)
+    memory = _memory_bytes(case, structure, sizes, factored=fact is not None)
     synthesis = synthesis_time(case, structure, steps, workers) if measure else 0.0
     return RunSize(
         method=a.method,
@@ -346,6 +366,7 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         steps=steps,
         run_in_steps=max(run_in, 0),
         workers=workers,
+        route="dense" if fact is None else "factored",
         kernel_inverse_s=t_inv,
         kernel_product_s=t_prod,
         build_s=build_s,
@@ -354,6 +375,35 @@ def estimate_run(case: Case, *, measure: bool = True) -> RunSize:
         machine_memory_bytes=machine_memory_bytes(),
         synthesis_s=synthesis,
     )
+
+
+def _factored(
+    case: Case, structure: Structure, sizes: tuple[int, int, int, int], columns: int, residual: bool
+) -> tuple[int, int, float] | None:
+    """The route the run's step takes (:mod:`vbipem.solvers.integration.factored`, by its flop
+    count,
+    P taken dense: the native damping couples every mode): None for the dense one, else
+    (n_q, the columns P meets per step: 2 r + n_z on the residual rail, 0 on the modal, and
+    the factored route's flops per column over the dense route's)."""
+    from vbipem.response.relative import relative_row_count
+    from vbipem.solvers.integration import factored as fac
+
+    nq, nv, nz, r = sizes
+    if r == 0 or case.analysis.effective_contact != "perfect":  # the general path
+        return None
+    no = sum(structure.deck_rows(d).shape[0] for d in "yz") + relative_row_count(
+        case.bridge.span_count
+    )
+
+    def flops(m: int) -> tuple[float, float]:
+        if residual:
+            return fac.residual_flops(nq, nv + nz, nz, r, no, m, nq)
+        return fac.modal_flops(nq, nv, r, no, m, nq)
+
+    if not fac.choose(flops(columns)):
+        return None
+    (d0, f0), (d1, f1) = flops(0), flops(1)
+    return nq, (2 * r + nz if residual else 0), (f1 - f0) / (d1 - d0)
 
 
 def _rail_part() -> int:
@@ -365,15 +415,14 @@ def _rail_part() -> int:
 def _memory_bytes(
     case: Case,
     structure: Structure,
-    n_modes: int,
-    n: int,
-    m: int,
-    workers: int,
-    steps: int,
-    order: int,
-    rail_dofs: int,
+    sizes: tuple[int, int, int, int, int, int, int],
+    factored: bool = False,
 ) -> float:
-    """The arrays a run holds at its peak, bytes (module docstring)."""
+    """The arrays a run holds at its peak, bytes (module docstring); ``sizes``: the modes,
+    the operator's size, the columns, workers, steps, residual order and rail DOFs;
+    ``factored``: the step's route (:mod:`vbipem.solvers.integration.factored`) forms no
+    n × n arrays."""
+    n_modes, n, m, workers, steps, order, rail_dofs = sizes
     n_free = structure.n_free
     modal = 8.0 * n_free * n_modes * 2  # Φ and the structure's products with it
     quasi_static = 8.0 * n_free * structure.n_ground
@@ -385,7 +434,11 @@ def _memory_bytes(
         band += 8.0 * n_free * n_modes  # K⁻¹ C Φ
     n_spans = case.bridge.span_count
     n_out = 4 * n_spans + 2 * len(case.train.cars) + 4 * 4 * len(case.train.cars)
-    per_worker = 8.0 * 6 * n * n  # the operator, its inverse, the products of a step
+    # the operator, its inverse, the products of a step; factored: P (twice while it is
+    # formed) and the pieces of n_q × (n − n_q) and n_q × r
+    per_worker = 8.0 * 6 * n * n
+    if factored:
+        per_worker = 8.0 * (2 * n_modes**2 + 8 * n_modes * (n - n_modes))
     per_worker += 16.0 * 8 * (n + n_out) * math.ceil(max(m, 1) / workers)  # states, outputs
     per_worker += 8.0 * 3 * 4 * steps * n_out  # λ0, λ1, λ2 per source block, output, time
     total = modal + quasi_static + band + workers * per_worker
