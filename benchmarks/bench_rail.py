@@ -50,9 +50,8 @@ from vbipem.solvers.columns import accumulate
 accumulate.SHARE_OPERATOR = sys.argv[2].startswith("share")
 if sys.argv[2].endswith("still"):  # the residual shapes' motion (D-47) left out
     import functools
-    from vbipem.coupling import system
     from vbipem.coupling import residual_coordinates as residual
-    system.structure_blocks = functools.partial(residual.structure_blocks, convective=False)
+    residual.structure_blocks = functools.partial(residual.structure_blocks, convective=False)
 case = load_case("paper").with_overrides(
     dict(parse_set_option(s) for s in sys.argv[3:]) | {"analysis.workers": int(sys.argv[1])}
 )
