@@ -36,6 +36,9 @@ def results(paper_case, tmp_path_factory):
             "analysis.n_modes": 20,
             "analysis.n_frequencies": 6,
             "analysis.dt_s": 0.01,
+            # start at rest: what is tested here does not depend on the run-in, whose
+            # auto length (16 s) would be 13 times the window; tests/test_run_in.py tests it
+            "analysis.run_in_s": 0.0,
         }
     )
     a = pem_driver(case)
