@@ -33,5 +33,10 @@ def small_case(paper_case):
             # start at rest: the invariants and cross-checks below hold either way, and the
             # run-in (default 1 s) would double their short runs; tests/test_run_in.py tests it
             "analysis.run_in_s": 0.0,
+            # one process: the suite already runs one test process per core, so forked
+            # workers would only add their start and per-step cost (about twice the CPU time
+            # of these short runs); the split over workers is tested where a test asks for it
+            # (tests/test_pem_invariants.py, tests/test_mcm.py, tests/test_forked.py)
+            "analysis.workers": 1,
         }
     )

@@ -42,6 +42,7 @@ def doppler_case(paper_case):
             "seismic.ground_motion": "paper",
             "seismic.tb_s": 0.05,
             "seismic.tc_s": 1000.0,
+            "analysis.workers": 1,  # one process: the suite runs one per core
         }
     )
 

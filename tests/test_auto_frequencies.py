@@ -264,7 +264,8 @@ def test_a_small_source_is_held_to_the_tolerance_of_its_own_sd():
 
 @pytest.fixture(scope="module")
 def bridge_case():
-    """Two spans, no train, wave passage at V_app = 100 m/s (lag 0.5 s), 20 modes, 5 ms."""
+    """Two spans, no train, wave passage at V_app = 100 m/s (lag 0.5 s), 20 modes, 5 ms, one
+    process."""
     return vbipem.load_case("paper").with_overrides(
         {
             "train.cars": [],
@@ -276,6 +277,9 @@ def bridge_case():
             "analysis.t_end_s": 8.0,
             "seismic.v_app_m_s": 100.0,
             "analysis.n_frequencies": "auto",
+            # one process (the suite runs one test process per core): the split over two
+            # forked workers is then the one run below that differs
+            "analysis.workers": 1,
         }
     )
 

@@ -328,6 +328,8 @@ MAP_CASE = [
     "--set=analysis.n_frequencies=6",
     "--set=analysis.dt_s=0.005",
     "--set=analysis.run_in_s=0",
+    # one process: the suite runs one test process per core
+    "--set=analysis.workers=1",
 ]
 
 

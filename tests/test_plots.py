@@ -39,6 +39,7 @@ def results(paper_case, tmp_path_factory):
             # start at rest: what is tested here does not depend on the run-in, whose
             # auto length (16 s) would be 13 times the window; tests/test_run_in.py tests it
             "analysis.run_in_s": 0.0,
+            "analysis.workers": 1,  # one process: the suite runs one per core
         }
     )
     a = pem_driver(case)
