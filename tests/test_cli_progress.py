@@ -18,7 +18,7 @@ from tests.test_cli import TINY
 from tests.test_progress import terminal_lines
 
 import vbipem
-from vbipem import progress
+from vbipem import forked, progress
 from vbipem.cli import main
 
 ONE = ["--set", "analysis.workers=1"]
@@ -69,9 +69,11 @@ def test_mcm_progress_counts_samples_at_every_tenth_within_one_block(tmp_path):
     assert set(range(1, 11)) <= tenths, r.stderr
 
 
-def test_forked_mcm_workers_report_samples_within_their_blocks(small_case):
+def test_forked_mcm_workers_report_samples_within_their_blocks(small_case, monkeypatch):
     """Two forked workers with a block of 20 samples each: the parent's polls of the shared
-    counter see counts between the blocks' ends."""
+    counter (every 5 ms here, so that a fast machine cannot finish a block between two
+    polls) see counts between the blocks' ends."""
+    monkeypatch.setattr(forked, "POLL_S", 0.005)
     case = small_case.with_overrides(
         {
             "bridge.n_spans": 1,

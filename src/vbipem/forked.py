@@ -26,6 +26,8 @@ log = logging.getLogger(__name__)
 #: of a pass, so a process more costs memory (D-23); the cores beyond go to BLAS threads
 #: (:func:`blas_threads`)
 AUTO_WORKERS_MAX = 4
+#: seconds between the parent's polls of the workers' shared progress counter
+POLL_S = 0.5
 #: cores a process needs to itself before its BLAS runs on more than one thread: on a
 #: 2-core machine two threads were 1.55× slower than one even idle (docs/performance.md,
 #: decisions.md D-240)
@@ -207,7 +209,7 @@ def map_forked(
             procs.append(proc)
             sender.close()  # the child holds the only sending end: EOF if it dies
         while pending:
-            ready: list[Any] = wait(list(pending), timeout=0.5)
+            ready: list[Any] = wait(list(pending), timeout=POLL_S)
             for conn in ready:
                 j = pending.pop(conn)
                 try:
