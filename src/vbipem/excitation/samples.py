@@ -48,9 +48,11 @@ from vbipem.excitation.track import TrackSpectrum
 
 __all__ = [
     "DEFAULT_N_TERMS",
+    "PROFILE_STEP_PER_WAVELENGTH",
     "RECORD_END_MODULATION",
     "cumulative_integral",
     "fft_series",
+    "profile_grid",
     "series_grid",
     "support_histories",
     "track_profiles",
@@ -393,6 +395,19 @@ def _baseline_corrected(
     vel = (a1[..., keep] - beta * g1[:, keep] - gamma * r1[:, keep]) * moving
     acc_c = (acc[..., keep] - beta * env[:, keep] - gamma * rate[:, keep]) * moving
     return disp, vel, acc_c
+
+
+def profile_grid(
+    x_w0: Array, speed: float, t_start: float, t_end: float, shortest_wavelength: float
+) -> tuple[float, float, int]:
+    """The track grid the irregularity profiles are sampled on: first point x0, m, step h,
+    m (:data:`PROFILE_STEP_PER_WAVELENGTH` of the shortest wavelength) and point count, so
+    that it covers every wheelset at initial positions ``x_w0`` (m) moving at ``speed``
+    (m/s) from ``t_start`` to ``t_end`` (s), with 1 m to spare at both ends."""
+    x_lo = float(np.min(x_w0)) + speed * t_start - 1.0
+    x_hi = float(np.max(x_w0)) + speed * t_end + 1.0
+    h = shortest_wavelength * PROFILE_STEP_PER_WAVELENGTH
+    return x_lo, h, int(np.ceil((x_hi - x_lo) / h)) + 1
 
 
 def track_profiles(

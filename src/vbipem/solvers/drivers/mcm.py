@@ -28,7 +28,7 @@ from vbipem.coupling.system import CoupledSystem, require_same_model, with_case
 from vbipem.excitation import make_coherency_model
 from vbipem.excitation.samples import (
     DEFAULT_N_TERMS,
-    PROFILE_STEP_PER_WAVELENGTH,
+    profile_grid,
     support_histories,
     track_profiles,
 )
@@ -117,11 +117,10 @@ def sample_block(
         spec = track_spectrum(case)
         band = band_from_wavelengths(*irr.wavelength_m)
         kin = system.kinematics.with_window(case)  # the system's object for its own case
-        x_w0 = kin.x_w0
-        x_lo = float(x_w0.min()) + kin.speed_m_s * kin.t_start_s - 1.0
-        x_hi = float(x_w0.max()) + kin.speed_m_s * float(times[-1]) + 1.0
-        h = irr.wavelength_m[0] * PROFILE_STEP_PER_WAVELENGTH
-        n_x = int(np.ceil((x_hi - x_lo) / h)) + 1
+        x_lo, h, n_x = profile_grid(
+            np.asarray(kin.x_w0), kin.speed_m_s, kin.t_start_s, float(times[-1]),
+            irr.wavelength_m[0],
+        )  # fmt: skip
         x = np.asarray(x_lo + h * np.arange(n_x), dtype=np.float64)
         prof: dict[str, tuple[Array, Array, Array]] = {
             comp: track_profiles(spec, comp, x_lo, h, n_x, band, rngs, n_terms)

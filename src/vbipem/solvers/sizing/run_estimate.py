@@ -33,7 +33,7 @@ from vbipem.errors import CaseError
 from vbipem.excitation import band_from_wavelengths
 from vbipem.excitation.samples import (
     DEFAULT_N_TERMS,
-    PROFILE_STEP_PER_WAVELENGTH,
+    profile_grid,
     series_grid,
 )
 from vbipem.forked import resolve_workers, usable_cores
@@ -211,17 +211,19 @@ def kernel_times(
 
 
 def synthesis_time(case: Case, structure: Structure, steps: int, workers: int) -> float:
-    """MCM: the time, s, to synthesise the samples' track profiles, three FFTs (r, r', r'')
-    per component and sample on the profile grid of :func:`vbipem.solvers.mcm.sample_block`
-    (the largest part of a sample's excitation), one FFT timed here at the grid's length."""
+    """MCM: the time, s, to synthesise the samples' track profiles (the largest part of a
+    sample's excitation): three FFTs (r, r', r'') per component and sample on the samples'
+    profile grid (:func:`vbipem.excitation.samples.profile_grid`), one FFT timed here at the
+    grid's length."""
     a = case.analysis
     if a.method != "mcm" or "track" not in a.sources or not case.train.cars:
         return 0.0
     irr = case.track.irregularity
     kin = Kinematics.from_case(case, structure.x_supports).with_window(case)
-    h = irr.wavelength_m[0] * PROFILE_STEP_PER_WAVELENGTH
-    reach = float(np.ptp(np.asarray(kin.x_w0))) + kin.speed_m_s * steps * a.dt_s + 2.0
-    n_x = int(np.ceil(reach / h)) + 1
+    t0 = kin.t_start_s
+    _, h, n_x = profile_grid(
+        np.asarray(kin.x_w0), kin.speed_m_s, t0, t0 + steps * a.dt_s, irr.wavelength_m[0]
+    )
     _, _, n_fft = series_grid(band_from_wavelengths(*irr.wavelength_m), h, DEFAULT_N_TERMS, n_x)
     row = np.ones(n_fft, dtype=np.complex128)
     per_fft = _best(lambda: np.fft.ifft(row))
